@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(lucent VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(LUCENT_ENABLE_ASAN "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LUCENT_WERROR "Treat warnings in Lucent's own code as errors" ON)
+option(LUCENT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LUCENT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+# Flags live in INTERFACE targets so that only Lucent's own code gets them.
+add_library(lucent_warnings INTERFACE)
+target_compile_options(lucent_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference
+  $<$<BOOL:${LUCENT_WERROR}>:-Werror>)
+
+add_library(lucent_sanitizers INTERFACE)
+if(LUCENT_ENABLE_ASAN)
+  target_compile_options(lucent_sanitizers INTERFACE -fsanitize=address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(lucent_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(glfw3 3.3 REQUIRED)
+find_package(glm REQUIRED)
+# OpenImageIO through pkg-config: Debian's CMake package for it names OpenCV's headers and
+# OIIO's command-line tools, and refuses to configure without both.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(assimp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(TinyGLTF REQUIRED)
+
+# The test data lives beside the project, never inside it; tests skip without it (CI requires it).
+set(LUCENT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+  "Folder with the shared test meshes and environment maps")
+
+add_subdirectory(src)
+if(LUCENT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LUCENT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

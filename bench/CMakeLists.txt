@@ -1,0 +1,3 @@
+add_executable(lucent_bench_import bench_import.cpp)
+find_package(benchmark REQUIRED)
+target_link_libraries(lucent_bench_import PRIVATE lucent_io benchmark::benchmark lucent_warnings)

@@ -1,0 +1,28 @@
+configure_file(core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/version.h @ONLY)
+
+# Layer targets. Each links only what it needs; third-party types stay in .cpp files.
+add_library(lucent_core STATIC
+  core/atomic_file.cpp core/default_scene.cpp core/mesh.cpp core/topology.cpp)
+target_include_directories(lucent_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(lucent_core PUBLIC glm::glm PRIVATE lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_core INTERFACE lucent_sanitizers)
+
+add_library(lucent_io STATIC
+  io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp)
+target_link_libraries(lucent_io PUBLIC lucent_core
+  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::OIIO
+  lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_io INTERFACE lucent_sanitizers)
+
+add_library(lucent_render STATIC
+  render/camera.cpp render/egl_context.cpp render/gl_util.cpp render/glfw_context.cpp
+  render/lambert_renderer.cpp)
+target_link_libraries(lucent_render PUBLIC lucent_core
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
+
+add_executable(lucent
+  app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render nlohmann_json::nlohmann_json
+  lucent_warnings lucent_sanitizers)

@@ -1,0 +1,197 @@
+#include "app/cli.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+
+#include "core/version.h"
+
+namespace lucent::cli {
+
+std::optional<std::string> Args::value(const std::string& name) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::string Args::value_or(const std::string& name, const std::string& fallback) const {
+  return value(name).value_or(fallback);
+}
+
+Result<long> Args::integer(const std::string& name, long fallback, long lo, long hi) const {
+  auto v = value(name);
+  if (!v) return fallback;
+  char* end = nullptr;
+  errno = 0;
+  const long x = std::strtol(v->c_str(), &end, 10);
+  if (v->empty() || *end != '\0' || errno == ERANGE)
+    return Error::bad_input("--" + name + ": '" + *v + "' is not a whole number");
+  if (x < lo || x > hi)
+    return Error::bad_input("--" + name + ": " + *v + " is out of range (" + std::to_string(lo) + " to " +
+                            std::to_string(hi) + ")");
+  return x;
+}
+
+Result<double> Args::number(const std::string& name, double fallback, double lo, double hi) const {
+  auto v = value(name);
+  if (!v) return fallback;
+  char* end = nullptr;
+  const double x = std::strtod(v->c_str(), &end);
+  if (v->empty() || *end != '\0' || !(x == x)) return Error::bad_input("--" + name + ": '" + *v + "' is not a number");
+  if (x < lo || x > hi)
+    return Error::bad_input("--" + name + ": " + *v + " is out of range (" + std::to_string(lo) + " to " +
+                            std::to_string(hi) + ")");
+  return x;
+}
+
+int report(const Error& error) {
+  std::cerr << "lucent: " << (error.kind == Error::Kind::BadInput ? "error: " : "failed: ") << error.message << "\n";
+  return error.exit_code();
+}
+
+namespace {
+
+void print_overview(std::ostream& os) {
+  os << "Lucent " << kVersion << ": stimuli, print textures and rating sessions for translucency research\n\n"
+     << "usage: lucent <command> [options]\n       lucent <command> --help\n       lucent --version\n\n"
+     << "commands:\n";
+  for (const Command& c : commands()) {
+    os << "  " << c.name << std::string(c.name.size() < 10 ? 10 - c.name.size() : 1, ' ') << c.summary << "\n";
+  }
+}
+
+void print_help(const Command& c) {
+  std::cout << "usage: " << c.usage << "\n\n" << c.description << "\n";
+  if (!c.options.empty()) {
+    std::cout << "\noptions:\n";
+    for (const Option& o : c.options) {
+      std::string left = "--" + o.name + (o.value_name.empty() ? "" : " " + o.value_name);
+      std::cout << "  " << left << std::string(left.size() < 24 ? 24 - left.size() : 1, ' ') << o.help;
+      if (!o.default_value.empty()) std::cout << " (default " << o.default_value << ")";
+      std::cout << "\n";
+    }
+  }
+  std::cout << "  --help                  show this help\n";
+}
+
+std::string valid_names() {
+  std::string s;
+  for (const Command& c : commands()) s += (s.empty() ? "" : ", ") + c.name;
+  return s;
+}
+
+}  // namespace
+
+const std::vector<Command>& commands() {
+  static const std::vector<Command> list = {
+      {"demo", "run the whole pipeline on the built-in default scene",
+       "lucent demo [--out DIR] [--width W] [--height H]",
+       "Runs every stage Lucent has on the built-in default scene (a finned object with thin parts\n"
+       "and deep crevices) and writes the results to DIR: the mesh report (info.json, info.txt) and\n"
+       "an offscreen render (render.png).",
+       {{"out", "DIR", "output folder", "results/demo"},
+        {"width", "W", "render width in pixels", "800"},
+        {"height", "H", "render height in pixels", "600"}},
+       0, 0, run_demo},
+      {"info", "report a mesh's size, topology and defects",
+       "lucent info MESH [--json FILE] [--flip-inward]",
+       "Prints what a person preparing a print or a stimulus needs: vertices, triangles, bounding box\n"
+       "and a units guess, normals and UVs present, boundary edges and holes, non-manifold edges,\n"
+       "connected components, genus where closed, and orientation (signed volume). Reads .gltf, .glb,\n"
+       ".ply, .obj and .stl. With --json FILE the same report is written as JSON ('-' for stdout).",
+       {{"json", "FILE", "also write the report as JSON to FILE ('-': standard output)", ""},
+        {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
+       1, 1, run_info},
+      {"render", "render a mesh (or the default scene) offscreen to an image",
+       "lucent render [MESH] --out IMAGE [--width W] [--height H]",
+       "Draws MESH, or the built-in default scene when none is given, with a Lambert shader in an\n"
+       "offscreen OpenGL context (EGL; no display needed) and writes IMAGE (.png, .exr, .tif, ...).\n"
+       "The camera frames the object from the front and a little above.",
+       {{"out", "IMAGE", "output image", ""},
+        {"width", "W", "width in pixels", "800"},
+        {"height", "H", "height in pixels", "600"},
+        {"flip-inward", "", "flip an inward-wound closed mesh first", ""}},
+       0, 1, run_render},
+  };
+  return list;
+}
+
+int main(int argc, char** argv) {
+  std::vector<std::string> argv_s(argv + 1, argv + argc);
+  if (argv_s.empty()) {
+    print_overview(std::cerr);
+    return kBadUsage;
+  }
+  const std::string& first = argv_s[0];
+  if (first == "--help" || first == "-h" || first == "help") {
+    print_overview(std::cout);
+    return kOk;
+  }
+  if (first == "--version") {
+    std::cout << "lucent " << kVersion << "\n";
+    return kOk;
+  }
+  const Command* cmd = nullptr;
+  for (const Command& c : commands())
+    if (c.name == first) cmd = &c;
+  if (!cmd) {
+    std::cerr << "lucent: unknown command '" << first << "'; valid commands: " << valid_names() << "\n"
+              << "Run 'lucent --help' for what each does.\n";
+    return kBadUsage;
+  }
+
+  Args args;
+  for (size_t i = 1; i < argv_s.size(); ++i) {
+    const std::string& a = argv_s[i];
+    if (a == "--help" || a == "-h") {
+      print_help(*cmd);
+      return kOk;
+    }
+    if (a.rfind("--", 0) == 0 && a.size() > 2) {
+      std::string name = a.substr(2), val;
+      bool has_inline = false;
+      if (auto eq = name.find('='); eq != std::string::npos) {
+        val = name.substr(eq + 1);
+        name = name.substr(0, eq);
+        has_inline = true;
+      }
+      const Option* opt = nullptr;
+      for (const Option& o : cmd->options)
+        if (o.name == name) opt = &o;
+      if (!opt) {
+        std::cerr << "lucent " << cmd->name << ": unknown option --" << name << "\nusage: " << cmd->usage << "\n";
+        return kBadUsage;
+      }
+      if (opt->value_name.empty()) {
+        if (has_inline) {
+          std::cerr << "lucent " << cmd->name << ": --" << name << " takes no value\n";
+          return kBadUsage;
+        }
+        args.flags_[name] = true;
+      } else {
+        if (!has_inline) {
+          if (i + 1 >= argv_s.size()) {
+            std::cerr << "lucent " << cmd->name << ": --" << name << " needs a value (" << opt->value_name << ")\n";
+            return kBadUsage;
+          }
+          val = argv_s[++i];
+        }
+        args.values_[name] = val;
+      }
+    } else {
+      args.positional.push_back(a);
+    }
+  }
+  if (args.positional.size() < cmd->min_positional || args.positional.size() > cmd->max_positional) {
+    std::cerr << "lucent " << cmd->name << ": expected "
+              << (cmd->min_positional == cmd->max_positional ? std::to_string(cmd->min_positional)
+                                                             : std::to_string(cmd->min_positional) + " to " +
+                                                                   std::to_string(cmd->max_positional))
+              << " argument(s), got " << args.positional.size() << "\nusage: " << cmd->usage << "\n";
+    return kBadUsage;
+  }
+  return cmd->run(args);
+}
+
+}  // namespace lucent::cli

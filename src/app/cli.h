@@ -1,0 +1,60 @@
+// The `lucent` command line: subcommands, their options and help, and the exit-code convention
+// (0 success, 1 runtime failure, 2 bad usage or bad input).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/result.h"
+
+namespace lucent::cli {
+
+inline constexpr int kOk = 0;
+inline constexpr int kRuntimeFailure = 1;
+inline constexpr int kBadUsage = 2;
+
+struct Option {
+  std::string name;         // without the leading "--"
+  std::string value_name;   // empty: a flag without a value
+  std::string help;
+  std::string default_value;
+};
+
+class Args {
+ public:
+  std::vector<std::string> positional;
+  bool flag(const std::string& name) const { return flags_.count(name) > 0; }
+  std::optional<std::string> value(const std::string& name) const;
+  std::string value_or(const std::string& name, const std::string& fallback) const;
+  // Integer and number options, checked against a range; bad values are usage errors.
+  Result<long> integer(const std::string& name, long fallback, long lo, long hi) const;
+  Result<double> number(const std::string& name, double fallback, double lo, double hi) const;
+
+  std::map<std::string, std::string> values_;
+  std::map<std::string, bool> flags_;
+};
+
+struct Command {
+  std::string name;
+  std::string summary;     // one line for the overview
+  std::string usage;       // "lucent info MESH [--json FILE]"
+  std::string description; // a paragraph for --help
+  std::vector<Option> options;
+  size_t min_positional = 0, max_positional = 0;
+  int (*run)(const Args&) = nullptr;
+};
+
+const std::vector<Command>& commands();
+int main(int argc, char** argv);
+
+// Prints an Error and returns its exit code.
+int report(const Error& error);
+
+// The commands, each in its own file.
+int run_demo(const Args&);
+int run_info(const Args&);
+int run_render(const Args&);
+
+}  // namespace lucent::cli

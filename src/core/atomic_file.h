@@ -1,0 +1,25 @@
+// Outputs appear whole or not at all: write beside the target, then rename over it.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "core/result.h"
+
+namespace lucent {
+
+// The temporary name used for `target` while it is being written: same folder (so the rename
+// is atomic), same extension (so format-by-extension writers still work), hidden.
+std::filesystem::path partial_path(const std::filesystem::path& target);
+
+// Calls write(tmp) and renames tmp onto target when it succeeded; removes tmp otherwise.
+Status write_atomically(const std::filesystem::path& target,
+                        const std::function<Status(const std::filesystem::path& tmp)>& write);
+
+Status write_text_file(const std::filesystem::path& target, const std::string& text);
+
+// Creates a folder and its parents; the message names the folder when it cannot.
+Status ensure_directory(const std::filesystem::path& dir);
+
+}  // namespace lucent

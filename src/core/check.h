@@ -1,0 +1,38 @@
+// Bugs, not bad input: a failed LUCENT_CHECK prints both operands and aborts. Input errors are
+// returned as lucent::Error (result.h) instead.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+namespace lucent::detail {
+[[noreturn]] inline void check_failed(const char* file, int line, const std::string& what) {
+  std::fprintf(stderr, "%s:%d: internal error (a bug in Lucent): %s\n", file, line, what.c_str());
+  std::abort();
+}
+template <class A, class B>
+std::string describe(const char* expr, const A& a, const B& b) {
+  std::ostringstream s;
+  s << expr << " with " << a << " and " << b;
+  return s.str();
+}
+}  // namespace lucent::detail
+
+#define LUCENT_CHECK(cond) \
+  ((cond) ? (void)0 : ::lucent::detail::check_failed(__FILE__, __LINE__, "CHECK(" #cond ") failed"))
+
+#define LUCENT_CHECK_OP(a, op, b)                                                       \
+  do {                                                                                  \
+    const auto& lucent_a_ = (a);                                                        \
+    const auto& lucent_b_ = (b);                                                        \
+    if (!(lucent_a_ op lucent_b_))                                                      \
+      ::lucent::detail::check_failed(                                                   \
+          __FILE__, __LINE__,                                                           \
+          ::lucent::detail::describe("CHECK(" #a " " #op " " #b ") failed", lucent_a_, lucent_b_)); \
+  } while (0)
+
+#define LUCENT_CHECK_EQ(a, b) LUCENT_CHECK_OP(a, ==, b)
+#define LUCENT_CHECK_LT(a, b) LUCENT_CHECK_OP(a, <, b)
+#define LUCENT_CHECK_LE(a, b) LUCENT_CHECK_OP(a, <=, b)

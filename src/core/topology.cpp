@@ -1,0 +1,121 @@
+#include "core/topology.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+#include <unordered_map>
+#include <vector>
+
+namespace lucent {
+
+std::optional<long> Topology::genus() const {
+  if (!closed() || !consistently_oriented() || components == 0) return std::nullopt;
+  const long twice = 2 * static_cast<long>(components) - euler_characteristic;
+  if (twice < 0 || twice % 2 != 0) return std::nullopt;
+  return twice / 2;
+}
+
+namespace {
+
+struct PositionHash {
+  size_t operator()(const glm::vec3& p) const {
+    // +0.0f turns -0.0 into 0.0 so that the two hash alike, as they compare equal.
+    const float v[3] = {p.x + 0.0f, p.y + 0.0f, p.z + 0.0f};
+    uint32_t h[3];
+    static_assert(sizeof(h) == sizeof(v));
+    __builtin_memcpy(h, v, sizeof(v));
+    return (size_t(h[0]) * 73856093u) ^ (size_t(h[1]) * 19349663u) ^ (size_t(h[2]) * 83492791u);
+  }
+};
+
+struct UnionFind {
+  std::vector<uint32_t> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
+};
+
+}  // namespace
+
+Topology analyze_topology(const Mesh& mesh) {
+  Topology topo;
+  topo.signed_volume = signed_volume(mesh);
+
+  // Weld by exact position.
+  std::vector<uint32_t> weld(mesh.positions.size());
+  std::unordered_map<glm::vec3, uint32_t, PositionHash> first;
+  first.reserve(mesh.positions.size());
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    auto [it, inserted] = first.try_emplace(mesh.positions[i], static_cast<uint32_t>(first.size()));
+    weld[i] = it->second;
+    if (!inserted) ++topo.duplicate_positions;
+  }
+  const size_t nw = first.size();
+  std::vector<char> used(nw, 0);
+  for (uint32_t i : mesh.indices) used[weld[i]] = 1;
+  topo.welded_vertices = static_cast<size_t>(std::count(used.begin(), used.end(), 1));
+
+  // Directed edges, sorted, give every undirected edge with its uses and directions.
+  struct Directed {
+    uint64_t key;  // min << 32 | max
+    uint32_t tri;
+    bool forward;  // stored as (a, b) with a < b
+  };
+  const size_t nt = mesh.triangle_count();
+  std::vector<Directed> dir;
+  dir.reserve(nt * 3);
+  for (size_t t = 0; t < nt; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = weld[mesh.indices[3 * t + k]], b = weld[mesh.indices[3 * t + (k + 1) % 3]];
+      if (a == b) continue;  // collapsed by welding: not an edge
+      const uint32_t lo = std::min(a, b), hi = std::max(a, b);
+      dir.push_back({(uint64_t(lo) << 32) | hi, static_cast<uint32_t>(t), a < b});
+    }
+  }
+  std::sort(dir.begin(), dir.end(), [](const Directed& x, const Directed& y) { return x.key < y.key; });
+
+  UnionFind faces(nt);
+  std::vector<uint64_t> boundary;
+  for (size_t i = 0; i < dir.size();) {
+    size_t j = i;
+    size_t fwd = 0;
+    while (j < dir.size() && dir[j].key == dir[i].key) {
+      fwd += dir[j].forward ? 1 : 0;
+      faces.unite(dir[i].tri, dir[j].tri);
+      ++j;
+    }
+    const size_t uses = j - i;
+    ++topo.edges;
+    if (uses == 1) boundary.push_back(dir[i].key);
+    if (uses > 2) ++topo.nonmanifold_edges;
+    if (uses == 2 && fwd != 1) ++topo.misoriented_edges;
+    i = j;
+  }
+  topo.boundary_edges = boundary.size();
+
+  // Holes: components of the boundary-edge graph (a pinched loop counts once).
+  {
+    std::unordered_map<uint32_t, uint32_t> id;
+    for (uint64_t k : boundary) {
+      id.try_emplace(uint32_t(k >> 32), static_cast<uint32_t>(id.size()));
+      id.try_emplace(uint32_t(k & 0xffffffffu), static_cast<uint32_t>(id.size()));
+    }
+    UnionFind loops(id.size());
+    for (uint64_t k : boundary) loops.unite(id[uint32_t(k >> 32)], id[uint32_t(k & 0xffffffffu)]);
+    size_t roots = 0;
+    for (uint32_t i = 0; i < loops.parent.size(); ++i) roots += loops.find(i) == i ? 1 : 0;
+    topo.boundary_loops = roots;
+  }
+
+  size_t roots = 0;
+  for (uint32_t t = 0; t < nt; ++t) roots += faces.find(t) == t ? 1 : 0;
+  topo.components = roots;
+  topo.euler_characteristic =
+      static_cast<long>(topo.welded_vertices) - static_cast<long>(topo.edges) + static_cast<long>(nt);
+  return topo;
+}
+
+}  // namespace lucent

@@ -1,0 +1,36 @@
+// Topology of a triangle mesh as a person preparing a print needs it: holes, non-manifold edges,
+// orientation, components, genus.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+
+#include "core/mesh.h"
+
+namespace lucent {
+
+struct Topology {
+  size_t welded_vertices = 0;     // distinct positions used by triangles
+  size_t duplicate_positions = 0; // vertices whose position another vertex already has
+  size_t edges = 0;               // undirected, on welded vertices
+  size_t boundary_edges = 0;      // used by one triangle
+  size_t boundary_loops = 0;      // holes: cycles of boundary edges
+  size_t nonmanifold_edges = 0;   // used by three or more triangles
+  size_t misoriented_edges = 0;   // a directed edge used twice: neighbours wound opposite ways
+  size_t components = 0;          // connected through shared edges
+  long euler_characteristic = 0;  // V - E + F
+  double signed_volume = 0.0;
+
+  bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0; }
+  bool consistently_oriented() const { return misoriented_edges == 0; }
+  bool watertight() const { return closed() && consistently_oriented() && components == 1; }
+  bool inward() const { return closed() && consistently_oriented() && signed_volume < 0.0; }
+  // Defined for a closed, oriented mesh: each component contributes 2 - 2g to chi.
+  std::optional<long> genus() const;
+};
+
+// Vertices are welded by exact position first, so that split vertices (UV or normal seams)
+// do not count as holes.
+Topology analyze_topology(const Mesh& mesh);
+
+}  // namespace lucent

@@ -1,0 +1,155 @@
+// PLY, OBJ and STL through Assimp. Assimp's types stay in this file.
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <fstream>
+#include <string>
+
+#include <glm/mat3x3.hpp>
+#include <glm/mat4x4.hpp>
+#include <glm/matrix.hpp>
+
+#include "io/mesh_import.h"
+
+namespace lucent {
+
+namespace {
+
+glm::mat4 to_glm(const aiMatrix4x4& m) {
+  // Assimp is row-major, glm column-major.
+  return glm::mat4(m.a1, m.b1, m.c1, m.d1, m.a2, m.b2, m.c2, m.d2, m.a3, m.b3, m.c3, m.d3, m.a4, m.b4,
+                   m.c4, m.d4);
+}
+
+// What the file itself declares, read before Assimp re-indexes it (Assimp's OBJ reader builds
+// vertices from face corners, so unused vertices never reach its scene).
+struct Declared {
+  std::optional<size_t> vertices, triangles;
+};
+
+Declared scan_obj(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  Declared d;
+  size_t v = 0, t = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t')) {
+      ++v;
+    } else if (line.size() > 1 && line[0] == 'f' && (line[1] == ' ' || line[1] == '\t')) {
+      size_t corners = 0;
+      bool in_token = false;
+      for (size_t i = 1; i < line.size(); ++i) {
+        const bool space = line[i] == ' ' || line[i] == '\t' || line[i] == '\r';
+        if (!space && !in_token) ++corners;
+        in_token = !space;
+      }
+      if (corners >= 3) t += corners - 2;
+    }
+  }
+  d.vertices = v;
+  d.triangles = t;
+  return d;
+}
+
+Declared scan_ply(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  Declared d;
+  std::string line;
+  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.rfind("element vertex ", 0) == 0) d.vertices = std::stoull(line.substr(15));
+    if (line == "end_header") break;
+  }
+  return d;
+}
+
+}  // namespace
+
+Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+
+  ImportedMesh out;
+  Declared declared;
+  try {
+    if (ext == ".obj") declared = scan_obj(path);
+    if (ext == ".ply") declared = scan_ply(path);
+  } catch (const std::exception&) {
+    return Error::bad_input(name + ": malformed header (vertex count is not a number)");
+  }
+  out.report.format = ext == ".obj" ? "OBJ" : ext == ".ply" ? "PLY" : "STL";
+  out.report.vertices_in_file = declared.vertices;
+  out.report.triangles_in_file = declared.triangles;
+
+  Assimp::Importer importer;
+  // Lines and points are removed at import: a surface cannot use them.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                         aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(path.string(), flags);
+  if (!scene || !scene->mRootNode) {
+    std::string why = importer.GetErrorString();
+    if (why.empty()) why = "Assimp could not read it";
+    return Error::bad_input(name + ": " + why);
+  }
+
+  Mesh& mesh = out.mesh;
+  bool all_have_normals = true;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) all_have_normals &= scene->mMeshes[m]->HasNormals();
+  size_t triangles = 0;
+
+  // Walk the node tree so that node transforms are applied.
+  struct Item {
+    const aiNode* node;
+    glm::mat4 parent;
+  };
+  std::vector<Item> stack{{scene->mRootNode, glm::mat4(1.0f)}};
+  while (!stack.empty()) {
+    const Item item = stack.back();
+    stack.pop_back();
+    const glm::mat4 world = item.parent * to_glm(item.node->mTransformation);
+    const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(world)));
+    for (unsigned k = 0; k < item.node->mNumMeshes; ++k) {
+      const aiMesh* am = scene->mMeshes[item.node->mMeshes[k]];
+      if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) {
+        ++out.report.skipped_primitives;
+        continue;
+      }
+      const uint32_t base = static_cast<uint32_t>(mesh.positions.size());
+      for (unsigned v = 0; v < am->mNumVertices; ++v) {
+        const aiVector3D& p = am->mVertices[v];
+        mesh.positions.push_back(glm::vec3(world * glm::vec4(p.x, p.y, p.z, 1.0f)));
+        if (all_have_normals) {
+          const aiVector3D& n = am->mNormals[v];
+          mesh.normals.push_back(normal_matrix * glm::vec3(n.x, n.y, n.z));
+        }
+      }
+      if (am->HasTextureCoords(0)) {
+        mesh.uvs.resize(base);  // earlier submeshes without UVs get (0, 0)
+        for (unsigned v = 0; v < am->mNumVertices; ++v)
+          mesh.uvs.push_back(glm::vec2(am->mTextureCoords[0][v].x, am->mTextureCoords[0][v].y));
+      } else if (!mesh.uvs.empty()) {
+        mesh.uvs.resize(mesh.positions.size());
+      }
+      Submesh sm{am->mName.length ? am->mName.C_Str() : item.node->mName.C_Str(),
+                 static_cast<uint32_t>(mesh.indices.size()), 0};
+      for (unsigned f = 0; f < am->mNumFaces; ++f) {
+        const aiFace& face = am->mFaces[f];
+        if (face.mNumIndices != 3) continue;
+        for (int c = 0; c < 3; ++c) mesh.indices.push_back(base + face.mIndices[c]);
+        ++triangles;
+      }
+      sm.index_count = static_cast<uint32_t>(mesh.indices.size()) - sm.first_index;
+      mesh.submeshes.push_back(std::move(sm));
+    }
+    for (unsigned c = 0; c < item.node->mNumChildren; ++c) stack.push_back({item.node->mChildren[c], world});
+  }
+  if (!out.report.triangles_in_file) out.report.triangles_in_file = triangles;
+  if (!mesh.uvs.empty()) mesh.uvs.resize(mesh.positions.size());
+  if (mesh.positions.empty()) return Error::bad_input(name + ": the file holds no triangles");
+  return out;
+}
+
+}  // namespace lucent

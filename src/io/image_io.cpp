@@ -1,0 +1,46 @@
+#include "io/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include "core/atomic_file.h"
+
+namespace lucent {
+
+namespace {
+OIIO::TypeDesc to_oiio(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::UInt8: return OIIO::TypeDesc::UINT8;
+    case PixelFormat::UInt16: return OIIO::TypeDesc::UINT16;
+    case PixelFormat::Float32: return OIIO::TypeDesc::FLOAT;
+  }
+  return OIIO::TypeDesc::UINT8;
+}
+}  // namespace
+
+Status write_image(const std::filesystem::path& path, const Image& image, PixelFormat format) {
+  if (image.empty() || image.width <= 0 || image.height <= 0)
+    return Error::runtime(path.string() + ": refusing to write an empty image");
+  return write_atomically(path, [&](const std::filesystem::path& tmp) -> Status {
+    auto out = OIIO::ImageOutput::create(path.string());  // format from the real extension
+    if (!out) return Error::bad_input(path.string() + ": no image writer for this extension (" + OIIO::geterror() + ")");
+    OIIO::ImageSpec spec(image.width, image.height, image.channels, to_oiio(format));
+    if (!out->open(tmp.string(), spec)) return Error::runtime(path.string() + ": " + out->geterror());
+    const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+    const bool closed = out->close();
+    if (!ok || !closed) return Error::runtime(path.string() + ": write failed (" + out->geterror() + "; is the disk full?)");
+    return {};
+  });
+}
+
+Result<Image> read_image(const std::filesystem::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) return Error::bad_input(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
+  const OIIO::ImageSpec& spec = in->spec();
+  Image img(spec.width, spec.height, spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
+    return Error::bad_input(path.string() + ": " + in->geterror());
+  in->close();
+  return img;
+}
+
+}  // namespace lucent

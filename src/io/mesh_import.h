@@ -1,0 +1,46 @@
+// Mesh import: glTF 2.0 (.gltf, .glb) through tinygltf; PLY, OBJ and STL through Assimp.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/result.h"
+
+namespace lucent {
+
+struct ImportOptions {
+  // Give meshes without normals smooth, area-weighted ones.
+  bool generate_normals = true;
+  // Turn an inward-wound closed mesh outward (signed volume < 0 means inward).
+  bool flip_inward = false;
+};
+
+struct ImportReport {
+  std::string format;                         // "glTF", "PLY", "OBJ", "STL"
+  std::optional<size_t> vertices_in_file;     // as declared by the file, where it says
+  std::optional<size_t> triangles_in_file;    // after fan triangulation of polygons
+  size_t degenerate_dropped = 0;
+  size_t unused_dropped = 0;                  // vertices no triangle uses
+  size_t skipped_primitives = 0;              // points and lines, which a surface cannot use
+  bool normals_from_file = false;
+  bool normals_generated = false;
+  bool flipped = false;
+  std::vector<std::string> notes;             // one line each, for the person who gave the file
+};
+
+struct ImportedMesh {
+  Mesh mesh;
+  ImportReport report;
+};
+
+Result<ImportedMesh> import_mesh(const std::filesystem::path& path, const ImportOptions& options = {});
+
+// Format-specific readers; import_mesh picks one by extension, then sanitises and finishes.
+Result<ImportedMesh> read_gltf(const std::filesystem::path& path);
+Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path);
+
+}  // namespace lucent

@@ -1,0 +1,39 @@
+#include "render/camera.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace lucent {
+
+glm::mat4 Camera::view() const { return glm::lookAt(eye, target, up); }
+
+glm::mat4 Camera::projection(float aspect) const {
+  if (orthographic) {
+    const float h = ortho_half_height, w = h * aspect;
+    return glm::ortho(-w, w, -h, h, near_plane, far_plane);
+  }
+  return glm::perspective(glm::radians(vertical_fov_deg), aspect, near_plane, far_plane);
+}
+
+Camera frame_bounds(const Bounds& bounds, float aspect, glm::vec3 direction, float margin, float vertical_fov_deg) {
+  Camera cam;
+  const float radius = std::max(0.5f * bounds.diagonal(), 1e-6f);
+  const float half_v = glm::radians(vertical_fov_deg) * 0.5f;
+  // The narrower of the two fields of view decides the distance.
+  const float half_min = aspect >= 1.0f ? half_v : std::atan(std::tan(half_v) * aspect);
+  const float dist = margin * radius / std::sin(half_min);
+  const float len = glm::length(direction);
+  const glm::vec3 dir = len > 0.0f ? direction / len : glm::vec3(0, 0, 1);
+  cam.target = bounds.centre();
+  cam.eye = cam.target + dir * dist;
+  cam.up = std::abs(dir.y) > 0.99f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
+  cam.vertical_fov_deg = vertical_fov_deg;
+  cam.near_plane = std::max(dist - radius * 1.5f, dist * 1e-3f);
+  cam.far_plane = dist + radius * 1.5f;
+  return cam;
+}
+
+}  // namespace lucent

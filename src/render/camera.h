@@ -1,0 +1,27 @@
+// Cameras that frame an object, shared by the GL renderer and the CPU renderers.
+#pragma once
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
+
+#include "core/mesh.h"
+
+namespace lucent {
+
+struct Camera {
+  glm::vec3 eye{0, 0, 3}, target{0, 0, 0}, up{0, 1, 0};
+  float vertical_fov_deg = 30.0f;  // ignored when orthographic
+  bool orthographic = false;
+  float ortho_half_height = 1.0f;
+  float near_plane = 0.01f, far_plane = 100.0f;
+
+  glm::mat4 view() const;
+  glm::mat4 projection(float aspect) const;
+};
+
+// A perspective camera that looks at the bounds' centre from `direction` (pointing from the
+// object to the eye) and fits the bounding sphere in the frame with `margin` (1.1 = 10 % room).
+Camera frame_bounds(const Bounds& bounds, float aspect, glm::vec3 direction = {0.35f, 0.25f, 1.0f},
+                    float margin = 1.1f, float vertical_fov_deg = 30.0f);
+
+}  // namespace lucent

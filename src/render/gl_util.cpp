@@ -1,0 +1,181 @@
+#include "render/gl_util.h"
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "render/gl.h"
+#include "render/gl_context.h"
+
+namespace lucent {
+
+GlContextInfo query_current_context_info() {
+  GlContextInfo info;
+  glGetIntegerv(GL_MAJOR_VERSION, &info.major);
+  glGetIntegerv(GL_MINOR_VERSION, &info.minor);
+  auto str = [](GLenum e) {
+    const GLubyte* s = glGetString(e);
+    return s ? std::string(reinterpret_cast<const char*>(s)) : std::string();
+  };
+  info.vendor = str(GL_VENDOR);
+  info.renderer = str(GL_RENDERER);
+  info.version = str(GL_VERSION);
+  return info;
+}
+
+namespace {
+Result<GLuint> compile(const std::string& label, GLenum type, const std::string& src) {
+  const GLuint s = glCreateShader(type);
+  const char* p = src.c_str();
+  glShaderSource(s, 1, &p, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    GLint len = 0;
+    glGetShaderiv(s, GL_INFO_LOG_LENGTH, &len);
+    std::string log(size_t(std::max(len, 1)), '\0');
+    glGetShaderInfoLog(s, len, nullptr, log.data());
+    glDeleteShader(s);
+    return Error::runtime(label + (type == GL_VERTEX_SHADER ? " vertex" : " fragment") +
+                          " shader does not compile: " + log);
+  }
+  return s;
+}
+}  // namespace
+
+ShaderProgram::~ShaderProgram() {
+  if (id_) glDeleteProgram(id_);
+}
+
+ShaderProgram& ShaderProgram::operator=(ShaderProgram&& o) noexcept {
+  if (this != &o) {
+    if (id_) glDeleteProgram(id_);
+    id_ = o.id_;
+    o.id_ = 0;
+  }
+  return *this;
+}
+
+Result<ShaderProgram> ShaderProgram::build(const std::string& label, const std::string& vertex_src,
+                                           const std::string& fragment_src) {
+  Result<GLuint> vs = compile(label, GL_VERTEX_SHADER, vertex_src);
+  if (!vs) return vs.error();
+  Result<GLuint> fs = compile(label, GL_FRAGMENT_SHADER, fragment_src);
+  if (!fs) {
+    glDeleteShader(*vs);
+    return fs.error();
+  }
+  const GLuint prog = glCreateProgram();
+  glAttachShader(prog, *vs);
+  glAttachShader(prog, *fs);
+  glLinkProgram(prog);
+  glDeleteShader(*vs);
+  glDeleteShader(*fs);
+  GLint ok = 0;
+  glGetProgramiv(prog, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    GLint len = 0;
+    glGetProgramiv(prog, GL_INFO_LOG_LENGTH, &len);
+    std::string log(size_t(std::max(len, 1)), '\0');
+    glGetProgramInfoLog(prog, len, nullptr, log.data());
+    glDeleteProgram(prog);
+    return Error::runtime(label + " program does not link: " + log);
+  }
+  return ShaderProgram(prog);
+}
+
+void ShaderProgram::use() const { glUseProgram(id_); }
+int ShaderProgram::uniform(const char* name) const { return glGetUniformLocation(id_, name); }
+void ShaderProgram::set(const char* name, float v) const { glUniform1f(uniform(name), v); }
+void ShaderProgram::set(const char* name, int v) const { glUniform1i(uniform(name), v); }
+void ShaderProgram::set(const char* name, const glm::vec3& v) const { glUniform3fv(uniform(name), 1, glm::value_ptr(v)); }
+void ShaderProgram::set(const char* name, const glm::mat4& m) const {
+  glUniformMatrix4fv(uniform(name), 1, GL_FALSE, glm::value_ptr(m));
+}
+
+GpuMesh::GpuMesh(const Mesh& mesh) : index_count_(int32_t(mesh.indices.size())) {
+  glGenVertexArrays(1, &vao_);
+  glBindVertexArray(vao_);
+  glGenBuffers(4, buffers_);
+  auto attrib = [&](int slot, GLuint buf, const void* data, size_t bytes, int comps) {
+    glBindBuffer(GL_ARRAY_BUFFER, buf);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_STATIC_DRAW);
+    glEnableVertexAttribArray(GLuint(slot));
+    glVertexAttribPointer(GLuint(slot), comps, GL_FLOAT, GL_FALSE, 0, nullptr);
+  };
+  attrib(0, buffers_[0], mesh.positions.data(), mesh.positions.size() * sizeof(glm::vec3), 3);
+  if (mesh.has_normals()) {
+    attrib(1, buffers_[1], mesh.normals.data(), mesh.normals.size() * sizeof(glm::vec3), 3);
+  } else {
+    glDisableVertexAttribArray(1);
+    glVertexAttrib3f(1, 0.0f, 0.0f, 0.0f);  // the shader treats a zero normal as "use the face"
+  }
+  if (mesh.has_uvs()) {
+    attrib(2, buffers_[2], mesh.uvs.data(), mesh.uvs.size() * sizeof(glm::vec2), 2);
+  } else {
+    glDisableVertexAttribArray(2);
+    glVertexAttrib2f(2, 0.0f, 0.0f);
+  }
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers_[3]);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(),
+               GL_STATIC_DRAW);
+  glBindVertexArray(0);
+}
+
+GpuMesh::~GpuMesh() {
+  glDeleteBuffers(4, buffers_);
+  glDeleteVertexArrays(1, &vao_);
+}
+
+void GpuMesh::draw() const {
+  glBindVertexArray(vao_);
+  glDrawElements(GL_TRIANGLES, index_count_, GL_UNSIGNED_INT, nullptr);
+  glBindVertexArray(0);
+}
+
+Framebuffer::Framebuffer(int width, int height) : width_(width), height_(height) {
+  glGenFramebuffers(1, &fbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glGenRenderbuffers(1, &color_);
+  glBindRenderbuffer(GL_RENDERBUFFER, color_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_);
+  glGenRenderbuffers(1, &depth_);
+  glBindRenderbuffer(GL_RENDERBUFFER, depth_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+}
+
+Framebuffer::~Framebuffer() {
+  glDeleteRenderbuffers(1, &color_);
+  glDeleteRenderbuffers(1, &depth_);
+  glDeleteFramebuffers(1, &fbo_);
+}
+
+Status Framebuffer::check() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  const GLenum s = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (s != GL_FRAMEBUFFER_COMPLETE)
+    return Error::runtime("OpenGL: offscreen framebuffer " + std::to_string(width_) + "x" + std::to_string(height_) +
+                          " is incomplete (status " + std::to_string(s) + ")");
+  return {};
+}
+
+void Framebuffer::bind() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glViewport(0, 0, width_, height_);
+}
+
+Image Framebuffer::read_rgba() const {
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+  std::vector<uint8_t> raw(size_t(width_) * size_t(height_) * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+  Image img(width_, height_, 4);
+  for (int y = 0; y < height_; ++y) {
+    const uint8_t* row = raw.data() + size_t(height_ - 1 - y) * size_t(width_) * 4;  // GL is bottom-up
+    for (int x = 0; x < width_ * 4; ++x) img.pixels[size_t(y) * size_t(width_) * 4 + size_t(x)] = row[x] / 255.0f;
+  }
+  return img;
+}
+
+}  // namespace lucent
