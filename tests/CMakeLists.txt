@@ -1,1 +1,15 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# One executable per area; each test carries labels: quick (seconds, no data), full (shared data
+# or heavier work), needs_display (a GLFW window under Xvfb).
+function(lucent_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main lucent_warnings lucent_sanitizers)
+  target_compile_definitions(${name} PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}"
+    LUCENT_BINARY="$<TARGET_FILE:lucent>")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)

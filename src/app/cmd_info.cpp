@@ -12,6 +12,7 @@ int run_info(const Args& args) {
   ImportOptions opts;
   opts.generate_normals = false;  // report what the file has
   opts.flip_inward = args.flag("flip-inward");
+  opts.analyze_file_topology = true;
   Result<ImportedMesh> mesh = import_mesh(path, opts);
   if (!mesh) return report(mesh.error());
   const MeshReport r = make_mesh_report(path, *mesh);

@@ -71,8 +71,7 @@ Status check_finite(const std::vector<V>& values, const char* what, const std::s
 }
 }  // namespace
 
-Result<SanitizeReport> sanitize_mesh(Mesh& mesh, const std::string& source) {
-  SanitizeReport report;
+Status validate_mesh(const Mesh& mesh, const std::string& source) {
   if (mesh.indices.size() % 3 != 0)
     return Error::bad_input(source + ": index count " + std::to_string(mesh.indices.size()) +
                             " is not a multiple of 3");
@@ -92,6 +91,17 @@ Result<SanitizeReport> sanitize_mesh(Mesh& mesh, const std::string& source) {
   if (Status s = check_finite(mesh.positions, "the position", source); !s) return s.error();
   if (Status s = check_finite(mesh.normals, "the normal", source); !s) return s.error();
   if (Status s = check_finite(mesh.uvs, "UV0", source); !s) return s.error();
+  return {};
+}
+
+Result<SanitizeReport> sanitize_mesh(Mesh& mesh, const std::string& source) {
+  if (Status s = validate_mesh(mesh, source); !s) return s.error();
+  return clean_mesh(mesh, source);
+}
+
+Result<SanitizeReport> clean_mesh(Mesh& mesh, const std::string& source) {
+  SanitizeReport report;
+  const size_t nv = mesh.positions.size();
 
   // Degenerate: a repeated index, or a cross product that vanishes against the mesh's scale
   // (relative, because scans come in millimetres and in metres).

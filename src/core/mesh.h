@@ -61,10 +61,16 @@ struct SanitizeReport {
   size_t zero_normals_replaced = 0;
 };
 
-// Validates a freshly imported mesh and cleans what is safe to clean. Refused (bad input): no
-// triangles, an index out of range, a NaN or infinite coordinate (or normal or UV). Dropped and
-// counted: degenerate triangles (a repeated index or zero area) and vertices no triangle uses.
-// `source` names the file in messages.
+// Refuses (bad input) what no stage can use: no triangles, an index out of range, a NaN or
+// infinite position, normal or UV, attribute arrays of the wrong length. `source` names the file.
+Status validate_mesh(const Mesh& mesh, const std::string& source);
+
+// Cleans a valid mesh: drops degenerate triangles (a repeated index or zero area relative to the
+// mesh's size) and vertices that no triangle uses, normalises normals (zero-length ones get the
+// face normal). Refused when nothing is left.
+Result<SanitizeReport> clean_mesh(Mesh& mesh, const std::string& source);
+
+// validate_mesh, then clean_mesh.
 Result<SanitizeReport> sanitize_mesh(Mesh& mesh, const std::string& source);
 
 }  // namespace lucent

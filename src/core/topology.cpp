@@ -40,29 +40,31 @@ struct UnionFind {
 
 }  // namespace
 
-Topology analyze_topology(const Mesh& mesh) {
+Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options) {
   Topology topo;
   topo.signed_volume = signed_volume(mesh);
 
-  // Weld by exact position.
+  // Duplicate positions are always counted; welding them is optional.
   std::vector<uint32_t> weld(mesh.positions.size());
   std::unordered_map<glm::vec3, uint32_t, PositionHash> first;
   first.reserve(mesh.positions.size());
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     auto [it, inserted] = first.try_emplace(mesh.positions[i], static_cast<uint32_t>(first.size()));
-    weld[i] = it->second;
+    weld[i] = options.weld_positions ? it->second : static_cast<uint32_t>(i);
     if (!inserted) ++topo.duplicate_positions;
   }
-  const size_t nw = first.size();
+  const size_t nw = options.weld_positions ? first.size() : mesh.positions.size();
   std::vector<char> used(nw, 0);
   for (uint32_t i : mesh.indices) used[weld[i]] = 1;
-  topo.welded_vertices = static_cast<size_t>(std::count(used.begin(), used.end(), 1));
+  topo.used_vertices = static_cast<size_t>(std::count(used.begin(), used.end(), 1));
 
   // Directed edges, sorted, give every undirected edge with its uses and directions.
   struct Directed {
     uint64_t key;  // min << 32 | max
     uint32_t tri;
     bool forward;  // stored as (a, b) with a < b
+    uint32_t from() const { return forward ? uint32_t(key >> 32) : uint32_t(key & 0xffffffffu); }
+    uint32_t to() const { return forward ? uint32_t(key & 0xffffffffu) : uint32_t(key >> 32); }
   };
   const size_t nt = mesh.triangle_count();
   std::vector<Directed> dir;
@@ -78,7 +80,7 @@ Topology analyze_topology(const Mesh& mesh) {
   std::sort(dir.begin(), dir.end(), [](const Directed& x, const Directed& y) { return x.key < y.key; });
 
   UnionFind faces(nt);
-  std::vector<uint64_t> boundary;
+  std::vector<Directed> boundary;
   for (size_t i = 0; i < dir.size();) {
     size_t j = i;
     size_t fwd = 0;
@@ -89,32 +91,49 @@ Topology analyze_topology(const Mesh& mesh) {
     }
     const size_t uses = j - i;
     ++topo.edges;
-    if (uses == 1) boundary.push_back(dir[i].key);
+    if (uses == 1) boundary.push_back(dir[i]);
     if (uses > 2) ++topo.nonmanifold_edges;
     if (uses == 2 && fwd != 1) ++topo.misoriented_edges;
     i = j;
   }
   topo.boundary_edges = boundary.size();
 
-  // Holes: components of the boundary-edge graph (a pinched loop counts once).
+  // Holes: walk the boundary half-edges in the direction their triangles give them, leaving
+  // each vertex by an unused boundary half-edge, until the walk comes back to its start or
+  // cannot go on. Each walk is one hole (a loop pinched at a vertex is two). On non-manifold
+  // scans the walks end where the boundary does, and each still counts once.
   {
-    std::unordered_map<uint32_t, uint32_t> id;
-    for (uint64_t k : boundary) {
-      id.try_emplace(uint32_t(k >> 32), static_cast<uint32_t>(id.size()));
-      id.try_emplace(uint32_t(k & 0xffffffffu), static_cast<uint32_t>(id.size()));
+    std::unordered_map<uint32_t, std::vector<uint32_t>> out;  // vertex -> boundary half-edges
+    for (uint32_t e = 0; e < boundary.size(); ++e) out[boundary[e].from()].push_back(e);
+    std::vector<char> done(boundary.size(), 0);
+    for (uint32_t e0 = 0; e0 < boundary.size(); ++e0) {
+      if (done[e0]) continue;
+      ++topo.boundary_loops;
+      const uint32_t start_vertex = boundary[e0].from();
+      uint32_t e = e0;
+      while (true) {
+        done[e] = 1;
+        const uint32_t v = boundary[e].to();
+        if (v == start_vertex) break;
+        auto it = out.find(v);
+        if (it == out.end()) break;
+        uint32_t next = UINT32_MAX;
+        for (uint32_t cand : it->second)
+          if (!done[cand]) {
+            next = cand;
+            break;
+          }
+        if (next == UINT32_MAX) break;
+        e = next;
+      }
     }
-    UnionFind loops(id.size());
-    for (uint64_t k : boundary) loops.unite(id[uint32_t(k >> 32)], id[uint32_t(k & 0xffffffffu)]);
-    size_t roots = 0;
-    for (uint32_t i = 0; i < loops.parent.size(); ++i) roots += loops.find(i) == i ? 1 : 0;
-    topo.boundary_loops = roots;
   }
 
   size_t roots = 0;
   for (uint32_t t = 0; t < nt; ++t) roots += faces.find(t) == t ? 1 : 0;
   topo.components = roots;
   topo.euler_characteristic =
-      static_cast<long>(topo.welded_vertices) - static_cast<long>(topo.edges) + static_cast<long>(nt);
+      static_cast<long>(topo.used_vertices) - static_cast<long>(topo.edges) + static_cast<long>(nt);
   return topo;
 }
 

@@ -10,11 +10,11 @@
 namespace lucent {
 
 struct Topology {
-  size_t welded_vertices = 0;     // distinct positions used by triangles
+  size_t used_vertices = 0;       // vertices (welded, where asked) that triangles use
   size_t duplicate_positions = 0; // vertices whose position another vertex already has
   size_t edges = 0;               // undirected, on welded vertices
   size_t boundary_edges = 0;      // used by one triangle
-  size_t boundary_loops = 0;      // holes: cycles of boundary edges
+  size_t boundary_loops = 0;      // holes: independent cycles of boundary edges
   size_t nonmanifold_edges = 0;   // used by three or more triangles
   size_t misoriented_edges = 0;   // a directed edge used twice: neighbours wound opposite ways
   size_t components = 0;          // connected through shared edges
@@ -29,8 +29,13 @@ struct Topology {
   std::optional<long> genus() const;
 };
 
-// Vertices are welded by exact position first, so that split vertices (UV or normal seams)
-// do not count as holes.
-Topology analyze_topology(const Mesh& mesh);
+struct TopologyOptions {
+  // Weld vertices of exactly equal position first. Right for glTF, which must split vertices at
+  // UV and normal seams; wrong for OBJ and PLY, whose indices are the file's own connectivity
+  // (scans carry deliberate duplicate positions joined by zero-area triangles).
+  bool weld_positions = false;
+};
+
+Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options = {});
 
 }  // namespace lucent

@@ -88,7 +88,22 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
                          aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(path.string(), flags);
+  // OBJ goes through memory so that Assimp cannot open the `mtllib` file: materials play no
+  // part in Lucent's geometry, and Assimp 5.2 refuses whole meshes over MTL lines it does not
+  // know (Blender 4's PBR extension, "aniso").
+  const aiScene* scene = nullptr;
+  std::vector<char> bytes;
+  if (ext == ".obj") {
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    const std::streamoff size = in.tellg();
+    if (size <= 0) return Error::bad_input(name + ": cannot read the file");
+    bytes.resize(size_t(size));
+    in.seekg(0);
+    if (!in.read(bytes.data(), size)) return Error::bad_input(name + ": cannot read the file");
+    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, "obj");
+  } else {
+    scene = importer.ReadFile(path.string(), flags);
+  }
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "Assimp could not read it";

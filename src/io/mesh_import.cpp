@@ -38,7 +38,10 @@ Result<ImportedMesh> import_mesh(const std::filesystem::path& path, const Import
   if (!read) return read.error();
   ImportedMesh out = std::move(read).value();
 
-  Result<SanitizeReport> clean = sanitize_mesh(out.mesh, name);
+  out.report.topology_options.weld_positions = out.report.format == "glTF";
+  if (Status s = validate_mesh(out.mesh, name); !s) return s.error();
+  if (options.analyze_file_topology) out.report.file_topology = analyze_topology(out.mesh, out.report.topology_options);
+  Result<SanitizeReport> clean = clean_mesh(out.mesh, name);
   if (!clean) return clean.error();
   out.report.degenerate_dropped = clean->degenerate_triangles;
   out.report.unused_dropped = clean->unused_vertices;
@@ -61,7 +64,7 @@ Result<ImportedMesh> import_mesh(const std::filesystem::path& path, const Import
 
   out.report.normals_from_file = out.mesh.has_normals();
   if (options.flip_inward) {
-    const Topology topo = analyze_topology(out.mesh);
+    const Topology topo = analyze_topology(out.mesh, out.report.topology_options);
     if (topo.inward()) {
       flip_winding(out.mesh);
       out.report.flipped = true;

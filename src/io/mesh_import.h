@@ -9,6 +9,7 @@
 
 #include "core/mesh.h"
 #include "core/result.h"
+#include "core/topology.h"
 
 namespace lucent {
 
@@ -17,6 +18,9 @@ struct ImportOptions {
   bool generate_normals = true;
   // Turn an inward-wound closed mesh outward (signed volume < 0 means inward).
   bool flip_inward = false;
+  // Also analyse the file's topology as given, before degenerate triangles are dropped (what
+  // `lucent info` reports; costs one sort of the edges).
+  bool analyze_file_topology = false;
 };
 
 struct ImportReport {
@@ -30,6 +34,9 @@ struct ImportReport {
   bool normals_generated = false;
   bool flipped = false;
   std::vector<std::string> notes;             // one line each, for the person who gave the file
+  // How topology is read for this format (glTF splits vertices at seams, so it is welded).
+  TopologyOptions topology_options;
+  std::optional<Topology> file_topology;      // with ImportOptions::analyze_file_topology
 };
 
 struct ImportedMesh {

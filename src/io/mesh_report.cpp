@@ -27,7 +27,8 @@ MeshReport make_mesh_report(const std::string& file, const ImportedMesh& importe
   r.units_guess = guess_units(r.bounds.diagonal());
   r.has_normals = imported.mesh.has_normals() && !imported.report.normals_generated;
   r.has_uvs = imported.mesh.has_uvs();
-  r.topology = analyze_topology(imported.mesh);
+  r.clean_topology = analyze_topology(imported.mesh, imported.report.topology_options);
+  r.topology = imported.report.file_topology.value_or(r.clean_topology);
   return r;
 }
 
@@ -66,6 +67,10 @@ std::string format_text(const MeshReport& r) {
   else s << "  genus           n/a (the mesh is not closed)\n";
   s << "  watertight      " << (t.watertight() ? "yes" : "no") << "\n";
   if (t.duplicate_positions) s << "  duplicates      " << t.duplicate_positions << " vertices share a position with another\n";
+  const Topology& c = r.clean_topology;
+  if (c.boundary_edges != t.boundary_edges || c.nonmanifold_edges != t.nonmanifold_edges)
+    s << "  after cleaning  " << c.boundary_edges << " boundary edges, " << c.nonmanifold_edges
+      << " non-manifold edges (dropping degenerate triangles opened the mesh there)\n";
   for (const std::string& n : r.import.notes) s << "  note: " << n << "\n";
   return s.str();
 }
@@ -104,6 +109,9 @@ std::string format_json(const MeshReport& r) {
                   {"unused_vertices", r.import.unused_dropped},
                   {"point_or_line_primitives", r.import.skipped_primitives}};
   j["flipped"] = r.import.flipped;
+  j["after_cleaning"] = {{"boundary_edges", r.clean_topology.boundary_edges},
+                         {"nonmanifold_edges", r.clean_topology.nonmanifold_edges},
+                         {"watertight", r.clean_topology.watertight()}};
   j["notes"] = r.import.notes;
   return j.dump(2) + "\n";
 }

@@ -15,7 +15,8 @@ struct MeshReport {
   Bounds bounds;
   std::string units_guess;
   bool has_normals = false, has_uvs = false;
-  Topology topology;
+  Topology topology;        // of the file as given (of the mesh, where the file's was not analysed)
+  Topology clean_topology;  // after degenerate triangles and unused vertices were dropped
 };
 
 MeshReport make_mesh_report(const std::string& file, const ImportedMesh& imported);

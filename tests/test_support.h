@@ -1,0 +1,84 @@
+// Shared test helpers: the shared data folder, temporary folders, small mesh builders.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+
+#include <unistd.h>
+
+#include "core/mesh.h"
+
+namespace lucent::test {
+
+// ../shared/data beside the project (LUCENT_DATA_DIR at configure time, or the environment
+// variable of the same name). Absent in a user's clone: tests that need it skip, except under
+// LUCENT_REQUIRE_DATA=1 (CI), where its absence fails them.
+inline std::optional<std::filesystem::path> data_dir() {
+  const char* env = std::getenv("LUCENT_DATA_DIR");
+  std::filesystem::path p = env && *env ? std::filesystem::path(env) : std::filesystem::path(LUCENT_TEST_DATA_DIR);
+  if (std::filesystem::is_directory(p / "meshes")) return p;
+  return std::nullopt;
+}
+
+inline bool data_required() {
+  const char* env = std::getenv("LUCENT_REQUIRE_DATA");
+  return env && std::string(env) == "1";
+}
+
+#define LUCENT_NEED_DATA(var)                                                                         \
+  const auto var##_opt = ::lucent::test::data_dir();                                                 \
+  if (!var##_opt) {                                                                                   \
+    if (::lucent::test::data_required()) FAIL() << "shared test data not found at " LUCENT_TEST_DATA_DIR \
+                                                   " (LUCENT_REQUIRE_DATA=1 makes this a failure)";   \
+    GTEST_SKIP() << "shared test data (../shared/data) is absent: skipped";                          \
+  }                                                                                                   \
+  const std::filesystem::path var = *var##_opt
+
+// A fresh, empty folder per test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = std::string("lucent-") + (info ? info->test_suite_name() + std::string("-") + info->name() : "t");
+    for (char& c : name)
+      if (c == '/') c = '_';
+    path_ = std::filesystem::temp_directory_path() / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void write_file(const std::filesystem::path& p, const std::string& content) {
+  std::ofstream out(p, std::ios::binary);
+  out << content;
+}
+
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A unit cube [0,1]^3, 8 vertices, 12 triangles, outward.
+inline Mesh make_cube() {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  m.indices = {0, 2, 1, 0, 3, 2,  4, 5, 6, 4, 6, 7,  0, 1, 5, 0, 5, 4,
+               3, 7, 6, 3, 6, 2,  0, 4, 7, 0, 7, 3,  1, 2, 6, 1, 6, 5};
+  return m;
+}
+
+}  // namespace lucent::test
