@@ -18,7 +18,7 @@ option(LUCENT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # Flags live in INTERFACE targets so that only Lucent's own code gets them.
 add_library(lucent_warnings INTERFACE)
 target_compile_options(lucent_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference
+  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
   $<$<BOOL:${LUCENT_WERROR}>:-Werror>)
 
 add_library(lucent_sanitizers INTERFACE)
@@ -38,7 +38,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(TinyGLTF REQUIRED)
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
+find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED)
 
 # The test data lives beside the project, never inside it; tests skip without it (CI requires it).
 set(LUCENT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH

@@ -9,10 +9,14 @@ target_link_libraries(lucent_core PUBLIC glm::glm PRIVATE lucent_warnings lucent
 target_link_libraries(lucent_core INTERFACE lucent_sanitizers)
 
 add_library(lucent_io STATIC
-  io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp)
+  io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp
+  io/tinygltf_impl.cpp)
 target_link_libraries(lucent_io PUBLIC lucent_core
-  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::OIIO
+  PRIVATE assimp::assimp nlohmann_json::nlohmann_json PkgConfig::OIIO ${STB_LIBRARY}
   lucent_warnings lucent_sanitizers)
+target_include_directories(lucent_io PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
+# Third-party implementation: not held to Lucent's warning flags.
+set_source_files_properties(io/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 target_link_libraries(lucent_io INTERFACE lucent_sanitizers)
 
 add_library(lucent_render STATIC

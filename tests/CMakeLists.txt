@@ -13,3 +13,4 @@ function(lucent_test name)
 endfunction()
 
 lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)
+lucent_test(test_import_gltf LABEL quick SOURCES test_import_gltf.cpp LIBS lucent_io nlohmann_json::nlohmann_json)

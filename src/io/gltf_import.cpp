@@ -9,7 +9,6 @@
 #include <glm/mat4x4.hpp>
 #include <glm/matrix.hpp>
 
-#define TINYGLTF_NO_STB_IMAGE_WRITE
 #include <tiny_gltf.h>
 
 #include "io/mesh_import.h"
