@@ -14,3 +14,15 @@ endfunction()
 
 lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)
 lucent_test(test_import_gltf LABEL quick SOURCES test_import_gltf.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
+lucent_test(test_import_assimp LABEL quick SOURCES test_import_assimp.cpp LIBS lucent_io)
+lucent_test(test_shared_meshes LABEL full SOURCES test_shared_meshes.cpp LIBS lucent_io)
+lucent_test(test_gl_render LABEL quick SOURCES test_gl_render.cpp LIBS lucent_render)
+
+# A window needs a display: run under xvfb-run (a private server per test).
+add_executable(test_gl_window test_gl_window.cpp)
+target_link_libraries(test_gl_window PRIVATE lucent_render OpenGL::OpenGL GTest::gtest GTest::gtest_main
+  lucent_warnings lucent_sanitizers)
+find_program(XVFB_RUN xvfb-run REQUIRED)
+add_test(NAME GlWindow.OpensWithACoreContextAndPresents
+  COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:test_gl_window>)
+set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS needs_display)

@@ -3,6 +3,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -25,15 +26,19 @@ glm::mat4 to_glm(const aiMatrix4x4& m) {
 // What the file itself declares, read before Assimp re-indexes it (Assimp's OBJ reader builds
 // vertices from face corners, so unused vertices never reach its scene).
 struct Declared {
-  std::optional<size_t> vertices, triangles;
+  std::optional<size_t> vertices, triangles, faces;
+  std::string problem;  // a face that refers to a vertex the file does not have
 };
 
+// Counts vertices and triangles, and finds the first face corner that refers to a vertex not
+// (yet) defined, so that the message can name its line: Assimp's says only "out of range".
 Declared scan_obj(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   Declared d;
-  size_t v = 0, t = 0;
+  size_t v = 0, t = 0, line_no = 0;
   std::string line;
   while (std::getline(in, line)) {
+    ++line_no;
     if (line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t')) {
       ++v;
     } else if (line.size() > 1 && line[0] == 'f' && (line[1] == ' ' || line[1] == '\t')) {
@@ -41,7 +46,15 @@ Declared scan_obj(const std::filesystem::path& path) {
       bool in_token = false;
       for (size_t i = 1; i < line.size(); ++i) {
         const bool space = line[i] == ' ' || line[i] == '\t' || line[i] == '\r';
-        if (!space && !in_token) ++corners;
+        if (!space && !in_token) {
+          ++corners;
+          const long idx = std::strtol(line.c_str() + i, nullptr, 10);  // stops at '/'
+          const long resolved = idx < 0 ? long(v) + idx + 1 : idx;
+          if (d.problem.empty() && (resolved < 1 || resolved > long(v)))
+            d.problem = "line " + std::to_string(line_no) + ": face corner " + std::to_string(corners) +
+                        " refers to vertex " + std::to_string(idx) + ", but only " + std::to_string(v) +
+                        " vertices are defined before it";
+        }
         in_token = !space;
       }
       if (corners >= 3) t += corners - 2;
@@ -59,6 +72,7 @@ Declared scan_ply(const std::filesystem::path& path) {
   for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.rfind("element vertex ", 0) == 0) d.vertices = std::stoull(line.substr(15));
+    if (line.rfind("element face ", 0) == 0) d.faces = std::stoull(line.substr(13));
     if (line == "end_header") break;
   }
   return d;
@@ -79,6 +93,7 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   } catch (const std::exception&) {
     return Error::bad_input(name + ": malformed header (vertex count is not a number)");
   }
+  if (!declared.problem.empty()) return Error::bad_input(name + ": " + declared.problem);
   out.report.format = ext == ".obj" ? "OBJ" : ext == ".ply" ? "PLY" : "STL";
   out.report.vertices_in_file = declared.vertices;
   out.report.triangles_in_file = declared.triangles;
@@ -107,6 +122,9 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "Assimp could not read it";
+    if (declared.vertices && declared.faces)
+      why += " (the header declares " + std::to_string(*declared.vertices) + " vertices and " +
+             std::to_string(*declared.faces) + " faces; a shorter file is truncated)";
     return Error::bad_input(name + ": " + why);
   }
 

@@ -1,0 +1,129 @@
+// Offscreen OpenGL through EGL (llvmpipe here): a known scene against the CPU formula.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/default_scene.h"
+#include "render/gl_context.h"
+#include "render/lambert_renderer.h"
+
+namespace lucent {
+namespace {
+
+// 8-bit quantisation is 1/255; llvmpipe's pow and our std::pow differ in the last bits, so allow
+// one and a half levels.
+constexpr float kTol = 1.5f / 255.0f;
+
+Mesh unit_quad(bool with_normals) {
+  Mesh m;
+  m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  if (with_normals) m.normals.assign(4, glm::vec3(0, 0, 1));
+  return m;
+}
+
+Camera ortho_front() {
+  Camera c;
+  c.orthographic = true;
+  c.ortho_half_height = 2.0f;  // the quad covers the middle half of the image
+  c.eye = {0, 0, 5};
+  c.near_plane = 0.1f;
+  c.far_plane = 10.0f;
+  return c;
+}
+
+class GlRender : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto ctx = create_offscreen_context();
+    ASSERT_TRUE(ctx.ok()) << ctx.error().message;
+    ctx_ = std::move(ctx).value();
+  }
+  std::unique_ptr<GlContext> ctx_;
+};
+
+TEST_F(GlRender, ContextIsCoreProfile33OrNewer) {
+  const GlContextInfo info = ctx_->info();
+  EXPECT_TRUE(info.major > 3 || (info.major == 3 && info.minor >= 3)) << info.version;
+  EXPECT_FALSE(info.renderer.empty());
+}
+
+TEST_F(GlRender, LitQuadMatchesTheCpuFormula) {
+  LambertParams p;
+  p.albedo = {0.6f, 0.4f, 0.2f};
+  p.light_dir = {0.0f, std::sin(1.0471976f), std::cos(1.0471976f)};  // 60 degrees from +z: cos = 0.5
+  p.light_intensity = 1.0f;
+  p.ambient = 0.1f;
+  p.background = {0.25f, 0.5f, 0.75f};
+  for (bool normals : {true, false}) {
+    Result<Image> img = render_lambert(unit_quad(normals), ortho_front(), p, {64, 48});
+    ASSERT_TRUE(img.ok()) << img.error().message;
+    ASSERT_EQ(img->width, 64);
+    ASSERT_EQ(img->height, 48);
+    const glm::vec3 lin = lambert_shade({0, 0, 1}, p);
+    EXPECT_NEAR(lin.r, 0.6f * 0.6f, 1e-6f);  // albedo * (ambient + 0.5)
+    for (auto [x, y] : {std::pair{32, 24}, {20, 15}, {43, 32}}) {
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(img->at(x, y, c), srgb_encode(lin[c]), kTol) << "normals " << normals << " pixel " << x << "," << y;
+    }
+    // Outside the quad: the background, exactly as cleared.
+    for (auto [x, y] : {std::pair{0, 0}, {63, 47}, {5, 24}}) {
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(img->at(x, y, c), p.background[c], 0.51f / 255.0f);  // one rounding
+    }
+  }
+}
+
+TEST_F(GlRender, QuadCoversTheExpectedPixels) {
+  // Ortho half-height 2 over 48 rows: the quad's [-1, 1] spans rows 12..35 and, at aspect 4:3,
+  // columns 16..47 (half-width 2.667 over 64 columns: 12 px per unit).
+  LambertParams p;
+  p.background = {0, 0, 0};
+  Result<Image> img = render_lambert(unit_quad(true), ortho_front(), p, {64, 48});
+  ASSERT_TRUE(img.ok());
+  int covered = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) covered += img->at(x, y, 1) > 0.0f ? 1 : 0;
+  EXPECT_EQ(covered, 24 * 24);
+}
+
+TEST_F(GlRender, DefaultSceneIsFramedAndFinite) {
+  const Mesh scene = make_default_scene();
+  const RenderSize size{160, 120};
+  const Camera cam = frame_bounds(compute_bounds(scene), 160.0f / 120.0f);
+  LambertParams p;
+  Result<Image> img = render_lambert(scene, cam, p, size);
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  int object = 0;
+  bool border_is_background = true;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      const bool bg = std::abs(img->at(x, y, 0) - p.background.r) < 0.5f / 255.0f &&
+                      std::abs(img->at(x, y, 2) - p.background.b) < 0.5f / 255.0f;
+      object += bg ? 0 : 1;
+      if (x == 0 || y == 0 || x == size.width - 1 || y == size.height - 1) border_is_background &= bg;
+    }
+  EXPECT_TRUE(border_is_background) << "the object touches the frame";
+  EXPECT_GT(object, size.width * size.height / 10);  // and fills a good part of it
+  // The centre sees the object, lit above the ambient floor.
+  EXPECT_GT(img->at(80, 60, 0), srgb_encode(p.albedo.r * p.ambient));
+}
+
+TEST_F(GlRender, RefusesImpossibleSizes) {
+  Result<Image> img = render_lambert(unit_quad(true), ortho_front(), {}, {0, 10});
+  ASSERT_FALSE(img.ok());
+  EXPECT_NE(img.error().message.find("out of range"), std::string::npos);
+}
+
+TEST(LambertCpu, HardCasesStayFinite) {
+  LambertParams p;
+  EXPECT_EQ(lambert_shade({0, 0, 0}, p), p.albedo * p.ambient);  // zero normal: ambient only
+  p.light_dir = {0, 0, 0};
+  const glm::vec3 v = lambert_shade({0, 0, 1}, p);
+  EXPECT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z));
+  EXPECT_EQ(srgb_encode(std::nanf("")), 0.0f);
+  EXPECT_NEAR(srgb_encode(2.0f), 1.0f, 1e-6f);
+  EXPECT_NEAR(srgb_encode(0.5f), 0.7353569f, 1e-6f);  // the sRGB curve's known value
+}
+
+}  // namespace
+}  // namespace lucent
