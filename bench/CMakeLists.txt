@@ -1,3 +1,5 @@
-add_executable(lucent_bench_import bench_import.cpp)
 find_package(benchmark REQUIRED)
-target_link_libraries(lucent_bench_import PRIVATE lucent_io benchmark::benchmark lucent_warnings)
+
+add_executable(lucent_bench_foundation bench_foundation.cpp)
+target_link_libraries(lucent_bench_foundation PRIVATE lucent_io lucent_render benchmark::benchmark
+  lucent_warnings lucent_sanitizers)

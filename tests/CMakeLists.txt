@@ -26,3 +26,5 @@ find_program(XVFB_RUN xvfb-run REQUIRED)
 add_test(NAME GlWindow.OpensWithACoreContextAndPresents
   COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:test_gl_window>)
 set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS needs_display)
+lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
+add_dependencies(test_cli lucent)

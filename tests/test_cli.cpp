@@ -1,0 +1,134 @@
+// The `lucent` command line as a user meets it: exit codes, help, errors, outputs.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "io/image_io.h"
+#include "test_support.h"
+
+namespace lucent {
+namespace {
+
+using test::TempDir;
+
+struct CliRun {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+CliRun lucent(const std::string& args) {
+  const std::string cmd = std::string("'") + LUCENT_BINARY + "' " + args + " 2>&1";
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+bool has(const CliRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
+
+TEST(Cli, VersionAndOverview) {
+  CliRun v = lucent("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_TRUE(has(v, "lucent 0.")) << v.output;
+  CliRun h = lucent("--help");
+  EXPECT_EQ(h.code, 0);
+  for (const char* c : {"demo", "info", "render"}) EXPECT_TRUE(has(h, c)) << c;
+  EXPECT_EQ(lucent("").code, 2);  // no command: usage on stderr
+}
+
+TEST(Cli, UnknownCommandListsTheValidOnes) {
+  CliRun r = lucent("bake-it");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
+  EXPECT_TRUE(has(r, "valid commands: demo, info, render")) << r.output;
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  for (const char* c : {"demo", "info", "render"}) {
+    CliRun r = lucent(std::string(c) + " --help");
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_TRUE(has(r, std::string("usage: lucent ") + c)) << r.output;
+  }
+}
+
+TEST(Cli, BadUsageExitsTwo) {
+  EXPECT_EQ(lucent("info").code, 2);                        // missing MESH
+  EXPECT_EQ(lucent("info a.obj b.obj").code, 2);            // too many
+  CliRun opt = lucent("render --colour red");
+  EXPECT_EQ(opt.code, 2);
+  EXPECT_TRUE(has(opt, "unknown option --colour"));
+  EXPECT_EQ(lucent("render").code, 2);                      // --out missing
+  CliRun w = lucent("render --out x.png --width 0");
+  EXPECT_EQ(w.code, 2);
+  EXPECT_TRUE(has(w, "--width: 0 is out of range")) << w.output;
+  EXPECT_TRUE(has(lucent("render --out x.png --height tall"), "not a whole number"));
+}
+
+TEST(Cli, InfoOnABrokenMeshNamesTheFileAndElement) {
+  TempDir dir;
+  test::write_file(dir / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  CliRun r = lucent("info '" + (dir / "bad.obj").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "bad.obj: line 4: face corner 3 refers to vertex 9")) << r.output;
+}
+
+TEST(Cli, InfoWritesJson) {
+  TempDir dir;
+  test::write_file(dir / "cube.obj",
+                   "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+                   "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 4 8 7 3\nf 1 5 8 4\nf 2 3 7 6\n");
+  CliRun r = lucent("info '" + (dir / "cube.obj").string() + "' --json '" + (dir / "cube.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "watertight      yes"));
+  const auto j = nlohmann::json::parse(test::read_file(dir / "cube.json"));
+  EXPECT_EQ(j["vertices"], 8);
+  EXPECT_EQ(j["triangles"], 12);
+  EXPECT_EQ(j["genus"], 0);
+  EXPECT_EQ(j["orientation"], "outward");
+  EXPECT_EQ(j["holes"], 0);
+  EXPECT_NEAR(j["signed_volume"].get<double>(), 1.0, 1e-9);
+}
+
+TEST(Cli, RenderWritesAnImageOfTheAskedSize) {
+  TempDir dir;
+  CliRun r = lucent("render --out '" + (dir / "s.png").string() + "' --width 120 --height 90");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<Image> img = read_image(dir / "s.png");
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  EXPECT_EQ(img->width, 120);
+  EXPECT_EQ(img->height, 90);
+  // No partial file is left beside it.
+  size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file() ? 1 : 0;
+  EXPECT_EQ(files, 1u);
+}
+
+TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
+  CliRun r = lucent("render --out /proc/lucent-cannot-write-here.png --width 8 --height 8");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(has(r, "lucent-cannot-write-here.png")) << r.output;
+}
+
+TEST(Cli, DemoWritesEveryOutput) {
+  TempDir dir;
+  CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"info.json", "info.txt", "render.png"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
+  EXPECT_EQ(j["watertight"], true);
+  EXPECT_EQ(j["genus"], 0);
+  EXPECT_TRUE(has(r, "[2/2] render"));
+}
+
+}  // namespace
+}  // namespace lucent
