@@ -31,7 +31,8 @@ TEST(GltfImport, IndexedTrianglesWithNormalsAndUvs) {
   EXPECT_EQ(r->mesh.triangle_count(), 2u);
   EXPECT_EQ(r->mesh.vertex_count(), 4u);
   ASSERT_TRUE(r->mesh.has_uvs());
-  EXPECT_EQ(r->mesh.uvs[2], glm::vec2(1, 1));
+  EXPECT_EQ(r->mesh.uvs[2], glm::vec2(1, 0));  // glTF's v runs down the image; Lucent's up
+  EXPECT_EQ(r->mesh.uvs[0], glm::vec2(0, 1));
   EXPECT_TRUE(r->report.normals_from_file);
   EXPECT_FALSE(r->report.normals_generated);
   EXPECT_EQ(r->mesh.normals[3], glm::vec3(0, 0, 1));
@@ -94,7 +95,7 @@ TEST(GltfImport, NormalizedIntegerAttributes) {
   Result<ImportedMesh> r = import_mesh(dir / "quant.glb");
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_NEAR(glm::distance(r->mesh.positions[2], glm::vec3(1, 1, 0)), 0.0f, 1e-6f);
-  EXPECT_NEAR(glm::distance(r->mesh.uvs[1], glm::vec2(1, 0)), 0.0f, 1e-6f);
+  EXPECT_NEAR(glm::distance(r->mesh.uvs[1], glm::vec2(1, 1)), 0.0f, 1e-6f);  // (1, 0) in glTF
 }
 
 TEST(GltfImport, PointsAndLinesAreSkippedWithACount) {

@@ -30,7 +30,8 @@ struct Bounds {
 struct Mesh {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;  // empty, or one per position
-  std::vector<glm::vec2> uvs;      // empty, or one per position (UV0)
+  std::vector<glm::vec2> uvs;      // empty, or one per position (UV0). (0, 0) is the image's
+                                   // bottom-left corner (OBJ, OpenGL); glTF's are flipped on import
   std::vector<uint32_t> indices;   // three per triangle
   std::vector<Submesh> submeshes;  // cover indices; one whole-mesh entry at least
 

@@ -213,7 +213,8 @@ struct Reader {
     }
     if (!uv.empty()) {
       mesh.uvs.resize(base);
-      for (size_t i = 0; i < nv; ++i) mesh.uvs.push_back(glm::vec2(uv[2 * i], uv[2 * i + 1]));
+      // glTF puts (0, 0) at the image's top-left; Lucent (mesh.h) at its bottom-left.
+      for (size_t i = 0; i < nv; ++i) mesh.uvs.push_back(glm::vec2(uv[2 * i], 1.0f - uv[2 * i + 1]));
     } else if (!mesh.uvs.empty()) {
       mesh.uvs.resize(mesh.positions.size());
     }

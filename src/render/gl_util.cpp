@@ -1,5 +1,8 @@
 #include "render/gl_util.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <glm/gtc/type_ptr.hpp>
 
 #include "render/gl.h"
@@ -92,6 +95,61 @@ void ShaderProgram::set(const char* name, const glm::mat4& m) const {
   glUniformMatrix4fv(uniform(name), 1, GL_FALSE, glm::value_ptr(m));
 }
 
+void ShaderProgram::set_array(const char* name, const glm::vec3* v, int count) const {
+  glUniform3fv(uniform(name), count, glm::value_ptr(v[0]));
+}
+void ShaderProgram::set_array(const char* name, const float* v, int count) const {
+  glUniform1fv(uniform(name), count, v);
+}
+
+GlTexture::~GlTexture() {
+  if (id_) glDeleteTextures(1, &id_);
+}
+
+void GlTexture::upload_srgb(const Image& img) {
+  if (!id_) glGenTextures(1, &id_);
+  target_ = GL_TEXTURE_2D;
+  std::vector<uint8_t> px(size_t(img.width) * size_t(img.height) * 4, 255);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      for (int c = 0; c < 4; ++c) {
+        const int src_c = img.channels == 1 ? 0 : std::min(c, img.channels - 1);
+        const float v = (c == 3 && img.channels < 4) ? 1.0f : img.at(x, y, src_c);
+        // Lucent's UVs put (0, 0) at the image's bottom-left (mesh.h) and GL's t = 0 is the
+        // first row uploaded, while Image rows run top to bottom: upload the rows reversed.
+        px[(size_t(img.height - 1 - y) * size_t(img.width) + size_t(x)) * 4 + size_t(c)] =
+            uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+      }
+  glBindTexture(GL_TEXTURE_2D, id_);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+  glGenerateMipmap(GL_TEXTURE_2D);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+void GlTexture::upload_float_layers(int width, int height, const std::vector<const float*>& layers) {
+  if (!id_) glGenTextures(1, &id_);
+  target_ = GL_TEXTURE_2D_ARRAY;
+  glBindTexture(GL_TEXTURE_2D_ARRAY, id_);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, width, height, GLsizei(layers.size()), 0, GL_RGB, GL_FLOAT, nullptr);
+  for (size_t i = 0; i < layers.size(); ++i)
+    glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, GLint(i), width, height, 1, GL_RGB, GL_FLOAT, layers[i]);
+  // Rows go up top (v = 0) first, so t = v directly; u wraps around, v stops at the poles.
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+void GlTexture::bind(int unit) const {
+  glActiveTexture(GLenum(GL_TEXTURE0 + unit));
+  glBindTexture(target_, id_);
+}
+
 GpuMesh::GpuMesh(const Mesh& mesh) : index_count_(int32_t(mesh.indices.size())) {
   glGenVertexArrays(1, &vao_);
   glBindVertexArray(vao_);
@@ -132,13 +190,19 @@ void GpuMesh::draw() const {
   glBindVertexArray(0);
 }
 
-Framebuffer::Framebuffer(int width, int height) : width_(width), height_(height) {
+Framebuffer::Framebuffer(int width, int height, Format format, int attachments)
+    : width_(width), height_(height), format_(format), attachments_(std::clamp(attachments, 1, 4)) {
   glGenFramebuffers(1, &fbo_);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  glGenRenderbuffers(1, &color_);
-  glBindRenderbuffer(GL_RENDERBUFFER, color_);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_);
+  glGenRenderbuffers(attachments_, color_);
+  GLenum draw[4];
+  for (int i = 0; i < attachments_; ++i) {
+    glBindRenderbuffer(GL_RENDERBUFFER, color_[i]);
+    glRenderbufferStorage(GL_RENDERBUFFER, format == Format::RGBA8 ? GL_RGBA8 : GL_RGBA32F, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GLenum(GL_COLOR_ATTACHMENT0 + i), GL_RENDERBUFFER, color_[i]);
+    draw[i] = GLenum(GL_COLOR_ATTACHMENT0 + i);
+  }
+  glDrawBuffers(attachments_, draw);
   glGenRenderbuffers(1, &depth_);
   glBindRenderbuffer(GL_RENDERBUFFER, depth_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
@@ -146,7 +210,7 @@ Framebuffer::Framebuffer(int width, int height) : width_(width), height_(height)
 }
 
 Framebuffer::~Framebuffer() {
-  glDeleteRenderbuffers(1, &color_);
+  glDeleteRenderbuffers(attachments_, color_);
   glDeleteRenderbuffers(1, &depth_);
   glDeleteFramebuffers(1, &fbo_);
 }
@@ -165,15 +229,24 @@ void Framebuffer::bind() const {
   glViewport(0, 0, width_, height_);
 }
 
-Image Framebuffer::read_rgba() const {
+Image Framebuffer::read_rgba(int attachment) const {
   glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
-  std::vector<uint8_t> raw(size_t(width_) * size_t(height_) * 4);
+  glReadBuffer(GLenum(GL_COLOR_ATTACHMENT0 + std::clamp(attachment, 0, attachments_ - 1)));
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
   Image img(width_, height_, 4);
-  for (int y = 0; y < height_; ++y) {
-    const uint8_t* row = raw.data() + size_t(height_ - 1 - y) * size_t(width_) * 4;  // GL is bottom-up
-    for (int x = 0; x < width_ * 4; ++x) img.pixels[size_t(y) * size_t(width_) * 4 + size_t(x)] = row[x] / 255.0f;
+  const size_t row = size_t(width_) * 4;
+  if (format_ == Format::RGBA8) {
+    std::vector<uint8_t> raw(row * size_t(height_));
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+    for (int y = 0; y < height_; ++y) {
+      const uint8_t* src = raw.data() + size_t(height_ - 1 - y) * row;  // GL is bottom-up
+      for (size_t x = 0; x < row; ++x) img.pixels[size_t(y) * row + x] = src[x] / 255.0f;
+    }
+  } else {
+    std::vector<float> raw(row * size_t(height_));
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, raw.data());
+    for (int y = 0; y < height_; ++y)
+      std::copy_n(raw.data() + size_t(height_ - 1 - y) * row, row, img.pixels.data() + size_t(y) * row);
   }
   return img;
 }

@@ -32,6 +32,8 @@ class ShaderProgram {
   void set(const char* name, int v) const;
   void set(const char* name, const glm::vec3& v) const;
   void set(const char* name, const glm::mat4& m) const;
+  void set_array(const char* name, const glm::vec3* v, int count) const;
+  void set_array(const char* name, const float* v, int count) const;
   uint32_t id() const { return id_; }
 
  private:
@@ -53,23 +55,45 @@ class GpuMesh {
   int32_t index_count_ = 0;
 };
 
-// RGBA8 colour and 24-bit depth, for offscreen drawing and read-back.
+// A texture object: 2D (an albedo image, stored sRGB so that sampling returns linear values)
+// or a 2D array of float RGB layers (prefiltered environment maps).
+class GlTexture {
+ public:
+  GlTexture() = default;
+  ~GlTexture();
+  GlTexture(const GlTexture&) = delete;
+  GlTexture& operator=(const GlTexture&) = delete;
+  // `srgb_image` holds display-encoded values in [0, 1] (as read from an 8-bit PNG).
+  void upload_srgb(const Image& srgb_image);
+  void upload_float_layers(int width, int height, const std::vector<const float*>& rgb_layers);
+  void bind(int unit) const;
+  bool empty() const { return id_ == 0; }
+
+ private:
+  uint32_t id_ = 0, target_ = 0;
+};
+
+// Colour attachments (RGBA8, or RGBA32F for linear radiance and G-buffers) and 24-bit depth,
+// for offscreen drawing and read-back.
 class Framebuffer {
  public:
-  Framebuffer(int width, int height);
+  enum class Format { RGBA8, RGBA32F };
+  Framebuffer(int width, int height, Format format = Format::RGBA8, int attachments = 1);
   ~Framebuffer();
   Framebuffer(const Framebuffer&) = delete;
   Framebuffer& operator=(const Framebuffer&) = delete;
   Status check() const;
   void bind() const;
-  // Pixels as floats in [0, 1], rows top to bottom, 4 channels.
-  Image read_rgba() const;
+  // Pixels as floats (RGBA8 read as [0, 1]), rows top to bottom, 4 channels.
+  Image read_rgba(int attachment = 0) const;
   int width() const { return width_; }
   int height() const { return height_; }
 
  private:
   int width_, height_;
-  uint32_t fbo_ = 0, color_ = 0, depth_ = 0;
+  Format format_;
+  int attachments_;
+  uint32_t fbo_ = 0, color_[4] = {0, 0, 0, 0}, depth_ = 0;
 };
 
 }  // namespace lucent

@@ -1,0 +1,46 @@
+// Environment lighting for the "diffused" booth: an equirectangular HDR map reduced to what the
+// shader reads: 9 spherical-harmonic coefficients of irradiance (Ramamoorthi & Hanrahan 2001) and
+// a stack of maps prefiltered by Ward-like lobes of increasing roughness. The GPU and the C++
+// twin read the same numbers.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/image.h"
+#include "core/result.h"
+
+namespace lucent {
+
+struct Environment {
+  std::array<glm::vec3, 9> irradiance_sh{};  // E(n) = sum_k c_k Y_k(n), cosine lobe folded in
+  int width = 0, height = 0;                 // of each prefiltered level
+  std::vector<float> level_alpha;            // roughness of each level, increasing
+  std::vector<std::vector<glm::vec3>> levels;  // RGB radiance, rows top (+y) to bottom
+  float scale = 1.0f;                        // applied to the source so its mean luminance is 1
+  std::string source;                        // file name, or "procedural"
+};
+
+// Equirectangular convention shared with the GLSL: +y up, u = 0.5 + atan2(x, -z) / 2pi,
+// v = acos(y) / pi (v = 0 at the zenith).
+glm::vec3 equirect_direction(float u, float v);
+void equirect_uv(const glm::vec3& d, float& u, float& v);
+
+// Builds the environment from a float RGB(A) equirectangular image (2:1).
+Result<Environment> make_environment(const Image& equirect, const std::string& source);
+// Reads .hdr or .exr through OpenImageIO, then make_environment.
+Result<Environment> load_environment(const std::filesystem::path& path);
+// The built-in default: a bright overcast sky, a warm floor and one window-like patch, so that
+// shading and highlights have direction.
+Environment make_procedural_environment();
+
+// E(n) from the SH coefficients (n unit). Never negative.
+glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n);
+// The prefiltered radiance towards direction d for roughness alpha: bilinear in each level, linear
+// between the two levels around alpha in log(alpha).
+glm::vec3 environment_prefiltered(const Environment& env, const glm::vec3& d, float alpha);
+
+}  // namespace lucent

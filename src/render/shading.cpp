@@ -1,0 +1,80 @@
+#include "render/shading.h"
+
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+namespace lucent {
+
+const char* preset_name(LightingPreset p) {
+  switch (p) {
+    case LightingPreset::Diffused: return "diffused";
+    case LightingPreset::Top: return "top";
+    case LightingPreset::Front: return "front";
+    case LightingPreset::Back: return "back";
+    case LightingPreset::Directional: return "directional";
+  }
+  return "?";
+}
+
+Result<LightingPreset> parse_preset(const std::string& name) {
+  for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
+                           LightingPreset::Directional})
+    if (name == preset_name(p)) return p;
+  return Error::bad_input("unknown lighting '" + name + "' (diffused, top, front, back or directional)");
+}
+
+glm::vec3 light_direction(const Lighting& lighting, const Camera& camera) {
+  const glm::vec3 view = camera.eye - camera.target;
+  const float vl = glm::length(view);
+  const glm::vec3 to_eye = vl > 0.0f ? view / vl : glm::vec3(0, 0, 1);
+  switch (lighting.preset) {
+    case LightingPreset::Top: return {0, 1, 0};
+    case LightingPreset::Front: return to_eye;
+    case LightingPreset::Back: return -to_eye;
+    case LightingPreset::Directional: {
+      const float l = glm::length(lighting.direction);
+      return l > 0.0f && std::isfinite(l) ? lighting.direction / l : glm::vec3(0, 1, 0);
+    }
+    case LightingPreset::Diffused: return {0, 1, 0};  // unused by the environment variants
+  }
+  return {0, 1, 0};
+}
+
+Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture) {
+  Effects e;
+  e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
+  e = e.with(Effects::Specular, m.rho_s > 0.0f);
+  e = e.with(Effects::Texture, has_texture);
+  e = e.with(Effects::Environment, lighting.preset == LightingPreset::Diffused);
+  e = e.with(Effects::Ambient, m.ambient > 0.0f);
+  return e;
+}
+
+glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx) {
+  const Effects& fx = ctx.effects;
+  ward::Material mat = m;
+  mat.mode = fx.has(Effects::ReversedDiffuse) ? ward::Mode::Reversed : ward::Mode::Opaque;
+  ward::Sample sample = s;
+  if (!fx.has(Effects::Texture)) sample.albedo = glm::vec3(1.0f);
+  ward::Terms t;
+  if (fx.has(Effects::Environment) && ctx.environment) {
+    const glm::vec3 albedo = mat.base_color * sample.albedo;
+    t.ambient = mat.ambient * mat.rho_d * albedo;
+    const float len = glm::length(sample.normal);
+    if (len > 1e-20f && std::isfinite(len)) {
+      const glm::vec3 n = sample.normal / len;
+      constexpr float kInvPi = 0.318309886f;
+      t.diffuse = mat.rho_d * albedo * mat.incident * environment_irradiance(*ctx.environment, n) * kInvPi;
+      if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
+        const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
+        t.specular = mat.rho_s * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
+      }
+    }
+  } else {
+    t = ward::directional_terms(sample, mat, ctx.light_dir);
+  }
+  return ward::combine(t, mat, fx.has(Effects::Ambient), true, fx.has(Effects::Specular));
+}
+
+}  // namespace lucent

@@ -1,0 +1,46 @@
+// The C++ twin of the stimulus shader: lighting presets, the effects a stimulus needs, and the
+// per-pixel shading that shading_glsl.cpp computes on the GPU.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <glm/vec3.hpp>
+
+#include "core/result.h"
+#include "render/camera.h"
+#include "render/effects.h"
+#include "render/environment.h"
+#include "render/ward.h"
+
+namespace lucent {
+
+// The booths of the 2023 experiment, plus a free directional light.
+enum class LightingPreset { Diffused, Top, Front, Back, Directional };
+
+const char* preset_name(LightingPreset p);
+Result<LightingPreset> parse_preset(const std::string& name);  // "diffused", "top", ...
+
+struct Lighting {
+  LightingPreset preset = LightingPreset::Diffused;
+  glm::vec3 direction{0.3f, 1.0f, 0.4f};              // Directional: towards the light, world space
+  std::shared_ptr<const Environment> environment;     // Diffused; the procedural one when empty
+};
+
+// Towards the light: top = +y; front = from the object towards the camera (light at the viewer);
+// back = from the object away from the camera (behind the object, facing the viewer).
+glm::vec3 light_direction(const Lighting& lighting, const Camera& camera);
+
+// What a scene calls for: only these terms are compiled and evaluated.
+Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture);
+
+struct ShadingContext {
+  Effects effects;
+  glm::vec3 light_dir{0, 1, 0};  // unit; directional variants
+  const Environment* environment = nullptr;  // environment variants
+};
+
+// Linear radiance of one pixel, exactly as the GPU computes it (finite, 0..kMaxRadiance).
+glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx);
+
+}  // namespace lucent

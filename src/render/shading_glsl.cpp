@@ -1,0 +1,150 @@
+#include "render/shading_glsl.h"
+
+namespace lucent {
+
+std::string stimulus_vertex_source() {
+  return R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+uniform mat4 u_view_proj;
+out vec3 v_world;
+out vec3 v_normal;
+out vec2 v_uv;
+void main() {
+  v_world = a_position;
+  v_normal = a_normal;
+  v_uv = a_uv;
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+}
+)";
+}
+
+// Every guard and constant here has its twin in ward.h / shading.cpp; change both or neither.
+std::string stimulus_fragment_source(Effects effects) {
+  return "#version 330 core\n" + effects.defines() + R"(
+in vec3 v_world;
+in vec3 v_normal;
+in vec2 v_uv;
+uniform vec3 u_eye;
+uniform float u_rho_d, u_rho_s, u_alpha, u_absorption, u_incident, u_ambient;
+uniform vec3 u_base_color;
+uniform vec3 u_light_dir;
+#ifdef LUCENT_TEXTURE
+uniform sampler2D u_albedo;
+#endif
+#ifdef LUCENT_ENVIRONMENT
+uniform vec3 u_sh[9];
+uniform sampler2DArray u_prefiltered;
+uniform float u_level_alpha[8];
+uniform int u_levels;
+#endif
+layout(location = 0) out vec4 o_color;
+#ifdef LUCENT_GBUFFER
+layout(location = 1) out vec4 o_normal;
+layout(location = 2) out vec4 o_world;
+layout(location = 3) out vec4 o_albedo;
+#endif
+
+const float kMinAlpha = 1e-4;
+const float kMinCos = 1e-4;
+const float kMaxRadiance = 1e6;
+const float kPi = 3.14159265358979;
+
+float clamp_alpha(float a) { return (isnan(a) || isinf(a)) ? 1.0 : clamp(a, kMinAlpha, 1.0); }
+
+float ward_specular(vec3 n, vec3 l, vec3 v, float alpha) {
+  float ci = dot(n, l), co = dot(n, v);
+  if (!(ci > 0.0) || !(co > 0.0)) return 0.0;
+  vec3 hsum = l + v;
+  float hlen = length(hsum);
+  if (!(hlen > 1e-12)) return 0.0;
+  float cd = clamp(dot(n, hsum / hlen), 1e-6, 1.0);
+  float tan2 = (1.0 - cd * cd) / (cd * cd);
+  float a = clamp_alpha(alpha);
+  float lobe = exp(-tan2 / (a * a)) / (4.0 * a * a);
+  float ratio = sqrt(max(ci, kMinCos) / max(co, kMinCos));
+  return min(lobe * ratio, kMaxRadiance);
+}
+
+#ifdef LUCENT_ENVIRONMENT
+vec3 irradiance(vec3 d) {
+  float x = d.x, y = d.y, z = d.z;
+  vec3 e = u_sh[0] * 0.282095
+         + u_sh[1] * (0.488603 * y) + u_sh[2] * (0.488603 * z) + u_sh[3] * (0.488603 * x)
+         + u_sh[4] * (1.092548 * x * y) + u_sh[5] * (1.092548 * y * z)
+         + u_sh[6] * (0.315392 * (3.0 * z * z - 1.0)) + u_sh[7] * (1.092548 * x * z)
+         + u_sh[8] * (0.546274 * (x * x - y * y));
+  return max(e, vec3(0.0));
+}
+vec3 prefiltered(vec3 d, float alpha) {
+  float u = 0.5 + atan(d.x, -d.z) / (2.0 * kPi);
+  float v = acos(clamp(d.y, -1.0, 1.0)) / kPi;
+  float a = clamp(alpha, u_level_alpha[0], u_level_alpha[u_levels - 1]);
+  int i = 0;
+  while (i + 2 < u_levels && a > u_level_alpha[i + 1]) ++i;
+  float t = clamp((log(a) - log(u_level_alpha[i])) / (log(u_level_alpha[i + 1]) - log(u_level_alpha[i])), 0.0, 1.0);
+  vec3 c0 = texture(u_prefiltered, vec3(u, v, float(i))).rgb;
+  vec3 c1 = texture(u_prefiltered, vec3(u, v, float(i + 1))).rgb;
+  return mix(c0, c1, t);
+}
+#endif
+
+void main() {
+  vec3 n = v_normal;
+  // A mesh without normals: the face normal from screen-space derivatives.
+  if (dot(n, n) < 1e-20) n = cross(dFdx(v_world), dFdy(v_world));
+  // Scans have holes: faces seen from behind are shaded as seen from the front.
+  if (!gl_FrontFacing) n = -n;
+  vec3 to_eye = normalize(u_eye - v_world);
+  vec3 albedo_tex = vec3(1.0);
+#ifdef LUCENT_TEXTURE
+  albedo_tex = texture(u_albedo, v_uv).rgb;
+#endif
+  vec3 albedo = u_base_color * albedo_tex;
+  vec3 amb = u_ambient * u_rho_d * albedo;
+  vec3 diff = vec3(0.0), spec = vec3(0.0);
+  float len = length(n);
+  vec3 nn = n;
+  if (len > 1e-20 && !isinf(len) && !isnan(len)) {
+    nn = n / len;
+#ifdef LUCENT_ENVIRONMENT
+    diff = u_rho_d * albedo * u_incident * irradiance(nn) * (1.0 / kPi);
+#ifdef LUCENT_SPECULAR
+    if (dot(nn, to_eye) > 0.0) {
+      vec3 r = 2.0 * dot(nn, to_eye) * nn - to_eye;
+      spec = u_rho_s * u_incident * prefiltered(r, clamp_alpha(u_alpha));
+    }
+#endif
+#else
+    float ci = max(dot(nn, u_light_dir), 0.0);
+    diff = u_rho_d * albedo * (u_incident * ci);
+#ifdef LUCENT_SPECULAR
+    spec = vec3(u_rho_s * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
+#endif
+#endif
+  }
+  vec3 outc = vec3(0.0);
+#ifdef LUCENT_AMBIENT
+  outc += amb;
+#endif
+#ifdef LUCENT_REVERSED
+  outc += max(vec3(u_incident - u_absorption * u_incident) - diff, vec3(0.0));
+#else
+  outc += diff;
+#endif
+#ifdef LUCENT_SPECULAR
+  outc += spec;
+#endif
+  for (int c = 0; c < 3; ++c) outc[c] = (isnan(outc[c]) || isinf(outc[c])) ? 0.0 : clamp(outc[c], 0.0, kMaxRadiance);
+  o_color = vec4(outc, 1.0);
+#ifdef LUCENT_GBUFFER
+  o_normal = vec4(n, 1.0);
+  o_world = vec4(v_world, 1.0);
+  o_albedo = vec4(albedo_tex, 1.0);
+#endif
+}
+)";
+}
+
+}  // namespace lucent

@@ -1,0 +1,14 @@
+// GLSL sources of the stimulus shader: the GPU twin of shading.cpp and ward.h.
+#pragma once
+
+#include <string>
+
+#include "render/effects.h"
+
+namespace lucent {
+
+std::string stimulus_vertex_source();
+// The fragment shader with the variant's #defines in its preamble.
+std::string stimulus_fragment_source(Effects effects);
+
+}  // namespace lucent

@@ -1,0 +1,164 @@
+#include "render/stimulus_renderer.h"
+
+#include <glm/geometric.hpp>
+
+#include "render/gl.h"
+#include "render/gl_util.h"
+#include "render/shading_glsl.h"
+
+namespace lucent {
+
+StimulusRenderer::StimulusRenderer() = default;
+StimulusRenderer::~StimulusRenderer() = default;
+
+Result<const ShaderProgram*> StimulusRenderer::program(Effects fx) {
+  auto it = programs_.find(fx.bits);
+  if (it != programs_.end()) return it->second.get();
+  Result<ShaderProgram> p = ShaderProgram::build("stimulus (" + fx.name() + ")", stimulus_vertex_source(),
+                                                 stimulus_fragment_source(fx));
+  if (!p) return p.error();
+  auto owned = std::make_unique<ShaderProgram>(std::move(p).value());
+  const ShaderProgram* raw = owned.get();
+  programs_.emplace(fx.bits, std::move(owned));
+  return raw;
+}
+
+Status StimulusRenderer::prepare(Effects effects) {
+  Result<const ShaderProgram*> p = program(effects);
+  if (!p) return p.error();
+  return {};
+}
+
+Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size, Effects fx) {
+  if (!scene.mesh) return Error::runtime("stimulus renderer: no mesh");
+  Result<const ShaderProgram*> pr = program(fx);
+  if (!pr) return pr.error();
+  const ShaderProgram& prog = **pr;
+
+  // Re-upload only what changed: the viewer draws the same mesh every frame.
+  if (!mesh_ || mesh_key_ != scene.mesh || mesh_key_size_ != scene.mesh->indices.size()) {
+    mesh_ = std::make_unique<GpuMesh>(*scene.mesh);
+    mesh_key_ = scene.mesh;
+    mesh_key_size_ = scene.mesh->indices.size();
+  }
+  prog.use();
+  const float aspect = float(size.width) / float(size.height);
+  prog.set("u_view_proj", scene.camera.projection(aspect) * scene.camera.view());
+  prog.set("u_eye", scene.camera.eye);
+  const ward::Material& m = scene.material;
+  prog.set("u_rho_d", m.rho_d);
+  prog.set("u_rho_s", m.rho_s);
+  prog.set("u_alpha", m.alpha);
+  prog.set("u_absorption", m.absorption);
+  prog.set("u_incident", m.incident);
+  prog.set("u_ambient", m.ambient);
+  prog.set("u_base_color", m.base_color);
+  prog.set("u_light_dir", light_direction(scene.lighting, scene.camera));
+  if (fx.has(Effects::Texture)) {
+    if (!scene.texture) return Error::runtime("stimulus renderer: the texture variant needs a texture");
+    if (!texture_ || texture_key_ != scene.texture) {
+      texture_ = std::make_unique<GlTexture>();
+      texture_->upload_srgb(*scene.texture);
+      texture_key_ = scene.texture;
+    }
+    texture_->bind(0);
+    prog.set("u_albedo", 0);
+  }
+  if (fx.has(Effects::Environment)) {
+    std::shared_ptr<const Environment> env = scene.lighting.environment;
+    if (!env) {
+      if (!default_env_) default_env_ = std::make_shared<Environment>(make_procedural_environment());
+      env = default_env_;
+    }
+    if (!env_texture_ || env_key_ != env) {
+      env_texture_ = std::make_unique<GlTexture>();
+      std::vector<const float*> layers;
+      for (const auto& level : env->levels) layers.push_back(&level[0].x);
+      env_texture_->upload_float_layers(env->width, env->height, layers);
+      env_key_ = env;
+    }
+    env_texture_->bind(1);
+    prog.set("u_prefiltered", 1);
+    prog.set_array("u_sh", env->irradiance_sh.data(), 9);
+    prog.set_array("u_level_alpha", env->level_alpha.data(), int(env->level_alpha.size()));
+    prog.set("u_levels", int(env->level_alpha.size()));
+  }
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_CULL_FACE);
+  mesh_->draw();
+  return {};
+}
+
+Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, RenderSize size, bool with_gbuffer) {
+  if (size.width <= 0 || size.height <= 0 || size.width > 16384 || size.height > 16384)
+    return Error::bad_input("image size " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                            " is out of range (1 to 16384 on each side)");
+  Effects fx = effects_for(scene.material, scene.lighting, scene.texture != nullptr);
+  if (with_gbuffer) fx = fx.with(Effects::GBuffer);
+  Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F, with_gbuffer ? 4 : 1);
+  if (Status s = fb.check(); !s) return s.error();
+  fb.bind();
+  const float clear_color[4] = {scene.background.r, scene.background.g, scene.background.b, 0.0f};
+  const float zero[4] = {0, 0, 0, 0};
+  glClearBufferfv(GL_COLOR, 0, clear_color);
+  for (int i = 1; i < (with_gbuffer ? 4 : 1); ++i) glClearBufferfv(GL_COLOR, i, zero);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  if (Status s = draw_scene(scene, size, fx); !s) return s.error();
+  glFinish();
+  RenderOutput out;
+  out.effects = fx;
+  out.color = fb.read_rgba(0);
+  if (with_gbuffer) {
+    out.normal = fb.read_rgba(1);
+    out.world = fb.read_rgba(2);
+    out.albedo = fb.read_rgba(3);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    return Error::runtime("OpenGL error " + std::to_string(e) + " while rendering the stimulus");
+  return out;
+}
+
+Status StimulusRenderer::draw(const StimulusScene& scene, RenderSize size) {
+  return draw_scene(scene, size, effects_for(scene.material, scene.lighting, scene.texture != nullptr));
+}
+
+Image display_transform(const Image& linear, float exposure_stops) {
+  Image out(linear.width, linear.height, linear.channels);
+  const float k = std::exp2(exposure_stops);
+  for (size_t i = 0; i < linear.pixels.size(); ++i) {
+    const bool alpha = linear.channels == 4 && i % 4 == 3;
+    out.pixels[i] = alpha ? linear.pixels[i] : srgb_encode(linear.pixels[i] * k);
+  }
+  return out;
+}
+
+Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
+  Image out(g.normal.width, g.normal.height, 4, 0.0f);
+  ShadingContext ctx;
+  ctx.effects = g.effects;
+  ctx.light_dir = light_direction(scene.lighting, scene.camera);
+  std::shared_ptr<const Environment> env = scene.lighting.environment;
+  static const Environment procedural = make_procedural_environment();
+  ctx.environment = env ? env.get() : &procedural;
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      if (g.world.at(x, y, 3) <= 0.0f) {
+        for (int c = 0; c < 3; ++c) out.at(x, y, c) = scene.background[c];
+        continue;
+      }
+      const glm::vec3 p(g.world.at(x, y, 0), g.world.at(x, y, 1), g.world.at(x, y, 2));
+      ward::Sample s;
+      s.normal = {g.normal.at(x, y, 0), g.normal.at(x, y, 1), g.normal.at(x, y, 2)};
+      s.to_eye = glm::normalize(scene.camera.eye - p);
+      s.albedo = {g.albedo.at(x, y, 0), g.albedo.at(x, y, 1), g.albedo.at(x, y, 2)};
+      const glm::vec3 c = shade(s, scene.material, ctx);
+      out.at(x, y, 0) = c.r;
+      out.at(x, y, 1) = c.g;
+      out.at(x, y, 2) = c.b;
+      out.at(x, y, 3) = 1.0f;
+    }
+  return out;
+}
+
+}  // namespace lucent

@@ -1,0 +1,72 @@
+// The stimulus renderer: the translucency shader (Ward with reversed diffuse) on the GPU, one
+// compiled program per effects variant, cached. Needs a current GL context (EGL offscreen or
+// the viewer's window).
+#pragma once
+
+#include <map>
+#include <memory>
+
+#include "core/image.h"
+#include "core/mesh.h"
+#include "core/result.h"
+#include "render/camera.h"
+#include "render/lambert_renderer.h"
+#include "render/shading.h"
+
+namespace lucent {
+
+class GpuMesh;
+class GlTexture;
+class ShaderProgram;
+
+struct StimulusScene {
+  const Mesh* mesh = nullptr;
+  const Image* texture = nullptr;  // sRGB-encoded albedo in [0, 1] (a print texture); optional
+  ward::Material material;
+  Lighting lighting;
+  Camera camera;
+  glm::vec3 background{0.0f};      // linear radiance behind the object
+};
+
+struct RenderOutput {
+  Image color;                     // linear radiance, RGBA (alpha 1 on the object, 0 behind it)
+  Image normal, world, albedo;     // G-buffer, when asked for: what the C++ twin shades
+  Effects effects;
+};
+
+class StimulusRenderer {
+ public:
+  StimulusRenderer();
+  ~StimulusRenderer();
+  StimulusRenderer(const StimulusRenderer&) = delete;
+  StimulusRenderer& operator=(const StimulusRenderer&) = delete;
+
+  // Renders into an offscreen RGBA32F target and reads it back.
+  Result<RenderOutput> render(const StimulusScene& scene, RenderSize size, bool with_gbuffer = false);
+  // Draws into the currently bound framebuffer (the viewer's window), no read-back.
+  Status draw(const StimulusScene& scene, RenderSize size);
+  // Compiles (or finds in the cache) the program of one variant.
+  Status prepare(Effects effects);
+  size_t cached_programs() const { return programs_.size(); }
+
+ private:
+  Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx);
+  Result<const ShaderProgram*> program(Effects fx);
+
+  std::map<uint32_t, std::unique_ptr<ShaderProgram>> programs_;
+  std::unique_ptr<GpuMesh> mesh_;
+  const Mesh* mesh_key_ = nullptr;
+  size_t mesh_key_size_ = 0;
+  std::unique_ptr<GlTexture> texture_, env_texture_;
+  const Image* texture_key_ = nullptr;
+  std::shared_ptr<const Environment> env_key_, default_env_;
+};
+
+// The display transform of Lucent's stimuli: linear radiance times 2^exposure, clamped to [0, 1],
+// sRGB-encoded. Alpha is kept.
+Image display_transform(const Image& linear, float exposure_stops = 0.0f);
+
+// The C++ twin over a G-buffer: shades every covered pixel of `gbuffer` as the GPU would.
+Image shade_gbuffer(const RenderOutput& gbuffer, const StimulusScene& scene);
+
+}  // namespace lucent

@@ -1,0 +1,105 @@
+// The translucency shading of Domon et al. (contrast-reversing-rendering, Eq. 3-7) on Ward's
+// isotropic BRDF (Eq. 5), as the C++ twin of the GLSL in shading_glsl.cpp. Header-only so that
+// the CPU renderer, the benchmarks and the tests all use this one formula.
+//
+// Radiance leaving a point lit by a light of incident radiance-scale L_i from direction l:
+//   diffuse  = rho_d * albedo * L_i * cos(theta_i)                    (I_front, the GL "diffuse")
+//   specular = rho_s * L_i * cos(theta_i) * pi * Ward_spec(l, v)        (Ward's lobe times E cos)
+//            = rho_s * L_i * sqrt(cos(theta_i) / cos(theta_o)) * exp(-tan^2(delta) / alpha^2) / (4 alpha^2)
+//   opaque   (Eq. 6): ambient + diffuse + specular
+//   reversed (Eq. 3): ambient + max(0, L_i - a * L_i - diffuse) + specular   (Eq. 7: L_i = 1, a = 0)
+// with ambient = k_a * rho_d * albedo. Under environment lighting, L_i * cos(theta_i) becomes the
+// irradiance E(n) / pi from 9 spherical-harmonic coefficients, and the specular term becomes
+// rho_s times the environment prefiltered by a lobe of width alpha (see environment.h).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+namespace lucent::ward {
+
+enum class Mode { Opaque, Reversed };
+
+struct Material {
+  float rho_d = 0.8f;       // diffuse reflectance
+  float rho_s = 0.06f;      // specular reflectance
+  float alpha = 0.12f;      // roughness (spread of the lobe), clamped to [kMinAlpha, 1]
+  float absorption = 0.0f;  // a of Eq. 3
+  float incident = 1.0f;    // L_i of Eq. 3
+  float ambient = 0.05f;    // k_a
+  glm::vec3 base_color{1.0f, 1.0f, 1.0f};
+  Mode mode = Mode::Reversed;
+};
+
+// Guards that keep every pixel finite; the GLSL uses the same numbers.
+inline constexpr float kMinAlpha = 1e-4f;
+inline constexpr float kMinCos = 1e-4f;       // cos(theta) floor in Ward's 1/sqrt(cos cos)
+inline constexpr float kMaxRadiance = 1e6f;   // no pixel exceeds this (RGBA32F targets, float EXR)
+
+inline float clamp_alpha(float a) { return std::isfinite(a) ? std::clamp(a, kMinAlpha, 1.0f) : 1.0f; }
+
+// Ward's specular lobe times pi * cos(theta_i) (the 4 pi alpha^2 of Eq. 5 with pi * cos folded
+// in). n, l, v are unit vectors; returns 0 below the horizon of l or v.
+inline float ward_specular(const glm::vec3& n, const glm::vec3& l, const glm::vec3& v, float alpha) {
+  const float ci = glm::dot(n, l), co = glm::dot(n, v);
+  if (!(ci > 0.0f) || !(co > 0.0f)) return 0.0f;
+  const glm::vec3 hsum = l + v;
+  const float hlen = glm::length(hsum);
+  if (!(hlen > 1e-12f)) return 0.0f;  // l = -v: no half vector
+  const float cd = std::clamp(glm::dot(n, hsum / hlen), 1e-6f, 1.0f);  // cos(delta)
+  const float tan2 = (1.0f - cd * cd) / (cd * cd);
+  const float a = clamp_alpha(alpha);
+  const float lobe = std::exp(-tan2 / (a * a)) / (4.0f * a * a);
+  const float ratio = std::sqrt(std::max(ci, kMinCos) / std::max(co, kMinCos));
+  return std::min(lobe * ratio, kMaxRadiance);
+}
+
+// Per pixel inputs that both the GPU and the twin see.
+struct Sample {
+  glm::vec3 normal;        // shading normal, any length (0: no light but ambient)
+  glm::vec3 to_eye;        // unit
+  glm::vec3 albedo{1.0f};  // texture value (linear), 1 without texture
+};
+
+struct Terms {
+  glm::vec3 ambient{0.0f}, diffuse{0.0f}, specular{0.0f};
+};
+
+// Directional light (top, front, back, free): l unit, towards the light.
+inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l) {
+  Terms t;
+  const glm::vec3 albedo = m.base_color * s.albedo;
+  t.ambient = m.ambient * m.rho_d * albedo;
+  const float len = glm::length(s.normal);
+  if (!(len > 1e-20f) || !std::isfinite(len)) return t;
+  const glm::vec3 n = s.normal / len;
+  const float ci = std::max(glm::dot(n, l), 0.0f);
+  t.diffuse = m.rho_d * albedo * (m.incident * ci);
+  t.specular = glm::vec3(m.rho_s * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
+  return t;
+}
+
+// Eq. 6 or Eq. 3/7, then the guards: finite, non-negative, at most kMaxRadiance.
+inline glm::vec3 combine(const Terms& t, const Material& m, bool use_ambient = true, bool use_diffuse = true,
+                         bool use_specular = true) {
+  glm::vec3 out = use_ambient ? t.ambient : glm::vec3(0.0f);
+  if (use_diffuse) {
+    if (m.mode == Mode::Opaque) {
+      out += t.diffuse;
+    } else {
+      const float li = m.incident, a = m.absorption;
+      out += glm::max(glm::vec3(li - a * li) - t.diffuse, glm::vec3(0.0f));
+    }
+  }
+  if (use_specular) out += t.specular;
+  for (int c = 0; c < 3; ++c) {
+    float& x = out[c];
+    x = std::isfinite(x) ? std::clamp(x, 0.0f, kMaxRadiance) : 0.0f;
+  }
+  return out;
+}
+
+}  // namespace lucent::ward
