@@ -28,3 +28,5 @@ add_test(NAME GlWindow.OpensWithACoreContextAndPresents
 set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS needs_display)
 lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
 add_dependencies(test_cli lucent)
+lucent_test(test_stimulus_shader LABEL quick SOURCES test_stimulus_shader.cpp LIBS lucent_render)
+lucent_test(test_shared_render LABEL full SOURCES test_shared_render.cpp LIBS lucent_render lucent_io)

@@ -93,7 +93,7 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
   if (size.width <= 0 || size.height <= 0 || size.width > 16384 || size.height > 16384)
     return Error::bad_input("image size " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                             " is out of range (1 to 16384 on each side)");
-  Effects fx = effects_for(scene.material, scene.lighting, scene.texture != nullptr);
+  Effects fx = scene.effects_override.value_or(effects_for(scene.material, scene.lighting, scene.texture != nullptr));
   if (with_gbuffer) fx = fx.with(Effects::GBuffer);
   Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F, with_gbuffer ? 4 : 1);
   if (Status s = fb.check(); !s) return s.error();
@@ -120,7 +120,8 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
 }
 
 Status StimulusRenderer::draw(const StimulusScene& scene, RenderSize size) {
-  return draw_scene(scene, size, effects_for(scene.material, scene.lighting, scene.texture != nullptr));
+  return draw_scene(scene, size,
+                    scene.effects_override.value_or(effects_for(scene.material, scene.lighting, scene.texture != nullptr)));
 }
 
 Image display_transform(const Image& linear, float exposure_stops) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <memory>
 
 #include "core/image.h"
@@ -26,6 +27,8 @@ struct StimulusScene {
   Lighting lighting;
   Camera camera;
   glm::vec3 background{0.0f};      // linear radiance behind the object
+  // The variant is derived from the scene (effects_for); tests and benchmarks may force one.
+  std::optional<Effects> effects_override;
 };
 
 struct RenderOutput {

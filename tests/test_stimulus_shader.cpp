@@ -1,0 +1,281 @@
+// The translucency shader: the GPU (EGL/llvmpipe) against its C++ twin pixel by pixel, the
+// variants, the paper's equations, and the hard cases that must stay finite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include <glm/geometric.hpp>
+
+#include "core/default_scene.h"
+#include "render/gl_context.h"
+#include "render/stimulus_renderer.h"
+
+namespace lucent {
+namespace {
+
+using ward::Material;
+using ward::Mode;
+
+// GPU float math (llvmpipe's exp, log, pow, atan) against libm, and bilinear weights with 8
+// fractional bits in llvmpipe's sampler: 2e-3 relative plus 2e-3 absolute per channel.
+constexpr float kAbs = 2e-3f, kRel = 2e-3f;
+
+class Shader : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto ctx = create_offscreen_context();
+    ASSERT_TRUE(ctx.ok()) << ctx.error().message;
+    ctx_ = std::move(ctx).value().release();
+    renderer_ = new StimulusRenderer();
+    scene_mesh_ = new Mesh(make_default_scene({.subdivisions = 4}));
+  }
+  static void TearDownTestSuite() {
+    delete renderer_;
+    delete scene_mesh_;
+    delete ctx_;
+  }
+
+  static StimulusScene scene(Mode mode, LightingPreset preset) {
+    StimulusScene s;
+    s.mesh = scene_mesh_;
+    s.material.mode = mode;
+    s.material.rho_d = 0.7f;
+    s.material.rho_s = 0.2f;
+    s.material.alpha = 0.15f;
+    s.material.base_color = {0.9f, 0.85f, 0.7f};
+    s.lighting.preset = preset;
+    s.lighting.direction = {-0.5f, 0.6f, 0.3f};
+    s.camera = frame_bounds(compute_bounds(*scene_mesh_), 4.0f / 3.0f);
+    s.background = {0.05f, 0.05f, 0.05f};
+    return s;
+  }
+
+  // Compares GPU and twin on every pixel; returns the number of object pixels.
+  static int compare(const StimulusScene& s, RenderSize size = {96, 72}) {
+    Result<RenderOutput> out = renderer_->render(s, size, true);
+    EXPECT_TRUE(out.ok()) << out.error().message;
+    if (!out.ok()) return 0;
+    const Image twin = shade_gbuffer(*out, s);
+    int object = 0, bad = 0;
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        if (out->color.at(x, y, 3) > 0.0f) ++object;
+        EXPECT_EQ(out->color.at(x, y, 3) > 0.0f, out->world.at(x, y, 3) > 0.0f);
+        for (int c = 0; c < 3; ++c) {
+          const float g = out->color.at(x, y, c), t = twin.at(x, y, c);
+          if (!(std::abs(g - t) <= kAbs + kRel * std::abs(t))) {
+            if (++bad <= 5) ADD_FAILURE() << out->effects.name() << " pixel " << x << "," << y << " channel " << c
+                                         << ": GPU " << g << " twin " << t;
+          }
+        }
+      }
+    EXPECT_EQ(bad, 0) << out->effects.name();
+    return object;
+  }
+
+  static GlContext* ctx_;
+  static StimulusRenderer* renderer_;
+  static Mesh* scene_mesh_;
+};
+GlContext* Shader::ctx_ = nullptr;
+StimulusRenderer* Shader::renderer_ = nullptr;
+Mesh* Shader::scene_mesh_ = nullptr;
+
+TEST_F(Shader, GpuMatchesTwinInBothModesAndAllPresets) {
+  for (Mode mode : {Mode::Opaque, Mode::Reversed})
+    for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
+                             LightingPreset::Directional}) {
+      SCOPED_TRACE(std::string(mode == Mode::Opaque ? "opaque " : "reversed ") + preset_name(p));
+      EXPECT_GT(compare(scene(mode, p)), 96 * 72 / 10);  // the object fills a good part of the frame
+    }
+}
+
+TEST_F(Shader, GpuMatchesTwinWithATexture) {
+  // A checker texture through the default scene's absent UVs gives a constant lookup; use a
+  // quad with UVs instead so that the texture varies over the image.
+  Mesh quad;
+  quad.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  quad.normals.assign(4, glm::vec3(0, 0, 1));
+  quad.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  quad.indices = {0, 1, 2, 0, 2, 3};
+  Image tex(8, 8, 3);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x)
+      for (int c = 0; c < 3; ++c) tex.at(x, y, c) = ((x + y) % 2) ? 0.9f : 0.3f;
+  for (Mode mode : {Mode::Opaque, Mode::Reversed}) {
+    StimulusScene s = scene(mode, LightingPreset::Directional);
+    s.mesh = &quad;
+    s.texture = &tex;
+    s.lighting.direction = {0.2f, 0.3f, 1.0f};
+    s.camera.eye = {0, 0, 4};
+    s.camera.target = {0, 0, 0};
+    s.camera.near_plane = 0.5f;
+    s.camera.far_plane = 10.0f;
+    EXPECT_GT(compare(s), 1000);
+  }
+}
+
+TEST_F(Shader, EveryVariantCompiles) {
+  for (uint32_t bits = 0; bits < Effects::kVariantCount; ++bits) {
+    Status s = renderer_->prepare(Effects{bits});
+    EXPECT_TRUE(s.ok()) << Effects{bits}.name() << ": " << (s.ok() ? "" : s.error().message);
+    s = renderer_->prepare(Effects{bits | Effects::GBuffer});
+    EXPECT_TRUE(s.ok()) << Effects{bits}.name();
+  }
+  EXPECT_GE(renderer_->cached_programs(), 64u);
+}
+
+TEST_F(Shader, DisabledEffectsContributeNothing) {
+  // Rendering with an effect compiled in but its parameter at zero equals the variant without it.
+  StimulusScene s = scene(Mode::Opaque, LightingPreset::Top);
+  s.material.rho_s = 0.0f;
+  s.material.ambient = 0.0f;
+  const Effects without = effects_for(s.material, s.lighting, false);
+  ASSERT_FALSE(without.has(Effects::Specular));
+  ASSERT_FALSE(without.has(Effects::Ambient));
+  Result<RenderOutput> a = renderer_->render(s, {64, 48});
+  ASSERT_TRUE(a.ok());
+  for (Effects::Bit bit : {Effects::Specular, Effects::Ambient}) {
+    StimulusScene forced = s;
+    forced.effects_override = without.with(bit);
+    Result<RenderOutput> b = renderer_->render(forced, {64, 48});
+    ASSERT_TRUE(b.ok());
+    EXPECT_EQ(a->color.pixels, b->color.pixels) << Effects{bit}.name();
+  }
+  // And each enabled term does add something where it can: specular on a lit, glossy object.
+  StimulusScene glossy = s;
+  glossy.material.rho_s = 0.5f;
+  Result<RenderOutput> c = renderer_->render(glossy, {64, 48});
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(a->color.pixels, c->color.pixels);
+}
+
+TEST_F(Shader, BackLightIsDarkWhenOpaqueAndBrightWhenReversed) {
+  // The paper's point (Fig. 1, Eq. 4): under back lighting the visible side gets no direct light,
+  // so the opaque object is dark, and reversing the diffuse term makes it glow.
+  auto mean = [&](Mode mode) {
+    StimulusScene s = scene(mode, LightingPreset::Back);
+    s.material.rho_s = 0.0f;
+    Result<RenderOutput> out = renderer_->render(s, {64, 48});
+    EXPECT_TRUE(out.ok());
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 64; ++x)
+        if (out->color.at(x, y, 3) > 0) {
+          sum += out->color.at(x, y, 1);
+          ++n;
+        }
+    return sum / std::max(n, 1);
+  };
+  const double opaque = mean(Mode::Opaque), reversed = mean(Mode::Reversed);
+  EXPECT_LT(opaque, 0.15);
+  EXPECT_GT(reversed, 0.6);
+}
+
+TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {
+  // Grazing view all around the silhouette, alpha at its floor, rho at 0 and 1, zero-length
+  // normals (a mesh whose normals are all zero), and faces seen from behind.
+  Mesh zero = *scene_mesh_;
+  zero.normals.assign(zero.positions.size(), glm::vec3(0.0f));
+  for (const Mesh* mesh : {static_cast<const Mesh*>(scene_mesh_), static_cast<const Mesh*>(&zero)})
+    for (float alpha : {1e-4f, 1e-3f, 1.0f})
+      for (float rho : {0.0f, 1.0f})
+        for (Mode mode : {Mode::Opaque, Mode::Reversed}) {
+          StimulusScene s = scene(mode, LightingPreset::Front);
+          s.mesh = mesh;
+          s.material.alpha = alpha;
+          s.material.rho_s = rho;
+          s.material.rho_d = rho;
+          s.material.absorption = 1.0f;
+          Result<RenderOutput> out = renderer_->render(s, {48, 36});
+          ASSERT_TRUE(out.ok());
+          for (float v : out->color.pixels) {
+            ASSERT_TRUE(std::isfinite(v)) << "alpha " << alpha << " rho " << rho;
+            ASSERT_GE(v, 0.0f);
+            ASSERT_LE(v, ward::kMaxRadiance);
+          }
+        }
+}
+
+TEST(ShaderTwin, WardMatchesEquation5) {
+  // f = rho_s / (4 pi a^2 sqrt(ci co)) exp(-tan^2 d / a^2); the twin returns pi * ci * f / rho_s.
+  const glm::vec3 n(0, 0, 1);
+  const glm::vec3 l = glm::normalize(glm::vec3(0.3f, 0.1f, 1.0f)), v = glm::normalize(glm::vec3(-0.2f, 0.2f, 1.0f));
+  const float a = 0.2f;
+  const glm::vec3 h = glm::normalize(l + v);
+  const float ci = glm::dot(n, l), co = glm::dot(n, v), cd = glm::dot(n, h);
+  const float tan2 = (1 - cd * cd) / (cd * cd);
+  const float f = 1.0f / (4 * 3.14159265f * a * a * std::sqrt(ci * co)) * std::exp(-tan2 / (a * a));
+  EXPECT_NEAR(ward::ward_specular(n, l, v, a), 3.14159265f * ci * f, 1e-5f * 3.14159265f * ci * f);
+}
+
+TEST(ShaderTwin, Equation3And7) {
+  Material m;
+  m.rho_d = 0.5f;
+  m.rho_s = 0.0f;
+  m.ambient = 0.0f;
+  m.base_color = glm::vec3(1.0f);
+  ShadingContext ctx{Effects{Effects::ReversedDiffuse}, {0, 0, 1}, nullptr};
+  ward::Sample s{{0, 0, 1}, {0, 0, 1}, glm::vec3(1.0f)};
+  // Eq. 7: 1 - diffuse, with diffuse = rho_d * cos = 0.5.
+  EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
+  // Eq. 3: L_i - a L_i - I_front with L_i = 2, a = 0.25: 2 - 0.5 - 0.5 * 2 = 0.5.
+  m.incident = 2.0f;
+  m.absorption = 0.25f;
+  EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
+  // Eq. 6: ambient + diffuse + specular.
+  ctx.effects = Effects{Effects::Ambient};
+  m.ambient = 0.1f;
+  EXPECT_NEAR(shade(s, m, ctx).r, 0.1f * 0.5f + 0.5f * 2.0f, 1e-6f);
+}
+
+TEST(ShaderTwin, HardCasesStayFinite) {
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  int checked = 0;
+  for (float alpha : {0.0f, 1e-6f, 1e-4f, 1e-3f, 0.5f, 1.0f, 10.0f, nan})
+    for (float rho : {0.0f, 1.0f})
+      for (float grazing : {1.0f, 1e-2f, 1e-4f, 1e-7f, 0.0f, -1e-7f})
+        for (float nlen : {0.0f, 1e-30f, 1.0f, 1e20f})
+          for (uint32_t bits : {0u, 1u, 3u, 19u, 8u, 11u, 27u}) {
+            Material m;
+            m.alpha = alpha;
+            m.rho_s = m.rho_d = rho;
+            // Light and view both at grazing angles (cos theta = grazing), in opposite azimuths:
+            // the half vector is near the normal while 1/sqrt(ci co) diverges.
+            const float s2 = std::sqrt(std::max(0.0f, 1 - grazing * grazing));
+            const glm::vec3 l(s2, 0, grazing), v(-s2, 0, grazing);
+            static const Environment env = make_procedural_environment();
+            ShadingContext ctx{Effects{bits}, l, &env};
+            const glm::vec3 c = shade({glm::vec3(0, 0, nlen), v, glm::vec3(1.0f)}, m, ctx);
+            for (int k = 0; k < 3; ++k) {
+              ASSERT_TRUE(std::isfinite(c[k])) << alpha << " " << rho << " " << grazing << " " << nlen;
+              ASSERT_GE(c[k], 0.0f);
+              ASSERT_LE(c[k], ward::kMaxRadiance);
+            }
+            ++checked;
+          }
+  EXPECT_EQ(checked, 8 * 2 * 6 * 4 * 7);
+  // Back-facing: a light below the horizon gives no diffuse and no specular.
+  EXPECT_EQ(ward::ward_specular({0, 0, 1}, {0, 0, -1}, {0, 0, 1}, 0.1f), 0.0f);
+  // tan^2 delta near 90 degrees: the lobe vanishes instead of overflowing.
+  EXPECT_EQ(ward::ward_specular({0, 0, 1}, glm::normalize(glm::vec3(1, 0, 1e-6f)), glm::normalize(glm::vec3(1, 0, 1e-6f)), 1e-4f), 0.0f);
+  (void)inf;
+}
+
+TEST(ShaderTwin, EnvironmentIrradianceOfAUniformSkyIsPi) {
+  Image white(64, 32, 3, 1.0f);
+  Result<Environment> env = make_environment(white, "white");
+  ASSERT_TRUE(env.ok());
+  for (glm::vec3 n : {glm::vec3(0, 1, 0), glm::vec3(1, 0, 0), glm::normalize(glm::vec3(1, -1, 1))}) {
+    const glm::vec3 e = environment_irradiance(*env, n);
+    EXPECT_NEAR(e.g, 3.14159265f, 0.01f);  // E = pi L for L = 1 everywhere
+    EXPECT_NEAR(environment_prefiltered(*env, n, 0.1f).g, 1.0f, 1e-4f);
+  }
+  EXPECT_FALSE(make_environment(Image(30, 10, 3, 1.0f), "odd.hdr").ok());
+  EXPECT_FALSE(make_environment(Image(64, 32, 3, 0.0f), "black.hdr").ok());
+}
+
+}  // namespace
+}  // namespace lucent
