@@ -36,6 +36,7 @@ find_package(glm REQUIRED)
 # OIIO's command-line tools, and refuses to configure without both.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)

@@ -10,8 +10,8 @@ target_link_libraries(lucent_core INTERFACE lucent_sanitizers)
 
 add_library(lucent_io STATIC
   io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp
-  io/tinygltf_impl.cpp)
-target_link_libraries(lucent_io PUBLIC lucent_core
+  io/tinygltf_impl.cpp io/toml_fields.cpp)
+target_link_libraries(lucent_io PUBLIC lucent_core PkgConfig::TOMLPP
   PRIVATE assimp::assimp nlohmann_json::nlohmann_json PkgConfig::OIIO ${STB_LIBRARY}
   lucent_warnings lucent_sanitizers)
 target_include_directories(lucent_io PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
@@ -22,7 +22,7 @@ target_link_libraries(lucent_io INTERFACE lucent_sanitizers)
 add_library(lucent_render STATIC
   render/camera.cpp render/egl_context.cpp render/environment.cpp render/gl_util.cpp
   render/glfw_context.cpp render/lambert_renderer.cpp render/shading.cpp render/shading_glsl.cpp
-  render/stimulus_renderer.cpp)
+  render/stimulus_file.cpp render/stimulus_renderer.cpp)
 target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)

@@ -123,11 +123,17 @@ TEST(Cli, DemoWritesEveryOutput) {
   TempDir dir;
   CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120");
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* f : {"info.json", "info.txt", "render.png"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  for (const char* f : {"info.json", "info.txt", "stimuli.png", "stimulus_back_reversed.png", "stimulus_back_opaque.png",
+                        "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  Result<Image> sheet = read_image(dir / "stimuli.png");
+  ASSERT_TRUE(sheet.ok());
+  EXPECT_EQ(sheet->width, 320);
+  EXPECT_EQ(sheet->height, 240);
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);
   EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[2/2] render"));
+  EXPECT_TRUE(has(r, "[2/2] stimuli"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "app/scene_input.h"
 #include "core/version.h"
 
 namespace lucent::cli {
@@ -52,6 +53,11 @@ int report(const Error& error) {
 
 namespace {
 
+std::vector<Option> with_stimulus_options(std::vector<Option> first) {
+  for (Option& o : stimulus_options()) first.push_back(std::move(o));
+  return first;
+}
+
 void print_overview(std::ostream& os) {
   os << "Lucent " << kVersion << ": stimuli, print textures and rating sessions for translucency research\n\n"
      << "usage: lucent <command> [options]\n       lucent <command> --help\n       lucent --version\n\n"
@@ -89,10 +95,11 @@ const std::vector<Command>& commands() {
        "lucent demo [--out DIR] [--width W] [--height H]",
        "Runs every stage Lucent has on the built-in default scene (a finned object with thin parts\n"
        "and deep crevices) and writes the results to DIR: the mesh report (info.json, info.txt) and\n"
-       "an offscreen render (render.png).",
+       "the translucency-shader stimuli, opaque and reversed under the diffused and back booths\n"
+       "(stimulus_*.png, and all four in stimuli.png).",
        {{"out", "DIR", "output folder", "results/demo"},
-        {"width", "W", "render width in pixels", "800"},
-        {"height", "H", "render height in pixels", "600"}},
+        {"width", "W", "stimulus width in pixels", "640"},
+        {"height", "H", "stimulus height in pixels", "480"}},
        0, 0, run_demo},
       {"info", "report a mesh's size, topology and defects",
        "lucent info MESH [--json FILE] [--flip-inward]",
@@ -103,16 +110,17 @@ const std::vector<Command>& commands() {
        {{"json", "FILE", "also write the report as JSON to FILE ('-': standard output)", ""},
         {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
        1, 1, run_info},
-      {"render", "render a mesh (or the default scene) offscreen to an image",
-       "lucent render [MESH] --out IMAGE [--width W] [--height H]",
-       "Draws MESH, or the built-in default scene when none is given, with a Lambert shader in an\n"
-       "offscreen OpenGL context (EGL; no display needed) and writes IMAGE (.png, .exr, .tif, ...).\n"
-       "The camera frames the object from the front and a little above.",
-       {{"out", "IMAGE", "output image", ""},
-        {"width", "W", "width in pixels", "800"},
-        {"height", "H", "height in pixels", "600"},
-        {"flip-inward", "", "flip an inward-wound closed mesh first", ""}},
-       0, 1, run_render},
+      {"render", "render stimuli with the translucency shader, offscreen",
+       "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
+       "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"
+       "Eq. 5-7) in an offscreen OpenGL context (EGL; no display needed). Give a MESH, any number of\n"
+       "STIMULUS.toml files (see stimuli/README.md; several go to --out DIR as NAME.png), or nothing\n"
+       "for the built-in default scene. IMAGE.png is 8-bit sRGB after the display transform;\n"
+       "IMAGE.exr is linear radiance. Options override the stimulus files' values.",
+       with_stimulus_options({{"out", "IMAGE|DIR", "output image, or folder for several stimuli", ""},
+                              {"format", "png|exr", "file type when writing to a folder", "png"},
+                              {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
+       0, 1000, run_render},
   };
   return list;
 }

@@ -1,10 +1,14 @@
 #include <chrono>
+#include <cstdio>
 #include <iostream>
 
 #include "app/cli.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
+#include "core/default_scene.h"
+#include "io/image_io.h"
 #include "io/mesh_report.h"
+#include "render/gl_context.h"
 
 namespace lucent::cli {
 
@@ -12,13 +16,29 @@ namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// Pastes images (same size, RGB) into a grid, row by row.
+Image contact_sheet(const std::vector<Image>& images, int columns) {
+  const int w = images[0].width, h = images[0].height, rows = int((images.size() + size_t(columns) - 1) / size_t(columns));
+  Image sheet(w * columns, h * rows, 3, 0.0f);
+  for (size_t i = 0; i < images.size(); ++i) {
+    const int ox = int(i % size_t(columns)) * w, oy = int(i / size_t(columns)) * h;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        for (int c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = images[i].at(x, y, c);
+  }
+  return sheet;
+}
 }  // namespace
 
 int run_demo(const Args& args) {
   const std::filesystem::path out = args.value_or("out", "results/demo");
-  Result<RenderSize> size = render_size(args);
-  if (!size) return report(size.error());
+  Result<long> w = args.integer("width", 640, 16, 8192);
+  if (!w) return report(w.error());
+  Result<long> h = args.integer("height", 480, 16, 8192);
+  if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
+  const int stages = 2;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -27,13 +47,35 @@ int run_demo(const Args& args) {
   const MeshReport info = make_mesh_report("default scene", scene);
   if (Status s = write_text_file(out / "info.json", format_json(info)); !s) return report(s.error());
   if (Status s = write_text_file(out / "info.txt", format_text(info)); !s) return report(s.error());
-  std::printf("  [1/2] scene     %zu vertices, %zu triangles, watertight %s (%.2f s)\n", info.vertices,
+  std::printf("  [1/%d] scene     %zu vertices, %zu triangles, watertight %s (%.2f s)\n", stages, info.vertices,
               info.triangles, info.topology.watertight() ? "yes" : "no", seconds_since(t0));
 
+  // Stimuli: opaque and reversed, under the diffused and the back booth.
   t0 = std::chrono::steady_clock::now();
-  if (Status s = render_to_file(scene.mesh, *size, out / "render.png"); !s) return report(s.error());
-  std::printf("  [2/2] render    %s (%dx%d, Lambert, offscreen) (%.2f s)\n", (out / "render.png").c_str(),
-              size->width, size->height, seconds_since(t0));
+  Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
+  if (!ctx) return report(ctx.error());
+  StimulusRenderer renderer;
+  LoadedStimulus stim;
+  stim.mesh = std::make_shared<Mesh>(scene.mesh);
+  std::vector<Image> tiles;
+  for (LightingPreset preset : {LightingPreset::Diffused, LightingPreset::Back})
+    for (ward::Mode mode : {ward::Mode::Opaque, ward::Mode::Reversed}) {
+      stim.spec = StimulusSpec{};
+      stim.spec.width = int(*w);
+      stim.spec.height = int(*h);
+      stim.spec.lighting = preset;
+      stim.spec.material.mode = mode;
+      stim.spec.exposure = -0.7f;  // Eq. 7 puts the back-lit reversed object near 1: keep it off the clip
+      stim.spec.name = std::string("stimulus_") + preset_name(preset) + (mode == ward::Mode::Opaque ? "_opaque" : "_reversed");
+      const std::filesystem::path file = out / (stim.spec.name + ".png");
+      if (Status s = render_stimulus_to_file(renderer, stim, file); !s) return report(s.error());
+      Result<Image> img = read_image(file);
+      if (!img) return report(img.error());
+      tiles.push_back(std::move(img).value());
+    }
+  if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
+  std::printf("  [2/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
+              stages, seconds_since(t0));
   std::cout << "done.\n";
   return kOk;
 }

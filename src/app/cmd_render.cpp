@@ -2,49 +2,138 @@
 
 #include "app/cli.h"
 #include "app/scene_input.h"
+#include "core/atomic_file.h"
 #include "io/image_io.h"
+#include "render/gl_context.h"
 #include "render/lambert_renderer.h"
 
 namespace lucent::cli {
 
-Result<ImportedMesh> load_scene(const Args& args) {
-  if (args.positional.empty()) {
-    ImportedMesh m{make_default_scene(), {}};
-    m.report.format = "built-in";
-    return m;
+std::vector<Option> stimulus_options() {
+  return {{"width", "W", "image width in pixels", "800, or the stimulus file's"},
+          {"height", "H", "image height in pixels", "600, or the stimulus file's"},
+          {"mode", "MODE", "reversed (Eq. 7) or opaque (Eq. 6)", "reversed"},
+          {"lighting", "PRESET", "diffused, top, front, back or directional", "diffused"},
+          {"environment", "FILE", "HDR map (.hdr, .exr) for diffused lighting", "procedural"},
+          {"texture", "PNG", "print texture as albedo (the mesh needs UVs)", ""},
+          {"rho-d", "X", "diffuse reflectance rho_d, 0..1", "0.7"},
+          {"rho-s", "X", "specular reflectance rho_s, 0..1", "0.06"},
+          {"alpha", "X", "roughness alpha, 1e-4..1", "0.12"},
+          {"exposure", "EV", "display exposure in stops (PNG only)", "0"}};
+}
+
+Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
+  std::vector<StimulusSpec> specs;
+  bool mesh_given = false;
+  for (const std::string& p : args.positional) {
+    if (std::filesystem::path(p).extension() == ".toml") {
+      Result<StimulusSpec> s = load_stimulus(p);
+      if (!s) return s.error();
+      specs.push_back(std::move(s).value());
+    } else {
+      if (mesh_given) return Error::bad_input("give one MESH, or any number of STIMULUS.toml files");
+      mesh_given = true;
+      StimulusSpec s;
+      s.mesh = p;
+      s.name = std::filesystem::path(p).stem().string();
+      specs.push_back(s);
+    }
   }
-  ImportOptions opts;
-  opts.flip_inward = args.flag("flip-inward");
-  return import_mesh(args.positional[0], opts);
+  if (mesh_given && specs.size() > 1) return Error::bad_input("give one MESH, or any number of STIMULUS.toml files");
+  if (specs.empty()) {
+    StimulusSpec s;
+    s.name = "default";
+    specs.push_back(s);
+  }
+  for (StimulusSpec& s : specs) {
+    if (args.value("width")) {
+      Result<long> w = args.integer("width", s.width, 1, 16384);
+      if (!w) return w.error();
+      s.width = int(*w);
+    }
+    if (args.value("height")) {
+      Result<long> h = args.integer("height", s.height, 1, 16384);
+      if (!h) return h.error();
+      s.height = int(*h);
+    }
+    if (auto m = args.value("mode")) {
+      if (*m != "reversed" && *m != "opaque") return Error::bad_input("--mode: '" + *m + "' is not reversed or opaque");
+      s.material.mode = *m == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+    }
+    if (auto l = args.value("lighting")) {
+      Result<LightingPreset> p = parse_preset(*l);
+      if (!p) return Error::bad_input("--lighting: " + p.error().message);
+      s.lighting = *p;
+    }
+    if (auto e = args.value("environment")) s.environment = *e;
+    if (auto t = args.value("texture")) s.texture = *t;
+    struct {
+      const char* name;
+      float* field;
+      double lo, hi;
+    } nums[] = {{"rho-d", &s.material.rho_d, 0, 1}, {"rho-s", &s.material.rho_s, 0, 1},
+                {"alpha", &s.material.alpha, ward::kMinAlpha, 1}, {"exposure", &s.exposure, -20, 20}};
+    for (auto& n : nums) {
+      Result<double> v = args.number(n.name, *n.field, n.lo, n.hi);
+      if (!v) return v.error();
+      *n.field = float(*v);
+    }
+  }
+  return specs;
 }
 
-Result<RenderSize> render_size(const Args& args) {
-  Result<long> w = args.integer("width", 800, 1, 16384);
-  if (!w) return w.error();
-  Result<long> h = args.integer("height", 600, 1, 16384);
-  if (!h) return h.error();
-  return RenderSize{int(*w), int(*h)};
-}
-
-Status render_to_file(const Mesh& mesh, RenderSize size, const std::filesystem::path& out) {
-  const Camera cam = frame_bounds(compute_bounds(mesh), float(size.width) / float(size.height));
-  Result<Image> img = render_lambert_offscreen(mesh, cam, LambertParams{}, size);
-  if (!img) return img.error();
-  return write_image(out, *img, PixelFormat::UInt8);
+Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
+                               const std::filesystem::path& out) {
+  Result<RenderOutput> r = renderer.render(stim.scene(), {stim.spec.width, stim.spec.height});
+  if (!r) return r.error();
+  if (out.extension() == ".exr") return write_image(out, r->color, PixelFormat::Float32);
+  Image display = display_transform(r->color, stim.spec.exposure);
+  Image rgb(display.width, display.height, 3);
+  for (size_t i = 0, j = 0; i < display.pixels.size(); ++i)
+    if (i % 4 != 3) rgb.pixels[j++] = display.pixels[i];
+  return write_image(out, rgb, PixelFormat::UInt8);
 }
 
 int run_render(const Args& args) {
   auto out = args.value("out");
   if (!out) {
-    std::cerr << "lucent render: --out IMAGE is required\n";
+    std::cerr << "lucent render: --out IMAGE (or --out DIR for several stimuli) is required\n";
     return kBadUsage;
   }
-  Result<RenderSize> size = render_size(args);
-  if (!size) return report(size.error());
-  Result<ImportedMesh> mesh = load_scene(args);
-  if (!mesh) return report(mesh.error());
-  if (Status s = render_to_file(mesh->mesh, *size, *out); !s) return report(s.error());
-  std::cout << "wrote " << *out << " (" << size->width << "x" << size->height << ")\n";
+  Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);
+  if (!specs) return report(specs.error());
+  const bool many = specs->size() > 1;
+  if (many) {
+    if (Status s = ensure_directory(*out); !s) return report(s.error());
+  }
+  Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
+  if (!ctx) return report(ctx.error());
+
+  if (args.flag("lambert")) {  // the plain geometry preview
+    for (const StimulusSpec& spec : *specs) {
+      Result<LoadedStimulus> stim = load_stimulus_files(spec);
+      if (!stim) return report(stim.error());
+      const StimulusScene sc = stim->scene();
+      Result<Image> img = render_lambert(*stim->mesh, sc.camera, LambertParams{}, {spec.width, spec.height});
+      if (!img) return report(img.error());
+      const std::filesystem::path file = many ? std::filesystem::path(*out) / (spec.name + ".png") : std::filesystem::path(*out);
+      if (Status s = write_image(file, *img); !s) return report(s.error());
+      std::cout << "wrote " << file.string() << "\n";
+    }
+    return kOk;
+  }
+  StimulusRenderer renderer;  // one program cache for the whole set
+  const std::string ext = many ? args.value_or("format", "png") : "";
+  if (many && ext != "png" && ext != "exr") return report(Error::bad_input("--format: '" + ext + "' is not png or exr"));
+  for (const StimulusSpec& spec : *specs) {
+    Result<LoadedStimulus> stim = load_stimulus_files(spec);
+    if (!stim) return report(stim.error());
+    const std::filesystem::path file = many ? std::filesystem::path(*out) / (spec.name + "." + ext) : std::filesystem::path(*out);
+    if (Status s = render_stimulus_to_file(renderer, *stim, file); !s) return report(s.error());
+    std::cout << "wrote " << file.string() << " (" << spec.width << "x" << spec.height << ", "
+              << effects_for(spec.material, stim->scene().lighting, stim->texture.has_value()).name() << ", "
+              << preset_name(spec.lighting) << ")\n";
+  }
   return kOk;
 }
 

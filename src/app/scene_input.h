@@ -1,18 +1,25 @@
-// Helpers the commands share: the mesh a command works on, the image size it renders at.
+// Helpers the commands share: stimuli from the command line, rendering them to files.
 #pragma once
 
 #include <filesystem>
+#include <vector>
 
 #include "app/cli.h"
-#include "core/default_scene.h"
-#include "io/mesh_import.h"
-#include "render/lambert_renderer.h"
+#include "render/stimulus_file.h"
+#include "render/stimulus_renderer.h"
 
 namespace lucent::cli {
 
-// The mesh named by the first positional argument, or the built-in default scene.
-Result<ImportedMesh> load_scene(const Args& args);
-Result<RenderSize> render_size(const Args& args);
-Status render_to_file(const Mesh& mesh, RenderSize size, const std::filesystem::path& out);
+// The stimuli a command names: STIMULUS.toml files, one MESH, or none (the default scene), with
+// the command line's material, lighting and size options applied on top.
+Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args);
+
+// Renders one loaded stimulus with `renderer` (a current GL context is needed) and writes it:
+// .exr as linear float RGBA, anything else through the display transform as 8-bit sRGB.
+Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
+                               const std::filesystem::path& out);
+
+// The options every rendering command takes.
+std::vector<Option> stimulus_options();
 
 }  // namespace lucent::cli

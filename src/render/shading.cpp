@@ -31,7 +31,14 @@ glm::vec3 light_direction(const Lighting& lighting, const Camera& camera) {
   switch (lighting.preset) {
     case LightingPreset::Top: return {0, 1, 0};
     case LightingPreset::Front: return to_eye;
-    case LightingPreset::Back: return -to_eye;
+    case LightingPreset::Back: {
+      // Behind the object, facing the viewer, raised 30 degrees as a booth lamp is: exactly
+      // opposite the eye no visible point would be lit at all.
+      glm::vec3 up = camera.up - glm::dot(camera.up, to_eye) * to_eye;
+      const float ul = glm::length(up);
+      up = ul > 1e-6f ? up / ul : glm::vec3(0, 1, 0);
+      return glm::normalize(-0.8660254f * to_eye + 0.5f * up);
+    }
     case LightingPreset::Directional: {
       const float l = glm::length(lighting.direction);
       return l > 0.0f && std::isfinite(l) ? lighting.direction / l : glm::vec3(0, 1, 0);

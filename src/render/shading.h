@@ -28,7 +28,7 @@ struct Lighting {
 };
 
 // Towards the light: top = +y; front = from the object towards the camera (light at the viewer);
-// back = from the object away from the camera (behind the object, facing the viewer).
+// back = behind the object facing the viewer, 30 degrees above the line of sight.
 glm::vec3 light_direction(const Lighting& lighting, const Camera& camera);
 
 // What a scene calls for: only these terms are compiled and evaluated.

@@ -30,6 +30,8 @@ uniform vec3 u_eye;
 uniform float u_rho_d, u_rho_s, u_alpha, u_absorption, u_incident, u_ambient;
 uniform vec3 u_base_color;
 uniform vec3 u_light_dir;
+uniform int u_display;       // 0: linear radiance out (offscreen); 1: display transform (a window)
+uniform float u_exposure;    // 2^stops, with u_display
 #ifdef LUCENT_TEXTURE
 uniform sampler2D u_albedo;
 #endif
@@ -137,6 +139,12 @@ void main() {
   outc += spec;
 #endif
   for (int c = 0; c < 3; ++c) outc[c] = (isnan(outc[c]) || isinf(outc[c])) ? 0.0 : clamp(outc[c], 0.0, kMaxRadiance);
+  if (u_display != 0) {  // the twin of display_transform(): exposure, clamp, sRGB
+    for (int c = 0; c < 3; ++c) {
+      float x = clamp(outc[c] * u_exposure, 0.0, 1.0);
+      outc[c] = x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;
+    }
+  }
   o_color = vec4(outc, 1.0);
 #ifdef LUCENT_GBUFFER
   o_normal = vec4(n, 1.0);

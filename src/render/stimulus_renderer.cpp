@@ -1,5 +1,7 @@
 #include "render/stimulus_renderer.h"
 
+#include <cmath>
+
 #include <glm/geometric.hpp>
 
 #include "render/gl.h"
@@ -29,7 +31,8 @@ Status StimulusRenderer::prepare(Effects effects) {
   return {};
 }
 
-Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size, Effects fx) {
+Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display,
+                                    float exposure) {
   if (!scene.mesh) return Error::runtime("stimulus renderer: no mesh");
   Result<const ShaderProgram*> pr = program(fx);
   if (!pr) return pr.error();
@@ -54,6 +57,8 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_ambient", m.ambient);
   prog.set("u_base_color", m.base_color);
   prog.set("u_light_dir", light_direction(scene.lighting, scene.camera));
+  prog.set("u_display", display);
+  prog.set("u_exposure", exposure);
   if (fx.has(Effects::Texture)) {
     if (!scene.texture) return Error::runtime("stimulus renderer: the texture variant needs a texture");
     if (!texture_ || texture_key_ != scene.texture) {
@@ -103,7 +108,7 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
   glClearBufferfv(GL_COLOR, 0, clear_color);
   for (int i = 1; i < (with_gbuffer ? 4 : 1); ++i) glClearBufferfv(GL_COLOR, i, zero);
   glClear(GL_DEPTH_BUFFER_BIT);
-  if (Status s = draw_scene(scene, size, fx); !s) return s.error();
+  if (Status s = draw_scene(scene, size, fx, 0, 1.0f); !s) return s.error();
   glFinish();
   RenderOutput out;
   out.effects = fx;
@@ -119,9 +124,10 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
   return out;
 }
 
-Status StimulusRenderer::draw(const StimulusScene& scene, RenderSize size) {
+Status StimulusRenderer::draw(const StimulusScene& scene, RenderSize size, float exposure_stops) {
   return draw_scene(scene, size,
-                    scene.effects_override.value_or(effects_for(scene.material, scene.lighting, scene.texture != nullptr)));
+                    scene.effects_override.value_or(effects_for(scene.material, scene.lighting, scene.texture != nullptr)),
+                    1, std::exp2(exposure_stops));
 }
 
 Image display_transform(const Image& linear, float exposure_stops) {

@@ -46,14 +46,15 @@ class StimulusRenderer {
 
   // Renders into an offscreen RGBA32F target and reads it back.
   Result<RenderOutput> render(const StimulusScene& scene, RenderSize size, bool with_gbuffer = false);
-  // Draws into the currently bound framebuffer (the viewer's window), no read-back.
-  Status draw(const StimulusScene& scene, RenderSize size);
+  // Draws into the currently bound framebuffer (the viewer's window) through the display
+  // transform, no read-back.
+  Status draw(const StimulusScene& scene, RenderSize size, float exposure_stops = 0.0f);
   // Compiles (or finds in the cache) the program of one variant.
   Status prepare(Effects effects);
   size_t cached_programs() const { return programs_.size(); }
 
  private:
-  Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx);
+  Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display, float exposure);
   Result<const ShaderProgram*> program(Effects fx);
 
   std::map<uint32_t, std::unique_ptr<ShaderProgram>> programs_;

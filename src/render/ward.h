@@ -24,7 +24,7 @@ namespace lucent::ward {
 enum class Mode { Opaque, Reversed };
 
 struct Material {
-  float rho_d = 0.8f;       // diffuse reflectance
+  float rho_d = 0.7f;       // diffuse reflectance
   float rho_s = 0.06f;      // specular reflectance
   float alpha = 0.12f;      // roughness (spread of the lobe), clamped to [kMinAlpha, 1]
   float absorption = 0.0f;  // a of Eq. 3

@@ -1,0 +1,142 @@
+#include "render/stimulus_file.h"
+
+#include <cmath>
+
+#include "core/default_scene.h"
+#include "io/detail/toml_fields.h"
+#include "io/image_io.h"
+#include "io/mesh_import.h"
+
+namespace lucent {
+
+glm::vec3 view_direction(float az, float el) {
+  const float a = az * 0.0174532925f, e = el * 0.0174532925f;
+  return {std::sin(a) * std::cos(e), std::sin(e), std::cos(a) * std::cos(e)};
+}
+
+#define LUCENT_TRY(var, expr)             \
+  auto var##_r = (expr);                  \
+  if (!var##_r) return var##_r.error();   \
+  auto var = std::move(var##_r).value()
+
+Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
+  Result<toml::table> parsed = toml_fields::parse_file(path.string());
+  if (!parsed) return parsed.error();
+  const toml_fields::Reader r(path.string(), *parsed);
+  for (auto [table, keys] : std::initializer_list<std::pair<const char*, std::set<std::string>>>{
+           {"", {"stimulus", "material", "lighting", "camera", "image"}},
+           {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
+           {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
+           {"lighting", {"preset", "direction", "environment"}},
+           {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin"}},
+           {"image", {"width", "height", "exposure", "background"}}}) {
+    if (Status s = r.only_keys(table, keys); !s) return s.error();
+  }
+  const std::filesystem::path base = path.parent_path();
+  auto rel = [&](const std::string& p) -> std::optional<std::filesystem::path> {
+    if (p.empty()) return std::nullopt;
+    std::filesystem::path q(p);
+    return q.is_absolute() ? q : base / q;
+  };
+
+  StimulusSpec s;
+  LUCENT_TRY(name, r.string("stimulus.name", path.stem().string()));
+  s.name = name;
+  LUCENT_TRY(mesh, r.string("stimulus.mesh", ""));
+  s.mesh = rel(mesh);
+  LUCENT_TRY(texture, r.string("stimulus.texture", ""));
+  s.texture = rel(texture);
+  LUCENT_TRY(flip, r.boolean("stimulus.flip_inward", true));
+  s.flip_inward = flip;
+
+  ward::Material& m = s.material;
+  LUCENT_TRY(mode, r.choice("material.mode", "reversed", {"reversed", "opaque"}));
+  m.mode = mode == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+  LUCENT_TRY(rho_d, r.number("material.rho_d", m.rho_d, 0.0, 1.0));
+  LUCENT_TRY(rho_s, r.number("material.rho_s", m.rho_s, 0.0, 1.0));
+  LUCENT_TRY(alpha, r.number("material.alpha", m.alpha, ward::kMinAlpha, 1.0));
+  LUCENT_TRY(absorption, r.number("material.absorption", m.absorption, 0.0, 1.0));
+  LUCENT_TRY(incident, r.number("material.incident", m.incident, 0.0, 100.0));
+  LUCENT_TRY(ambient, r.number("material.ambient", m.ambient, 0.0, 10.0));
+  LUCENT_TRY(base_color, r.numbers("material.base_color", {1.0, 1.0, 1.0}, 3, 0.0, 1.0));
+  m.rho_d = float(rho_d);
+  m.rho_s = float(rho_s);
+  m.alpha = float(alpha);
+  m.absorption = float(absorption);
+  m.incident = float(incident);
+  m.ambient = float(ambient);
+  m.base_color = {float(base_color[0]), float(base_color[1]), float(base_color[2])};
+
+  LUCENT_TRY(preset, r.choice("lighting.preset", "diffused", {"diffused", "top", "front", "back", "directional"}));
+  s.lighting = parse_preset(preset).value();
+  LUCENT_TRY(dir, r.numbers("lighting.direction", {0.3, 1.0, 0.4}, 3, -1e6, 1e6));
+  s.light_direction = {float(dir[0]), float(dir[1]), float(dir[2])};
+  if (s.lighting == LightingPreset::Directional && !(std::hypot(dir[0], dir[1], dir[2]) > 0.0))
+    return Error::bad_input(r.where(r.node("lighting.direction"), "lighting.direction") + ": must not be zero");
+  LUCENT_TRY(env, r.string("lighting.environment", ""));
+  s.environment = rel(env);
+
+  LUCENT_TRY(az, r.number("camera.azimuth_deg", s.azimuth_deg, -360.0, 360.0));
+  LUCENT_TRY(el, r.number("camera.elevation_deg", s.elevation_deg, -89.0, 89.0));
+  LUCENT_TRY(fov, r.number("camera.fov_deg", s.fov_deg, 1.0, 120.0));
+  LUCENT_TRY(margin, r.number("camera.margin", s.margin, 0.5, 10.0));
+  s.azimuth_deg = float(az);
+  s.elevation_deg = float(el);
+  s.fov_deg = float(fov);
+  s.margin = float(margin);
+
+  LUCENT_TRY(w, r.integer("image.width", s.width, 1, 16384));
+  LUCENT_TRY(h, r.integer("image.height", s.height, 1, 16384));
+  LUCENT_TRY(exposure, r.number("image.exposure", 0.0, -20.0, 20.0));
+  LUCENT_TRY(bg, r.numbers("image.background", {0.0, 0.0, 0.0}, 3, 0.0, 1e6));
+  s.width = int(w);
+  s.height = int(h);
+  s.exposure = float(exposure);
+  s.background = {float(bg[0]), float(bg[1]), float(bg[2])};
+  return s;
+}
+
+StimulusScene LoadedStimulus::scene() const {
+  StimulusScene sc;
+  sc.mesh = mesh.get();
+  sc.texture = texture ? &*texture : nullptr;
+  sc.material = spec.material;
+  sc.lighting.preset = spec.lighting;
+  sc.lighting.direction = spec.light_direction;
+  sc.lighting.environment = environment;
+  const float aspect = float(spec.width) / float(spec.height);
+  sc.camera = frame_bounds(compute_bounds(*mesh), aspect, view_direction(spec.azimuth_deg, spec.elevation_deg),
+                           spec.margin, spec.fov_deg);
+  sc.background = spec.background;
+  return sc;
+}
+
+Result<LoadedStimulus> load_stimulus_files(const StimulusSpec& spec) {
+  LoadedStimulus out;
+  out.spec = spec;
+  if (spec.mesh) {
+    ImportOptions opts;
+    opts.flip_inward = spec.flip_inward;
+    Result<ImportedMesh> m = import_mesh(*spec.mesh, opts);
+    if (!m) return m.error();
+    out.mesh = std::make_shared<Mesh>(std::move(m->mesh));
+  } else {
+    out.mesh = std::make_shared<Mesh>(make_default_scene());
+  }
+  if (spec.texture) {
+    if (!out.mesh->has_uvs())
+      return Error::bad_input("stimulus '" + spec.name + "': texture " + spec.texture->string() +
+                              " given, but the mesh has no UVs (bake it first: its mesh.glb carries the atlas)");
+    Result<Image> t = read_image(*spec.texture);
+    if (!t) return t.error();
+    out.texture = std::move(t).value();
+  }
+  if (spec.environment && spec.lighting == LightingPreset::Diffused) {
+    Result<Environment> env = load_environment(*spec.environment);
+    if (!env) return env.error();
+    out.environment = std::make_shared<Environment>(std::move(env).value());
+  }
+  return out;
+}
+
+}  // namespace lucent

@@ -1,0 +1,57 @@
+// Stimulus files (TOML, in stimuli/): the mesh, texture, material, lighting, camera and image of
+// one stimulus. Paths are relative to the file. See stimuli/README.md for every key.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/image.h"
+#include "core/mesh.h"
+#include "core/result.h"
+#include "render/shading.h"
+#include "render/stimulus_renderer.h"
+
+namespace lucent {
+
+struct StimulusSpec {
+  std::string name;                            // file stem unless given
+  std::optional<std::filesystem::path> mesh;   // empty: the built-in default scene
+  std::optional<std::filesystem::path> texture;
+  bool flip_inward = true;
+  ward::Material material;
+  LightingPreset lighting = LightingPreset::Diffused;
+  glm::vec3 light_direction{0.3f, 1.0f, 0.4f};
+  std::optional<std::filesystem::path> environment;  // empty: procedural
+  float azimuth_deg = 20.0f, elevation_deg = 15.0f, fov_deg = 30.0f, margin = 1.1f;
+  int width = 800, height = 600;
+  float exposure = 0.0f;
+  glm::vec3 background{0.0f};
+};
+
+Result<StimulusSpec> load_stimulus(const std::filesystem::path& path);
+
+// The camera direction (object to eye) of azimuth and elevation: azimuth 0 looks from +z.
+glm::vec3 view_direction(float azimuth_deg, float elevation_deg);
+
+}  // namespace lucent
+
+namespace lucent {
+
+// A stimulus with its files loaded: what the renderer needs, owning the data.
+struct LoadedStimulus {
+  StimulusSpec spec;
+  std::shared_ptr<const Mesh> mesh;
+  std::optional<Image> texture;
+  std::shared_ptr<const Environment> environment;  // empty: procedural
+
+  // The scene to hand to StimulusRenderer (points into this object).
+  StimulusScene scene() const;
+};
+
+// Loads the mesh (or makes the default scene), the texture and the environment map. A texture
+// on a mesh without UVs is refused.
+Result<LoadedStimulus> load_stimulus_files(const StimulusSpec& spec);
+
+}  // namespace lucent
