@@ -30,3 +30,13 @@ lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io nlohmann_js
 add_dependencies(test_cli lucent)
 lucent_test(test_stimulus_shader LABEL quick SOURCES test_stimulus_shader.cpp LIBS lucent_render)
 lucent_test(test_shared_render LABEL full SOURCES test_shared_render.cpp LIBS lucent_render lucent_io)
+
+# The viewer end to end: a window under Xvfb, keys from xdotool.
+add_executable(test_view_e2e test_view_e2e.cpp)
+target_link_libraries(test_view_e2e PRIVATE lucent_io GTest::gtest GTest::gtest_main lucent_warnings lucent_sanitizers)
+target_compile_definitions(test_view_e2e PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
+add_dependencies(test_view_e2e lucent)
+find_program(XDOTOOL xdotool REQUIRED)
+add_test(NAME ViewE2E.KeysChangeTheStimulusAsDocumented
+  COMMAND ${XVFB_RUN} -a -s "-screen 0 800x600x24" $<TARGET_FILE:test_view_e2e>)
+set_tests_properties(ViewE2E.KeysChangeTheStimulusAsDocumented PROPERTIES LABELS needs_display TIMEOUT 120)

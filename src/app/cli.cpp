@@ -121,6 +121,14 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
        0, 1000, run_render},
+      {"view", "the real-time stimulus viewer (a window)",
+       "lucent view [MESH | STIMULUS.toml] [options]",
+       "Opens a window with the stimulus under the translucency shader: orbit camera, every parameter\n"
+       "as a slider and as keys (listed in the window), mode and lighting switches, screenshots\n"
+       "(P, to --screenshot-dir) and the frame time. Needs a display (X11, or xvfb-run).",
+       with_stimulus_options({{"screenshot-dir", "DIR", "where P saves screenshots", "results/screenshots"},
+                              {"frames", "N", "quit after N frames (0: run until closed)", "0"}}),
+       0, 1, run_view},
   };
   return list;
 }

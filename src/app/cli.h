@@ -56,5 +56,6 @@ int report(const Error& error);
 int run_demo(const Args&);
 int run_info(const Args&);
 int run_render(const Args&);
+int run_view(const Args&);
 
 }  // namespace lucent::cli

@@ -1,0 +1,176 @@
+// `lucent view`: the real-time stimulus viewer (GLFW window, Dear ImGui), a thin shell over the
+// stimulus renderer. Parameters change by sliders and by keys (listed in the window).
+#include "render/gl.h"  // core-profile prototypes first; GLFW must not pull in GL/gl.h
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "app/cli.h"
+#include "app/scene_input.h"
+#include "core/atomic_file.h"
+#include "render/gl_context.h"
+
+namespace lucent::cli {
+
+namespace {
+
+struct KeyHelp {
+  const char* keys;
+  const char* what;
+};
+// The keys, as shown on screen. The paper changes reversed diffuse reflectance, specular
+// reflectance and roughness by keyboard; these are those three, and the rest of the scene.
+constexpr KeyHelp kKeys[] = {
+    {"Q / A", "rho_d up / down (0.05)"},       {"W / S", "rho_s up / down (0.02)"},
+    {"E / D", "alpha up / down (x1.25)"},      {"M", "mode: reversed <-> opaque"},
+    {"L", "next lighting preset"},             {"arrows", "orbit the camera"},
+    {"mouse drag", "orbit the camera"},        {"P", "screenshot (the stimulus, without the UI)"},
+    {"Esc", "quit"},
+};
+
+const LightingPreset kPresets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
+                                   LightingPreset::Back, LightingPreset::Directional};
+
+}  // namespace
+
+int run_view(const Args& args) {
+  Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);
+  if (!specs) return report(specs.error());
+  if (specs->size() != 1) return report(Error::bad_input("lucent view shows one stimulus or mesh at a time"));
+  Result<LoadedStimulus> loaded = load_stimulus_files(specs->front());
+  if (!loaded) return report(loaded.error());
+  LoadedStimulus stim = std::move(loaded).value();
+  const std::filesystem::path shots = args.value_or("screenshot-dir", "results/screenshots");
+  Result<long> max_frames = args.integer("frames", 0, 0, 100000000);
+  if (!max_frames) return report(max_frames.error());
+
+  Result<std::unique_ptr<GlWindow>> win = create_window(stim.spec.width, stim.spec.height, "Lucent - " + stim.spec.name);
+  if (!win) return report(win.error());
+  GlWindow& window = **win;
+  glfwSwapInterval(1);
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the working folder
+  ImGui_ImplGlfw_InitForOpenGL(window.handle(), true);
+  ImGui_ImplOpenGL3_Init("#version 330");
+
+  StimulusRenderer renderer;
+  ward::Material& m = stim.spec.material;
+  float az = stim.spec.azimuth_deg, el = stim.spec.elevation_deg;
+  int preset_index = 0;
+  for (int i = 0; i < 5; ++i)
+    if (kPresets[i] == stim.spec.lighting) preset_index = i;
+  int shot = 0;
+  double frame_ms = 0.0;
+  std::string status;
+  long frames = 0;
+
+  while (!window.should_close()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    window.poll_events();
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    const ImGuiIO& io = ImGui::GetIO();
+    bool screenshot = false;
+    if (!io.WantCaptureKeyboard) {
+      auto pressed = [](int key) { return ImGui::IsKeyPressed(key, true); };
+      if (pressed(GLFW_KEY_Q)) m.rho_d = std::min(1.0f, m.rho_d + 0.05f);
+      if (pressed(GLFW_KEY_A)) m.rho_d = std::max(0.0f, m.rho_d - 0.05f);
+      if (pressed(GLFW_KEY_W)) m.rho_s = std::min(1.0f, m.rho_s + 0.02f);
+      if (pressed(GLFW_KEY_S)) m.rho_s = std::max(0.0f, m.rho_s - 0.02f);
+      if (pressed(GLFW_KEY_E)) m.alpha = std::min(1.0f, m.alpha * 1.25f);
+      if (pressed(GLFW_KEY_D)) m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f);
+      if (ImGui::IsKeyPressed(GLFW_KEY_M, false))
+        m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
+      if (ImGui::IsKeyPressed(GLFW_KEY_L, false)) preset_index = (preset_index + 1) % 5;
+      if (pressed(GLFW_KEY_LEFT)) az -= 5.0f;
+      if (pressed(GLFW_KEY_RIGHT)) az += 5.0f;
+      if (pressed(GLFW_KEY_UP)) el = std::min(85.0f, el + 5.0f);
+      if (pressed(GLFW_KEY_DOWN)) el = std::max(-85.0f, el - 5.0f);
+      if (ImGui::IsKeyPressed(GLFW_KEY_P, false)) screenshot = true;
+      if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+    }
+    if (!io.WantCaptureMouse && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
+      az += io.MouseDelta.x * 0.4f;
+      el = std::clamp(el + io.MouseDelta.y * 0.4f, -85.0f, 85.0f);
+    }
+
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowBgAlpha(0.75f);
+    ImGui::Begin("Stimulus", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+    int mode = m.mode == ward::Mode::Reversed ? 1 : 0;
+    ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
+    ImGui::SameLine();
+    ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
+    m.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
+    const char* names[] = {"diffused", "top", "front", "back", "directional"};
+    ImGui::Combo("lighting", &preset_index, names, 5);
+    ImGui::SliderFloat("rho_d", &m.rho_d, 0.0f, 1.0f);
+    ImGui::SliderFloat("rho_s", &m.rho_s, 0.0f, 1.0f);
+    ImGui::SliderFloat("alpha", &m.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
+    ImGui::SliderFloat("absorption a", &m.absorption, 0.0f, 1.0f);
+    ImGui::SliderFloat("incident L_i", &m.incident, 0.0f, 4.0f);
+    ImGui::SliderFloat("ambient", &m.ambient, 0.0f, 1.0f);
+    ImGui::ColorEdit3("base colour", &m.base_color.x);
+    ImGui::SliderFloat("exposure (EV)", &stim.spec.exposure, -6.0f, 6.0f);
+    if (ImGui::Button("screenshot (P)")) screenshot = true;
+    ImGui::Separator();
+    ImGui::Text("frame %.2f ms   variant %s", frame_ms,
+                effects_for(m, stim.scene().lighting, stim.texture.has_value()).name().c_str());
+    ImGui::Separator();
+    for (const KeyHelp& k : kKeys) ImGui::Text("%-11s %s", k.keys, k.what);
+    if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
+    ImGui::End();
+
+    stim.spec.lighting = kPresets[preset_index];
+    stim.spec.azimuth_deg = az;
+    stim.spec.elevation_deg = el;
+    int fw = 0, fh = 0;
+    window.framebuffer_size(fw, fh);
+    if (fw > 0 && fh > 0) {
+      stim.spec.width = fw;
+      stim.spec.height = fh;
+    }
+    StimulusScene scene = stim.scene();
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glViewport(0, 0, fw, fh);
+    const float bg = srgb_encode(stim.spec.background.r * std::exp2(stim.spec.exposure));
+    glClearColor(bg, srgb_encode(stim.spec.background.g * std::exp2(stim.spec.exposure)),
+                 srgb_encode(stim.spec.background.b * std::exp2(stim.spec.exposure)), 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    if (Status s = renderer.draw(scene, {fw, fh}, stim.spec.exposure); !s) {
+      std::cerr << "lucent view: " << s.error().message << "\n";
+      break;
+    }
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    window.swap_buffers();
+
+    if (screenshot) {
+      char name[64];
+      std::snprintf(name, sizeof name, "view-%03d.png", shot++);
+      const std::filesystem::path file = shots / name;
+      Status s = ensure_directory(shots);
+      if (s) s = render_stimulus_to_file(renderer, stim, file);
+      status = s ? "saved " + file.string() : s.error().message;
+      std::cout << (s ? "screenshot: " + file.string() : "lucent view: " + s.error().message) << std::endl;
+    }
+    frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (*max_frames > 0 && ++frames >= *max_frames) break;
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  return kOk;
+}
+
+}  // namespace lucent::cli

@@ -1,0 +1,98 @@
+// End to end: `lucent view` in a real window under Xvfb, driven by xdotool. CTest runs this
+// under xvfb-run; the keys go to the window through XTEST, as a person's would.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "io/image_io.h"
+#include "test_support.h"
+
+namespace lucent {
+namespace {
+
+using namespace std::chrono_literals;
+
+bool wait_for(const std::filesystem::path& p, std::chrono::seconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (std::filesystem::exists(p)) {
+      std::this_thread::sleep_for(200ms);  // the rename is atomic, but let the writer finish
+      return true;
+    }
+    std::this_thread::sleep_for(50ms);
+  }
+  return false;
+}
+
+double mean_of_object(const std::filesystem::path& p) {
+  Result<Image> img = read_image(p);
+  EXPECT_TRUE(img.ok()) << p;
+  if (!img.ok()) return -1;
+  double s = 0;
+  int n = 0;
+  for (int y = 0; y < img->height; ++y)
+    for (int x = 0; x < img->width; ++x) {
+      const float g = img->at(x, y, 1);
+      if (g > 0.0f) {  // background is black
+        s += g;
+        ++n;
+      }
+    }
+  return n ? s / n : 0.0;
+}
+
+int sh(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+TEST(ViewE2E, KeysChangeTheStimulusAsDocumented) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl(LUCENT_BINARY, LUCENT_BINARY, "view", "--lighting", "back", "--mode", "opaque", "--exposure", "-1",
+          "--width", "320", "--height", "240", "--screenshot-dir", dir.path().c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The window, then its keyboard focus (Xvfb has no window manager to give it).
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent - default' windowfocus --sync"), 0);
+  auto key = [&](const char* k) { ASSERT_EQ(sh(std::string("xdotool key --delay 120 ") + k), 0); };
+
+  key("p");
+  ASSERT_TRUE(wait_for(dir / "view-000.png", 15s));
+  key("m");  // opaque -> reversed
+  key("p");
+  ASSERT_TRUE(wait_for(dir / "view-001.png", 15s));
+  key("l");  // back -> directional (from above): more I_front, so the reversed object darkens
+  key("p");
+  ASSERT_TRUE(wait_for(dir / "view-002.png", 15s));
+  key("Escape");
+
+  int status = -1;
+  for (int i = 0; i < 100; ++i) {
+    if (waitpid(pid, &status, WNOHANG) == pid) break;
+    std::this_thread::sleep_for(100ms);
+    if (i == 99) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      FAIL() << "lucent view did not quit on Escape";
+    }
+  }
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+
+  const double opaque = mean_of_object(dir / "view-000.png");
+  const double reversed = mean_of_object(dir / "view-001.png");
+  const double reversed_lit = mean_of_object(dir / "view-002.png");
+  // Back light: the opaque object sits near its ambient floor; reversing the diffuse term makes
+  // it bright (Eq. 7); lighting it from above raises I_front and so lowers 1 - I_front.
+  EXPECT_GT(reversed, opaque + 0.3) << opaque << " -> " << reversed;
+  EXPECT_LT(reversed_lit, reversed - 0.05) << reversed << " -> " << reversed_lit;
+}
+
+}  // namespace
+}  // namespace lucent
