@@ -61,6 +61,7 @@ TEST(ViewE2E, KeysChangeTheStimulusAsDocumented) {
   }
   // The window, then its keyboard focus (Xvfb has no window manager to give it).
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent - default' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);  // focus reaches the client
   auto key = [&](const char* k) { ASSERT_EQ(sh(std::string("xdotool key --delay 120 ") + k), 0); };
 
   key("p");

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <vector>
 
 #include "app/cli.h"
 #include "app/scene_input.h"
@@ -35,6 +36,14 @@ constexpr KeyHelp kKeys[] = {
     {"Esc", "quit"},
 };
 
+// Key presses are queued by a GLFW callback rather than polled from ImGui's key state: a press
+// and release that both land between two frames (a fast typist, xdotool, a slow first frame
+// while shaders compile) would otherwise be lost.
+std::vector<int> g_pressed;
+void on_key(GLFWwindow*, int key, int, int action, int) {
+  if (action == GLFW_PRESS || action == GLFW_REPEAT) g_pressed.push_back(key);
+}
+
 const LightingPreset kPresets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
                                    LightingPreset::Back, LightingPreset::Directional};
 
@@ -56,6 +65,7 @@ int run_view(const Args& args) {
   GlWindow& window = **win;
   glfwSwapInterval(1);
 
+  glfwSetKeyCallback(window.handle(), on_key);  // before ImGui, which chains to it
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the working folder
@@ -81,23 +91,32 @@ int run_view(const Args& args) {
     ImGui::NewFrame();
     const ImGuiIO& io = ImGui::GetIO();
     bool screenshot = false;
-    if (!io.WantCaptureKeyboard) {
-      auto pressed = [](int key) { return ImGui::IsKeyPressed(key, true); };
-      if (pressed(GLFW_KEY_Q)) m.rho_d = std::min(1.0f, m.rho_d + 0.05f);
-      if (pressed(GLFW_KEY_A)) m.rho_d = std::max(0.0f, m.rho_d - 0.05f);
-      if (pressed(GLFW_KEY_W)) m.rho_s = std::min(1.0f, m.rho_s + 0.02f);
-      if (pressed(GLFW_KEY_S)) m.rho_s = std::max(0.0f, m.rho_s - 0.02f);
-      if (pressed(GLFW_KEY_E)) m.alpha = std::min(1.0f, m.alpha * 1.25f);
-      if (pressed(GLFW_KEY_D)) m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f);
-      if (ImGui::IsKeyPressed(GLFW_KEY_M, false))
-        m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
-      if (ImGui::IsKeyPressed(GLFW_KEY_L, false)) preset_index = (preset_index + 1) % 5;
-      if (pressed(GLFW_KEY_LEFT)) az -= 5.0f;
-      if (pressed(GLFW_KEY_RIGHT)) az += 5.0f;
-      if (pressed(GLFW_KEY_UP)) el = std::min(85.0f, el + 5.0f);
-      if (pressed(GLFW_KEY_DOWN)) el = std::max(-85.0f, el - 5.0f);
-      if (ImGui::IsKeyPressed(GLFW_KEY_P, false)) screenshot = true;
-      if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+    std::vector<int> keys;
+    keys.swap(g_pressed);
+    // One key at a time: a screenshot key takes the picture of the state the keys before it made.
+    bool stop_after_shot = false;
+    for (size_t k = 0; k < keys.size() && !io.WantCaptureKeyboard && !stop_after_shot; ++k) {
+      switch (keys[k]) {
+        case GLFW_KEY_Q: m.rho_d = std::min(1.0f, m.rho_d + 0.05f); break;
+        case GLFW_KEY_A: m.rho_d = std::max(0.0f, m.rho_d - 0.05f); break;
+        case GLFW_KEY_W: m.rho_s = std::min(1.0f, m.rho_s + 0.02f); break;
+        case GLFW_KEY_S: m.rho_s = std::max(0.0f, m.rho_s - 0.02f); break;
+        case GLFW_KEY_E: m.alpha = std::min(1.0f, m.alpha * 1.25f); break;
+        case GLFW_KEY_D: m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f); break;
+        case GLFW_KEY_M: m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed; break;
+        case GLFW_KEY_L: preset_index = (preset_index + 1) % 5; break;
+        case GLFW_KEY_LEFT: az -= 5.0f; break;
+        case GLFW_KEY_RIGHT: az += 5.0f; break;
+        case GLFW_KEY_UP: el = std::min(85.0f, el + 5.0f); break;
+        case GLFW_KEY_DOWN: el = std::max(-85.0f, el - 5.0f); break;
+        case GLFW_KEY_P:
+          screenshot = true;
+          stop_after_shot = true;
+          g_pressed.insert(g_pressed.begin(), keys.begin() + long(k) + 1, keys.end());  // the rest: next frame
+          break;
+        case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window.handle(), GLFW_TRUE); break;
+        default: break;
+      }
     }
     if (!io.WantCaptureMouse && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
       az += io.MouseDelta.x * 0.4f;
