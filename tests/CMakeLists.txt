@@ -28,6 +28,7 @@ add_test(NAME GlWindow.OpensWithACoreContextAndPresents
 set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS needs_display)
 lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
 add_dependencies(test_cli lucent)
+target_compile_definitions(test_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_stimulus_shader LABEL quick SOURCES test_stimulus_shader.cpp LIBS lucent_render)
 lucent_test(test_shared_render LABEL full SOURCES test_shared_render.cpp LIBS lucent_render lucent_io)
 
@@ -40,3 +41,5 @@ find_program(XDOTOOL xdotool REQUIRED)
 add_test(NAME ViewE2E.KeysChangeTheStimulusAsDocumented
   COMMAND ${XVFB_RUN} -a -s "-screen 0 800x600x24" $<TARGET_FILE:test_view_e2e>)
 set_tests_properties(ViewE2E.KeysChangeTheStimulusAsDocumented PROPERTIES LABELS needs_display TIMEOUT 120)
+lucent_test(test_stimulus_file LABEL quick SOURCES test_stimulus_file.cpp LIBS lucent_render)
+target_compile_definitions(test_stimulus_file PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -111,6 +112,44 @@ TEST(Cli, RenderWritesAnImageOfTheAskedSize) {
   size_t files = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file() ? 1 : 0;
   EXPECT_EQ(files, 1u);
+}
+
+TEST(Cli, RendersAStimulusSetInOneCall) {
+  TempDir dir;
+  const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/";
+  CliRun r = lucent("render '" + ex + "default-reversed-back.toml' '" + ex + "default-opaque-diffused.toml' --out '" +
+                    dir.path().string() + "' --width 64 --height 48");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"default-reversed-back.png", "default-opaque-diffused.png"}) {
+    Result<Image> img = read_image(dir / f);
+    ASSERT_TRUE(img.ok()) << f;
+    EXPECT_EQ(img->width, 64);
+    EXPECT_EQ(img->channels, 3);
+  }
+  EXPECT_TRUE(has(r, "reversed+specular+directional+ambient, back")) << r.output;
+}
+
+TEST(Cli, RenderWritesLinearExr) {
+  TempDir dir;
+  CliRun r = lucent("render --out '" + (dir / "s.exr").string() + "' --width 40 --height 30 --lighting back");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<Image> img = read_image(dir / "s.exr");
+  ASSERT_TRUE(img.ok());
+  ASSERT_EQ(img->channels, 4);
+  float peak = 0.0f;
+  for (float v : img->pixels) {
+    ASSERT_TRUE(std::isfinite(v));
+    peak = std::max(peak, v);
+  }
+  EXPECT_GT(peak, 0.9f);  // reversed and back-lit: 1 - I_front plus ambient, linear (not clamped by sRGB)
+}
+
+TEST(Cli, RenderRefusesBadStimulusOptions) {
+  CliRun r = lucent("render --out x.png --lighting sunset");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "unknown lighting 'sunset'")) << r.output;
+  EXPECT_TRUE(has(lucent("render --out x.png --alpha 0"), "--alpha: 0 is out of range"));
+  EXPECT_EQ(lucent("render --out x.png --mode glass").code, 2);
 }
 
 TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
