@@ -28,7 +28,8 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
 add_executable(lucent
-  app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp)
+  app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
+  app/cmd_bench.cpp)
 target_link_libraries(lucent PRIVATE lucent_io lucent_render nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

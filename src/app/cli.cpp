@@ -113,7 +113,7 @@ const std::vector<Command>& commands() {
       {"render", "render stimuli with the translucency shader, offscreen",
        "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
        "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"
-       "Eq. 5-7) in an offscreen OpenGL context (EGL; no display needed). Give a MESH, any number of\n"
+       "Eq. 5-7) in an offscreen OpenGL context (EGL; no display needed). Give meshes or\n"
        "STIMULUS.toml files (see stimuli/README.md; several go to --out DIR as NAME.png), or nothing\n"
        "for the built-in default scene. IMAGE.png is 8-bit sRGB after the display transform;\n"
        "IMAGE.exr is linear radiance. Options override the stimulus files' values.",
@@ -121,6 +121,15 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
        0, 1000, run_render},
+      {"bench", "measure speed and accuracy (render)",
+       "lucent bench render [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
+       "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"
+       "1920 x 1080 offscreen (frames alternate between the two, so their ratio is fair on a busy\n"
+       "machine), the C++ twin's time for the same pixels, and frames per second. One row per mesh\n"
+       "(the default scene when none is given), e.g. lucent bench render ../shared/data/meshes/*/*.obj",
+       with_stimulus_options({{"frames", "N", "timed frames per variant", "15"},
+                              {"json", "FILE", "also write the table as JSON", ""}}),
+       1, 1000, run_bench},
       {"view", "the real-time stimulus viewer (a window)",
        "lucent view [MESH | STIMULUS.toml] [options]",
        "Opens a window with the stimulus under the translucency shader: orbit camera, every parameter\n"

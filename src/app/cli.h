@@ -57,5 +57,6 @@ int run_demo(const Args&);
 int run_info(const Args&);
 int run_render(const Args&);
 int run_view(const Args&);
+int run_bench(const Args&);
 
 }  // namespace lucent::cli

@@ -24,22 +24,18 @@ std::vector<Option> stimulus_options() {
 
 Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
   std::vector<StimulusSpec> specs;
-  bool mesh_given = false;
   for (const std::string& p : args.positional) {
     if (std::filesystem::path(p).extension() == ".toml") {
       Result<StimulusSpec> s = load_stimulus(p);
       if (!s) return s.error();
       specs.push_back(std::move(s).value());
     } else {
-      if (mesh_given) return Error::bad_input("give one MESH, or any number of STIMULUS.toml files");
-      mesh_given = true;
       StimulusSpec s;
       s.mesh = p;
       s.name = std::filesystem::path(p).stem().string();
       specs.push_back(s);
     }
   }
-  if (mesh_given && specs.size() > 1) return Error::bad_input("give one MESH, or any number of STIMULUS.toml files");
   if (specs.empty()) {
     StimulusSpec s;
     s.name = "default";

@@ -10,7 +10,7 @@
 
 namespace lucent::cli {
 
-// The stimuli a command names: STIMULUS.toml files, one MESH, or none (the default scene), with
+// The stimuli a command names: STIMULUS.toml files and MESH files, or none (the default scene), with
 // the command line's material, lighting and size options applied on top.
 Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args);
 
