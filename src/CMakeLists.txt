@@ -27,9 +27,16 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
+add_library(lucent_experiment STATIC
+  experiment/protocol.cpp experiment/responses_csv.cpp experiment/schedule.cpp experiment/session.cpp
+  experiment/store.cpp)
+target_link_libraries(lucent_experiment PUBLIC lucent_core
+  PRIVATE lucent_io PkgConfig::TOMLPP SQLite::SQLite3 lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_experiment INTERFACE lucent_sanitizers)
+
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bench.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bench.cpp app/cmd_session.cpp app/key_queue.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

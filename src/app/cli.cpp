@@ -130,6 +130,34 @@ const std::vector<Command>& commands() {
        with_stimulus_options({{"frames", "N", "timed frames per variant", "15"},
                               {"json", "FILE", "also write the table as JSON", ""}}),
        1, 1000, run_bench},
+      {"session", "run a 7-level rating session (window, or headless)",
+       "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",
+       "Runs the protocol's trials for one participant and stores every response in DB (SQLite)\n"
+       "before the next trial is shown. Running the same participant again resumes at the first\n"
+       "unanswered trial with the same schedule; a finished session runs again only with --rerun.\n"
+       "In the window: Enter goes on, keys 0-6 rate, Space pauses, Esc stops (answers are kept).\n"
+       "--present physical (default) tells the experimenter which printed sample to place;\n"
+       "--present screen renders each trial's stimulus (stimuli.screen in the protocol).\n"
+       "--headless takes the answers from a CSV in the import format, matched by condition;\n"
+       "--simulate SEED answers as a simulated observer (stored as such).",
+       {{"participant", "ID", "participant identifier", ""},
+        {"db", "DB", "SQLite database (created if absent)", ""},
+        {"headless", "", "no window: answers from --responses", ""},
+        {"responses", "FILE.csv", "answers for --headless (import format)", ""},
+        {"simulate", "SEED", "a simulated observer answers (headless)", ""},
+        {"seed", "S", "schedule seed for a new session", "from protocol and participant"},
+        {"rerun", "", "run a finished participant again, as a new session", ""},
+        {"present", "MODE", "physical or screen", "physical"},
+        {"fullscreen", "", "participant view full screen on the last monitor", ""}},
+       1, 1, run_session},
+      {"import", "import responses gathered elsewhere (CSV)",
+       "lucent import PROTOCOL --db DB --csv FILE",
+       "Imports ratings from paper forms or another runner, in the long format\n"
+       "participant,geometry,texture,lighting,area,view,rating[,trial][,timestamp][,rt_ms].\n"
+       "Every row is checked against the protocol (levels, the scale, duplicate cells); a file with\n"
+       "any bad row is refused whole, with the line numbers. Data already in DB is never overwritten.",
+       {{"db", "DB", "SQLite database", ""}, {"csv", "FILE", "the responses", ""}},
+       1, 1, run_import},
       {"view", "the real-time stimulus viewer (a window)",
        "lucent view [MESH | STIMULUS.toml] [options]",
        "Opens a window with the stimulus under the translucency shader: orbit camera, every parameter\n"

@@ -58,5 +58,7 @@ int run_info(const Args&);
 int run_render(const Args&);
 int run_view(const Args&);
 int run_bench(const Args&);
+int run_session(const Args&);
+int run_import(const Args&);
 
 }  // namespace lucent::cli

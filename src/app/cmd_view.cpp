@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "app/key_queue.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
 #include "render/gl_context.h"
@@ -36,14 +37,6 @@ constexpr KeyHelp kKeys[] = {
     {"Esc", "quit"},
 };
 
-// Key presses are queued by a GLFW callback rather than polled from ImGui's key state: a press
-// and release that both land between two frames (a fast typist, xdotool, a slow first frame
-// while shaders compile) would otherwise be lost.
-std::vector<int> g_pressed;
-void on_key(GLFWwindow*, int key, int, int action, int) {
-  if (action == GLFW_PRESS || action == GLFW_REPEAT) g_pressed.push_back(key);
-}
-
 const LightingPreset kPresets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
                                    LightingPreset::Back, LightingPreset::Directional};
 
@@ -65,7 +58,7 @@ int run_view(const Args& args) {
   GlWindow& window = **win;
   glfwSwapInterval(1);
 
-  glfwSetKeyCallback(window.handle(), on_key);  // before ImGui, which chains to it
+  install_key_queue(window.handle());  // before ImGui, which chains to it
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the working folder
@@ -91,8 +84,7 @@ int run_view(const Args& args) {
     ImGui::NewFrame();
     const ImGuiIO& io = ImGui::GetIO();
     bool screenshot = false;
-    std::vector<int> keys;
-    keys.swap(g_pressed);
+    const std::vector<int> keys = take_keys();
     // One key at a time: a screenshot key takes the picture of the state the keys before it made.
     bool stop_after_shot = false;
     for (size_t k = 0; k < keys.size() && !io.WantCaptureKeyboard && !stop_after_shot; ++k) {
@@ -112,7 +104,7 @@ int run_view(const Args& args) {
         case GLFW_KEY_P:
           screenshot = true;
           stop_after_shot = true;
-          g_pressed.insert(g_pressed.begin(), keys.begin() + long(k) + 1, keys.end());  // the rest: next frame
+          push_back_keys(std::vector<int>(keys.begin() + long(k) + 1, keys.end()));  // the rest: next frame
           break;
         case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window.handle(), GLFW_TRUE); break;
         default: break;

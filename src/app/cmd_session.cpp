@@ -1,0 +1,291 @@
+// `lucent session` and `lucent import`: thin shells over the session runner and the store.
+// The headless driver and the ImGui screens call the same SessionRunner.
+#include "render/gl.h"
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "app/cli.h"
+#include "app/key_queue.h"
+#include "app/scene_input.h"
+#include "experiment/responses_csv.h"
+#include "experiment/session.h"
+#include "render/gl_context.h"
+
+namespace lucent::cli {
+
+using namespace lucent::experiment;
+
+namespace {
+
+struct Opened {
+  Protocol protocol;
+  std::unique_ptr<Store> store;
+};
+
+Result<Opened> open_protocol_and_db(const Args& args) {
+  Result<Protocol> p = load_protocol(args.positional[0]);
+  if (!p) return p.error();
+  auto db = args.value("db");
+  if (!db) return Error::bad_input("--db DB is required (the SQLite file that keeps every response)");
+  Result<std::unique_ptr<Store>> store = Store::open(*db);
+  if (!store) return store.error();
+  return Opened{std::move(p).value(), std::move(store).value()};
+}
+
+int run_headless(const Args& args, Opened& o, const std::string& participant) {
+  const bool simulate = args.value("simulate").has_value();
+  Result<long> sim_seed = args.integer("simulate", 0, 0, 1L << 62);
+  if (!sim_seed) return report(sim_seed.error());
+  std::optional<uint64_t> seed;
+  if (args.value("seed")) {
+    Result<long> s = args.integer("seed", 0, 0, 1L << 62);
+    if (!s) return report(s.error());
+    seed = uint64_t(*s);
+  }
+  // Ratings by condition, from the responses file (the import format), for this participant.
+  std::map<std::string, std::vector<Store::ImportRow>> answers;
+  if (!simulate) {
+    auto file = args.value("responses");
+    if (!file) return report(Error::bad_input("--headless needs --responses FILE.csv or --simulate SEED"));
+    Result<std::vector<Store::ImportRow>> rows = read_responses(o.protocol, *file);
+    if (!rows) return report(rows.error());
+    for (Store::ImportRow& r : *rows)
+      if (r.participant == participant) answers[r.condition.describe()].push_back(r);
+    if (answers.empty())
+      return report(Error::bad_input(*file + ": no rows for participant '" + participant + "'"));
+  }
+  Result<SessionRecord> rec = o.store->open_session(o.protocol, participant, simulate ? "simulated" : "headless",
+                                                    args.flag("rerun"), seed);
+  if (!rec) return report(rec.error());
+  const bool resumed = !rec->answered.empty();
+  SessionRunner runner(o.protocol, *o.store, std::move(rec).value());
+  std::printf("session %lld: participant %s, %s, %d trials%s\n", static_cast<long long>(runner.record().id),
+              participant.c_str(), o.protocol.name.c_str(), runner.total(),
+              resumed ? (", resumed at " + std::to_string(runner.answered()) + " answered").c_str() : "");
+  for (int i = 0; i < 3; ++i)
+    if (Status s = runner.next(); !s) return report(s.error());  // welcome, instructions, training
+  std::map<std::string, size_t> used;
+  while (runner.stage() != Stage::Finished) {
+    if (runner.stage() == Stage::Break) {
+      if (Status s = runner.next(); !s) return report(s.error());
+      continue;
+    }
+    const Trial& t = *runner.current();
+    int rating = 0;
+    double rt = -1.0;
+    if (simulate) {
+      rating = simulated_rating(o.protocol, t, uint64_t(*sim_seed));
+      rt = 800.0 + 50.0 * (t.index % 7);
+    } else {
+      auto& list = answers[t.condition.describe()];
+      size_t& k = used[t.condition.describe()];
+      // Repetitions of a condition take the file's rows for it in order.
+      size_t skip = size_t(t.repetition);
+      if (skip >= list.size() || k > skip) skip = k;
+      if (skip >= list.size())
+        return report(Error::bad_input(*args.value("responses") + ": no rating for trial " + std::to_string(t.index) +
+                                       " (" + t.condition.describe() + ", repetition " +
+                                       std::to_string(t.repetition + 1) + "); the session stops here and resumes later"));
+      rating = list[skip].rating;
+      rt = list[skip].rt_ms;
+      k = skip + 1;
+    }
+    if (Status s = runner.rate(rating, rt); !s) return report(s.error());
+    if (runner.answered() % 20 == 0 || runner.stage() == Stage::Finished)
+      std::printf("  %d / %d answered\n", runner.answered(), runner.total());
+  }
+  std::printf("finished: %d responses stored in %s\n", runner.answered(), o.store->path().c_str());
+  return kOk;
+}
+
+void wrapped(const std::string& text) { ImGui::TextWrapped("%s", text.c_str()); }
+
+int run_gui(const Args& args, Opened& o, const std::string& participant) {
+  const std::string mode = args.value_or("present", "physical");
+  if (mode != "physical" && mode != "screen") return report(Error::bad_input("--present: '" + mode + "' is not physical or screen"));
+  const Presentation present = mode == "screen" ? Presentation::Screen : Presentation::Physical;
+  // On-screen trials need a stimulus file per geometry and texture; check them all now.
+  std::map<std::string, LoadedStimulus> stimuli;
+  if (present == Presentation::Screen) {
+    for (const std::string& g : o.protocol.geometries)
+      for (const std::string& t : o.protocol.textures) {
+        auto it = o.protocol.screen_files.find(g + "/" + t);
+        if (it == o.protocol.screen_files.end())
+          return report(Error::bad_input(args.positional[0] + ": on-screen presentation needs stimuli.screen." + g + "." +
+                                         t + " (a stimulus file); this protocol has none"));
+        Result<StimulusSpec> spec = load_stimulus(it->second);
+        if (!spec) return report(spec.error());
+        Result<LoadedStimulus> loaded = load_stimulus_files(*spec);
+        if (!loaded) return report(loaded.error());
+        stimuli[g + "/" + t] = std::move(loaded).value();
+      }
+  }
+  Result<SessionRecord> rec = o.store->open_session(o.protocol, participant, "gui", args.flag("rerun"));
+  if (!rec) return report(rec.error());
+  SessionRunner runner(o.protocol, *o.store, std::move(rec).value(), present);
+
+  Result<std::unique_ptr<GlWindow>> win = create_window(1024, 720, "Lucent session - " + o.protocol.name);
+  if (!win) return report(win.error());
+  GlWindow& window = **win;
+  if (args.flag("fullscreen")) {
+    // The participant's view: the last monitor (a second one, where there is one), full screen.
+    int count = 0;
+    GLFWmonitor** monitors = glfwGetMonitors(&count);
+    if (count > 0) {
+      const GLFWvidmode* vm = glfwGetVideoMode(monitors[count - 1]);
+      glfwSetWindowMonitor(window.handle(), monitors[count - 1], 0, 0, vm->width, vm->height, vm->refreshRate);
+    }
+  }
+  install_key_queue(window.handle());
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;
+  ImGui::GetIO().FontGlobalScale = 1.4f;
+  ImGui_ImplGlfw_InitForOpenGL(window.handle(), true);
+  ImGui_ImplOpenGL3_Init("#version 330");
+  StimulusRenderer renderer;
+  bool confirm_close = false;
+  std::string error;
+
+  while (true) {
+    window.poll_events();
+    if (window.should_close()) {
+      glfwSetWindowShouldClose(window.handle(), GLFW_FALSE);
+      if (runner.stage() == Stage::Finished || runner.stage() == Stage::Aborted) break;
+      confirm_close = true;  // closing during a session asks first
+    }
+    for (int key : take_keys()) {
+      if (confirm_close) {
+        if (key == GLFW_KEY_Y) {
+          runner.abort().ok();
+          confirm_close = false;
+          glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+        }
+        if (key == GLFW_KEY_N || key == GLFW_KEY_ESCAPE) confirm_close = false;
+        continue;
+      }
+      Status s;
+      const Stage st = runner.stage();
+      if (key == GLFW_KEY_ESCAPE) {
+        if (st == Stage::Finished || st == Stage::Aborted) glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+        else confirm_close = true;
+      } else if (key == GLFW_KEY_SPACE && (st == Stage::Trial || st == Stage::Break)) {
+        runner.pause();
+      } else if (key == GLFW_KEY_SPACE && st == Stage::Paused) {
+        runner.resume();
+      } else if ((key == GLFW_KEY_ENTER || key == GLFW_KEY_KP_ENTER) &&
+                 (st == Stage::Welcome || st == Stage::Instructions || st == Stage::Training || st == Stage::Break)) {
+        s = runner.next();
+      } else if (st == Stage::Trial && ((key >= GLFW_KEY_0 && key <= GLFW_KEY_9) || (key >= GLFW_KEY_KP_0 && key <= GLFW_KEY_KP_9))) {
+        const int v = key >= GLFW_KEY_KP_0 ? key - GLFW_KEY_KP_0 : key - GLFW_KEY_0;
+        if (o.protocol.valid_rating(v)) s = runner.rate(v);
+      }
+      error = s ? "" : s.error().message;
+      if (!s) std::cerr << "lucent session: " << s.error().message << "\n";
+    }
+    if (window.should_close()) break;
+
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    int fw = 0, fh = 0;
+    window.framebuffer_size(fw, fh);
+    glViewport(0, 0, fw, fh);
+    glClearColor(0.12f, 0.12f, 0.13f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    const Screen sc = runner.screen();
+    if (present == Presentation::Screen && runner.current()) {
+      const Condition& c = runner.current()->condition;
+      LoadedStimulus& stim = stimuli[c.geometry + "/" + c.texture];
+      const Result<LightingPreset> preset = parse_preset(c.lighting);  // a booth name that is a preset
+      stim.spec.lighting = preset.ok() ? preset.value() : LightingPreset::Diffused;
+      stim.spec.width = fw;
+      stim.spec.height = fh;
+      if (Status s = renderer.draw(stim.scene(), {fw, fh}, stim.spec.exposure); !s) error = s.error().message;
+    }
+    // The participant's panel (big text, nothing else), and a small experimenter strip.
+    ImGui::SetNextWindowPos(ImVec2(0, 0));
+    ImGui::SetNextWindowSize(ImVec2(float(fw), float(fh) * 0.22f));
+    ImGui::Begin("participant", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove);
+    ImGui::SetWindowFontScale(1.3f);
+    ImGui::TextUnformatted(sc.title.c_str());
+    wrapped(sc.participant_text);
+    if (sc.stage == Stage::Trial) {
+      for (const ScaleLevel& l : o.protocol.scale) {
+        const std::string label = std::to_string(l.value) + (l.label.empty() ? "" : " " + l.label);
+        if (ImGui::Button(label.c_str())) {
+          Status s = runner.rate(l.value);
+          error = s ? "" : s.error().message;
+        }
+        ImGui::SameLine();
+      }
+      ImGui::NewLine();
+    }
+    ImGui::End();
+    ImGui::SetNextWindowPos(ImVec2(0, float(fh) * 0.78f));
+    ImGui::SetNextWindowSize(ImVec2(float(fw), float(fh) * 0.22f));
+    ImGui::Begin("experimenter", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove);
+    ImGui::Text("Experimenter | participant %s | %d / %d answered | %s", participant.c_str(), runner.answered(),
+                runner.total(), stage_name(sc.stage));
+    ImGui::ProgressBar(runner.total() ? float(runner.answered()) / float(runner.total()) : 0.0f);
+    if (!sc.experimenter_text.empty()) wrapped(sc.experimenter_text);
+    if (const Trial* next = runner.upcoming(); next && sc.stage != Stage::Trial)
+      wrapped("Next sample: " + next->condition.geometry + "_" + next->condition.texture + " under " +
+              next->condition.lighting + " lighting");
+    std::string keys;
+    for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
+    ImGui::TextUnformatted(keys.c_str());
+    if (!error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", error.c_str());
+    ImGui::End();
+    if (confirm_close) {
+      ImGui::SetNextWindowPos(ImVec2(float(fw) * 0.25f, float(fh) * 0.4f));
+      ImGui::Begin("Close the session?", nullptr, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove);
+      ImGui::TextUnformatted("Stop now? Every answer given so far is kept; running the same participant");
+      ImGui::TextUnformatted("again resumes at the first unanswered trial.   Y: stop    N: go on");
+      ImGui::End();
+    }
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    window.swap_buffers();
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  std::printf("session %lld: %d / %d answered, %s\n", static_cast<long long>(runner.record().id), runner.answered(),
+              runner.total(), stage_name(runner.stage()));
+  return kOk;
+}
+
+}  // namespace
+
+int run_session(const Args& args) {
+  auto participant = args.value("participant");
+  if (!participant || participant->empty()) return report(Error::bad_input("--participant ID is required"));
+  Result<Opened> o = open_protocol_and_db(args);
+  if (!o) return report(o.error());
+  if (args.flag("headless") || args.value("simulate")) return run_headless(args, *o, *participant);
+  return run_gui(args, *o, *participant);
+}
+
+int run_import(const Args& args) {
+  auto csv = args.value("csv");
+  if (!csv) return report(Error::bad_input("--csv FILE is required"));
+  Result<Opened> o = open_protocol_and_db(args);
+  if (!o) return report(o.error());
+  Result<std::vector<Store::ImportRow>> rows = read_responses(o->protocol, *csv);
+  if (!rows) return report(rows.error());
+  if (Status s = o->store->import_rows(o->protocol, *rows, *csv); !s) return report(s.error());
+  std::map<std::string, int> per;
+  for (const auto& r : *rows) ++per[r.participant];
+  std::printf("imported %zu responses of %zu participants into %s\n", rows->size(), per.size(), o->store->path().c_str());
+  return kOk;
+}
+
+}  // namespace lucent::cli

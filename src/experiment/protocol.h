@@ -1,0 +1,58 @@
+// Study protocols (TOML in protocols/): the rating scale, the stimuli, the factors and which
+// combinations exist, repetitions, the order (blocks counterbalanced by a balanced Latin square,
+// trials shuffled within a block from a recorded seed), breaks and instructions.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/result.h"
+
+namespace lucent::experiment {
+
+struct ScaleLevel {
+  int value = 0;
+  std::string label;      // may be empty between the anchors
+  std::string reference;  // the reference sample shown in training, if any
+};
+
+// One group of factor combinations that exist: every lighting x area listed, in one view.
+struct ConditionGroup {
+  std::string view;
+  std::vector<std::string> lightings;
+  std::vector<std::string> areas;
+};
+
+struct Protocol {
+  std::string name, version;
+  std::string instructions;
+  std::vector<ScaleLevel> scale;  // ascending values
+  std::vector<std::string> geometries, textures;
+  std::vector<std::string> lightings, areas, views;  // the factors' levels
+  std::vector<ConditionGroup> parts;                 // run in this order (part 1, part 2, ...)
+  int repetitions = 1;
+  bool shuffle_within_block = true;
+  int break_every = 0;  // trials between breaks; 0: none
+  // On-screen presentation: a stimulus file per "geometry/texture" (relative to the protocol).
+  std::map<std::string, std::filesystem::path> screen_files;
+
+  std::string text;  // the file as read, stored with every session
+  std::string hash;  // of the text (FNV-1a 64, hex): a response row names the protocol it ran
+
+  int min_rating() const { return scale.front().value; }
+  int max_rating() const { return scale.back().value; }
+  bool valid_rating(int r) const;
+  size_t trials_per_participant() const;
+};
+
+Result<Protocol> load_protocol(const std::filesystem::path& path);
+// The same from text (`source` names it in messages).
+Result<Protocol> parse_protocol(const std::string& text, const std::string& source,
+                                const std::filesystem::path& base_dir = {});
+
+std::string fnv1a_hex(const std::string& text);
+
+}  // namespace lucent::experiment

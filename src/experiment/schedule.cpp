@@ -1,0 +1,88 @@
+#include "experiment/schedule.h"
+
+#include <cmath>
+
+namespace lucent::experiment {
+
+std::string Condition::describe() const {
+  return geometry + " / " + texture + " / " + lighting + " / " + area + " / " + view;
+}
+
+uint64_t SplitMix64::next() {
+  uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+uint64_t SplitMix64::below(uint64_t n) {
+  if (n <= 1) return 0;
+  const uint64_t limit = UINT64_MAX - UINT64_MAX % n;  // reject the incomplete last stripe
+  uint64_t x;
+  do x = next();
+  while (x >= limit);
+  return x % n;
+}
+
+double SplitMix64::uniform() { return double(next() >> 11) * 0x1.0p-53; }
+
+double SplitMix64::normal() {
+  const double u1 = 1.0 - uniform(), u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+std::vector<std::vector<int>> balanced_latin_square(int n) {
+  std::vector<std::vector<int>> rows;
+  if (n <= 0) return rows;
+  // First row 0, 1, n-1, 2, n-2, ...; row r adds r to every entry (mod n).
+  std::vector<int> first;
+  for (int i = 0, lo = 1, hi = n - 1; i < n; ++i) {
+    if (i == 0) first.push_back(0);
+    else if (i % 2 == 1) first.push_back(lo++);
+    else first.push_back(hi--);
+  }
+  for (int r = 0; r < n; ++r) {
+    std::vector<int> row;
+    for (int v : first) row.push_back((v + r) % n);
+    rows.push_back(row);
+  }
+  if (n % 2 == 1) {
+    for (int r = 0; r < n; ++r) rows.push_back(std::vector<int>(rows[size_t(r)].rbegin(), rows[size_t(r)].rend()));
+  }
+  return rows;
+}
+
+uint64_t default_seed(const Protocol& protocol, const std::string& participant) {
+  const std::string h = fnv1a_hex(protocol.hash + "\n" + participant);
+  return std::stoull(h, nullptr, 16);
+}
+
+Schedule make_schedule(const Protocol& p, int latin_row, uint64_t seed) {
+  Schedule s;
+  s.seed = seed;
+  s.latin_row = latin_row;
+  SplitMix64 rng{seed};
+  int block = 0;
+  for (const ConditionGroup& part : p.parts) {
+    const auto square = balanced_latin_square(int(part.lightings.size()));
+    const std::vector<int>& order = square[size_t(latin_row) % square.size()];
+    for (int li : order) {
+      std::vector<Trial> trials;
+      for (int rep = 0; rep < p.repetitions; ++rep)
+        for (const std::string& g : p.geometries)
+          for (const std::string& t : p.textures)
+            for (const std::string& a : part.areas)
+              trials.push_back({0, block, rep, {g, t, part.lightings[size_t(li)], a, part.view}});
+      if (p.shuffle_within_block)
+        for (size_t i = trials.size(); i > 1; --i) std::swap(trials[i - 1], trials[rng.below(i)]);  // Fisher-Yates
+      for (Trial& t : trials) {
+        t.index = int(s.trials.size());
+        s.trials.push_back(std::move(t));
+      }
+      ++block;
+    }
+  }
+  return s;
+}
+
+}  // namespace lucent::experiment

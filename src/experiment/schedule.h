@@ -1,0 +1,54 @@
+// A participant's trial order: blocks by lighting within each part, the block order from a
+// balanced Latin square row, trials shuffled within a block from a recorded seed. The same
+// protocol, row and seed give the same schedule on every machine (own RNG, no std::
+// distributions, whose output differs between standard libraries).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "experiment/protocol.h"
+
+namespace lucent::experiment {
+
+struct Condition {
+  std::string geometry, texture, lighting, area, view;
+  bool operator==(const Condition&) const = default;
+  std::string describe() const;  // "bunny / texture1 / top / local / fixed"
+};
+
+struct Trial {
+  int index = 0;       // 0-based position in the session
+  int block = 0;       // 0-based, in presentation order
+  int repetition = 0;  // 0-based
+  Condition condition;
+};
+
+struct Schedule {
+  uint64_t seed = 0;
+  int latin_row = 0;
+  std::vector<Trial> trials;
+};
+
+// Rows of a balanced Latin square of order n: each level appears once in every position and
+// follows every other level exactly once (n rows for even n; 2n rows for odd n, each row and its
+// reverse).
+std::vector<std::vector<int>> balanced_latin_square(int n);
+
+Schedule make_schedule(const Protocol& protocol, int latin_row, uint64_t seed);
+
+// A seed that depends only on the protocol and the participant, so that a resumed or re-created
+// schedule is the same.
+uint64_t default_seed(const Protocol& protocol, const std::string& participant);
+
+// splitmix64: the project's deterministic generator.
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t next();
+  uint64_t below(uint64_t n);  // uniform in [0, n), without modulo bias
+  double uniform();            // [0, 1)
+  double normal();             // standard normal (Box-Muller)
+};
+
+}  // namespace lucent::experiment

@@ -1,0 +1,72 @@
+// The session runner: a state machine without UI code. The ImGui screens and the headless
+// driver both call it, so they share every line of session logic.
+//
+//   Welcome -> Instructions -> Training -> Trial <-> Break -> ... -> Finished
+//   (Pause from any stage but the end; Abort from any stage: stored responses stay.)
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "experiment/protocol.h"
+#include "experiment/store.h"
+
+namespace lucent::experiment {
+
+enum class Stage { Welcome, Instructions, Training, Trial, Break, Paused, Finished, Aborted };
+const char* stage_name(Stage s);
+
+enum class Presentation { Physical, Screen };
+
+// What a screen shows, for whichever UI draws it.
+struct Screen {
+  Stage stage = Stage::Welcome;
+  std::string title;
+  std::string participant_text;   // what the participant reads
+  std::string experimenter_text;  // what the experimenter must do (place sample, set lighting)
+  std::vector<std::string> keys;  // "0-6: rate", "Space: pause", ...
+};
+
+class SessionRunner {
+ public:
+  SessionRunner(const Protocol& protocol, Store& store, SessionRecord record, Presentation mode = Presentation::Physical);
+
+  Stage stage() const { return stage_; }
+  const Trial* current() const;             // the trial on screen (Trial stage), else nullptr
+  const Trial* upcoming() const;            // the next trial to run (for the experimenter)
+  int answered() const { return int(record_.answered.size()); }
+  int total() const { return int(record_.schedule.trials.size()); }
+  const SessionRecord& record() const { return record_; }
+  Screen screen() const;
+
+  // Welcome -> Instructions -> Training -> the first unanswered trial; Break -> the next trial.
+  Status next();
+  // Commits the rating of the current trial (durably), then shows the next trial, a break, or
+  // the end. rt_ms < 0: measured from when the trial was shown.
+  Status rate(int rating, double rt_ms = -1.0);
+  void pause();
+  void resume();
+  Status abort();
+
+ private:
+  Status enter_trial_or_finish();
+
+  const Protocol& protocol_;
+  Store& store_;
+  SessionRecord record_;
+  Presentation mode_;
+  Stage stage_ = Stage::Welcome, before_pause_ = Stage::Welcome;
+  int trial_ = -1;  // index into the schedule while in Trial
+  int since_break_ = 0;
+  std::string shown_at_;
+  std::chrono::steady_clock::time_point shown_clock_{};
+};
+
+// A simulated observer (for demos and tests): ratings that depend on the condition like the
+// paper's (texture raises translucency, back light most) plus noise, the same for the same seed
+// and trial whatever interrupted the session in between.
+int simulated_rating(const Protocol& protocol, const Trial& trial, uint64_t seed);
+
+}  // namespace lucent::experiment

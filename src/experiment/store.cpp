@@ -1,0 +1,452 @@
+#include "experiment/store.h"
+
+#include <sqlite3.h>
+#include <sys/statvfs.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <map>
+
+#include "core/version.h"
+
+namespace lucent::experiment {
+
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[96];  // room for any int, so that -Wformat-truncation can prove it fits
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  return buf;
+}
+
+int SessionRecord::next_trial() const {
+  for (const Trial& t : schedule.trials)
+    if (!answered.count(t.index)) return t.index;
+  return -1;
+}
+
+namespace {
+
+// The schema, one entry per version: migrations[v] takes a database from version v to v + 1.
+const char* const kMigrations[] = {
+    R"(
+CREATE TABLE protocol (
+  id INTEGER PRIMARY KEY, hash TEXT NOT NULL UNIQUE, name TEXT NOT NULL, version TEXT NOT NULL,
+  text TEXT NOT NULL, added_at TEXT NOT NULL);
+CREATE TABLE participant (id TEXT PRIMARY KEY, created_at TEXT NOT NULL);
+CREATE TABLE session (
+  id INTEGER PRIMARY KEY,
+  participant_id TEXT NOT NULL REFERENCES participant(id),
+  protocol_id INTEGER NOT NULL REFERENCES protocol(id),
+  number INTEGER NOT NULL,
+  kind TEXT NOT NULL CHECK (kind IN ('gui', 'headless', 'simulated', 'imported')),
+  status TEXT NOT NULL CHECK (status IN ('running', 'finished', 'aborted')),
+  app_version TEXT NOT NULL, seed TEXT NOT NULL, latin_row INTEGER NOT NULL,
+  started_at TEXT NOT NULL, ended_at TEXT,
+  UNIQUE (participant_id, protocol_id, number));
+CREATE TABLE trial (
+  session_id INTEGER NOT NULL REFERENCES session(id), trial_index INTEGER NOT NULL,
+  block INTEGER NOT NULL, repetition INTEGER NOT NULL,
+  geometry TEXT NOT NULL, texture TEXT NOT NULL, lighting TEXT NOT NULL, area TEXT NOT NULL, view TEXT NOT NULL,
+  PRIMARY KEY (session_id, trial_index));
+CREATE TABLE response (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL, trial_index INTEGER NOT NULL,
+  rating INTEGER NOT NULL, rt_ms REAL, shown_at TEXT, answered_at TEXT NOT NULL,
+  protocol_hash TEXT NOT NULL, app_version TEXT NOT NULL,
+  UNIQUE (session_id, trial_index),
+  FOREIGN KEY (session_id, trial_index) REFERENCES trial(session_id, trial_index));
+CREATE TRIGGER response_never_changes BEFORE UPDATE ON response
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
+CREATE TRIGGER response_never_deleted BEFORE DELETE ON response
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never deleted'); END;
+CREATE INDEX trial_condition ON trial (geometry, texture, lighting, area, view);
+CREATE INDEX session_participant ON session (participant_id, protocol_id);
+)",
+};
+static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
+
+// Test-only fault injection, read once: SIGKILL inside the k-th record() (after the INSERT,
+// before the COMMIT), or right after the k-th commit.
+long env_long(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? std::atol(v) : 0;
+}
+const long kKillAt = env_long("LUCENT_FAULT_KILL_AT");
+const long kKillAfter = env_long("LUCENT_FAULT_KILL_AFTER");
+
+}  // namespace
+
+struct Store::Impl {
+  sqlite3* db = nullptr;
+  std::string path;
+  long records = 0;
+
+  ~Impl() {
+    if (db) sqlite3_close_v2(db);
+  }
+
+  Error fail(const std::string& what) const {
+    const int code = sqlite3_extended_errcode(db);
+    std::string m = path + ": " + what + ": " + sqlite3_errmsg(db);
+    if ((code & 0xff) == SQLITE_FULL) m += " (the disk or the database is full; no response was lost)";
+    if ((code & 0xff) == SQLITE_READONLY) m += " (the database cannot be written)";
+    return Error::runtime(m);
+  }
+
+  Status exec(const std::string& sql, const char* what) {
+    char* err = nullptr;
+    if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+      std::string m = path + ": " + what + ": " + (err ? err : "error");
+      const int code = sqlite3_extended_errcode(db) & 0xff;
+      if (code == SQLITE_FULL) m += " (the disk or the database is full; no response was lost)";
+      if (code == SQLITE_READONLY) m += " (the database cannot be written)";
+      sqlite3_free(err);
+      return Error::runtime(m);
+    }
+    return {};
+  }
+};
+
+namespace {
+
+// A prepared statement with positional binds.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) { ok_ = sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) == SQLITE_OK; }
+  ~Stmt() { sqlite3_finalize(s_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  bool ok() const { return ok_; }
+  Stmt& bind(int i, int64_t v) {
+    sqlite3_bind_int64(s_, i, v);
+    return *this;
+  }
+  Stmt& bind(int i, int v) { return bind(i, int64_t(v)); }
+  Stmt& bind(int i, double v) {
+    sqlite3_bind_double(s_, i, v);
+    return *this;
+  }
+  Stmt& bind(int i, const std::string& v) {
+    sqlite3_bind_text(s_, i, v.c_str(), int(v.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Stmt& bind_null(int i) {
+    sqlite3_bind_null(s_, i);
+    return *this;
+  }
+  int step() { return sqlite3_step(s_); }
+  int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
+  std::string text(int c) const {
+    const unsigned char* t = sqlite3_column_text(s_, c);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+
+ private:
+  sqlite3_stmt* s_ = nullptr;
+  bool ok_ = false;
+};
+
+}  // namespace
+
+Store::Store(std::unique_ptr<Impl> impl, std::string path) : impl_(std::move(impl)), path_(std::move(path)) {}
+Store::~Store() = default;
+
+Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, const StoreOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path.string();
+  std::error_code ec;
+  if (path.has_parent_path() && !std::filesystem::is_directory(path.parent_path(), ec))
+    return Error::bad_input(path.string() + ": the folder " + path.parent_path().string() + " does not exist");
+  if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK)
+    return Error::runtime(path.string() + ": cannot open the database: " +
+                          (impl->db ? sqlite3_errmsg(impl->db) : std::string("out of memory")));
+  sqlite3_busy_timeout(impl->db, 5000);
+  if (sqlite3_db_readonly(impl->db, "main") == 1)
+    return Error::runtime(path.string() + ": the database is read-only; sessions need to write their responses");
+  // Refuse an almost full disk now rather than at trial 57.
+  struct statvfs fs{};
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  if (statvfs(dir.c_str(), &fs) == 0 && double(fs.f_bavail) * double(fs.f_frsize) < 1024.0 * 1024.0)
+    return Error::runtime(path.string() + ": less than 1 MiB free on its disk; free some space before a session");
+
+  if (Status s = impl->exec("PRAGMA foreign_keys = ON", "enable foreign keys"); !s) return s.error();
+  {
+    Stmt jm(impl->db, "PRAGMA journal_mode = WAL");
+    if (!jm.ok() || jm.step() != SQLITE_ROW)
+      return impl->fail("cannot switch to write-ahead logging (is the file or its folder read-only?)");
+    if (jm.text(0) != "wal") return Error::runtime(path.string() + ": the database cannot use write-ahead logging");
+  }
+  if (Status s = impl->exec("PRAGMA synchronous = FULL", "set synchronous"); !s) return s.error();
+  if (options.max_pages > 0) {
+    if (Status s = impl->exec("PRAGMA max_page_count = " + std::to_string(options.max_pages), "limit pages"); !s)
+      return s.error();
+  }
+
+  int version = 0;
+  {
+    Stmt v(impl->db, "PRAGMA user_version");
+    if (v.ok() && v.step() == SQLITE_ROW) version = int(v.i64(0));
+  }
+  if (version > kSchemaVersion)
+    return Error::bad_input(path.string() + ": written by a newer Lucent (schema " + std::to_string(version) +
+                            ", this one knows up to " + std::to_string(kSchemaVersion) + ")");
+  for (int v = version; v < kSchemaVersion; ++v) {
+    const std::string sql = std::string("BEGIN IMMEDIATE;") + kMigrations[v] + "PRAGMA user_version = " +
+                            std::to_string(v + 1) + "; COMMIT;";
+    if (Status s = impl->exec(sql, "create the schema"); !s) {
+      impl->exec("ROLLBACK", "rollback").ok();
+      return s.error();
+    }
+  }
+  // A write now proves the database writable (permissions, a read-only medium, a full disk).
+  if (Status s = impl->exec("BEGIN IMMEDIATE; CREATE TEMP TABLE IF NOT EXISTS probe(x); ROLLBACK;", "test a write"); !s)
+    return s.error();
+  return std::unique_ptr<Store>(new Store(std::move(impl), path.string()));
+}
+
+Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& participant, const std::string& kind,
+                                          bool rerun, std::optional<uint64_t> seed) {
+  sqlite3* db = impl_->db;
+  if (participant.empty()) return Error::bad_input("the participant ID is empty");
+  if (Status s = impl_->exec("BEGIN IMMEDIATE", "start a transaction"); !s) return s.error();
+  auto rollback = [&](Error e) -> Result<SessionRecord> {
+    impl_->exec("ROLLBACK", "rollback").ok();
+    return e;
+  };
+  const std::string now = utc_now();
+  {
+    Stmt ins(db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at) VALUES (?, ?, ?, ?, ?)");
+    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now);
+    if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("store the protocol"));
+    Stmt part(db, "INSERT OR IGNORE INTO participant (id, created_at) VALUES (?, ?)");
+    part.bind(1, participant).bind(2, now);
+    if (part.step() != SQLITE_DONE) return rollback(impl_->fail("store the participant"));
+  }
+  int64_t protocol_id = 0;
+  {
+    Stmt q(db, "SELECT id FROM protocol WHERE hash = ?");
+    q.bind(1, p.hash);
+    if (q.step() != SQLITE_ROW) return rollback(impl_->fail("find the protocol"));
+    protocol_id = q.i64(0);
+  }
+  SessionRecord rec;
+  rec.participant = participant;
+  {
+    Stmt q(db,
+           "SELECT id, number, kind, status, seed, latin_row, started_at FROM session "
+           "WHERE participant_id = ? AND protocol_id = ? ORDER BY number DESC LIMIT 1");
+    q.bind(1, participant).bind(2, protocol_id);
+    if (q.step() == SQLITE_ROW) {
+      rec.id = q.i64(0);
+      rec.number = int(q.i64(1));
+      rec.kind = q.text(2);
+      rec.status = q.text(3);
+      rec.schedule.seed = std::stoull(q.text(4), nullptr, 16);
+      rec.schedule.latin_row = int(q.i64(5));
+      if (rec.status == "finished" && !rerun)
+        return rollback(Error::bad_input("participant '" + participant + "' finished session " +
+                                         std::to_string(rec.number) + " of " + p.name + " (started " + q.text(6) +
+                                         "); give --rerun to run it again as a new session"));
+    }
+  }
+  if (rec.id != 0 && rec.status != "finished") {
+    // Resume: the stored schedule, not a recomputed one, so that nothing depends on this build.
+    Stmt t(db,
+           "SELECT trial_index, block, repetition, geometry, texture, lighting, area, view FROM trial "
+           "WHERE session_id = ? ORDER BY trial_index");
+    t.bind(1, rec.id);
+    while (t.step() == SQLITE_ROW)
+      rec.schedule.trials.push_back({int(t.i64(0)), int(t.i64(1)), int(t.i64(2)),
+                                     {t.text(3), t.text(4), t.text(5), t.text(6), t.text(7)}});
+    Stmt a(db, "SELECT trial_index FROM response WHERE session_id = ?");
+    a.bind(1, rec.id);
+    while (a.step() == SQLITE_ROW) rec.answered.insert(int(a.i64(0)));
+    if (rec.status == "aborted") {
+      Stmt u(db, "UPDATE session SET status = 'running', ended_at = NULL WHERE id = ?");
+      u.bind(1, rec.id);
+      if (u.step() != SQLITE_DONE) return rollback(impl_->fail("resume the session"));
+      rec.status = "running";
+    }
+  } else {
+    // New: the next Latin-square row across this protocol's participants.
+    int row = 0;
+    {
+      Stmt c(db, "SELECT COUNT(*) FROM session WHERE protocol_id = ? AND number = 1");
+      c.bind(1, protocol_id);
+      if (c.step() == SQLITE_ROW) row = int(c.i64(0));
+    }
+    const int number = rec.id == 0 ? 1 : rec.number + 1;
+    if (number > 1) row = rec.schedule.latin_row;  // a rerun keeps the participant's row
+    const uint64_t s = seed.value_or(default_seed(p, participant) + uint64_t(number - 1));
+    rec.schedule = make_schedule(p, row, s);
+    rec.number = number;
+    rec.kind = kind;
+    rec.status = "running";
+    char seed_hex[17];
+    std::snprintf(seed_hex, sizeof seed_hex, "%016llx", static_cast<unsigned long long>(s));
+    Stmt ins(db,
+             "INSERT INTO session (participant_id, protocol_id, number, kind, status, app_version, seed, latin_row, "
+             "started_at) VALUES (?, ?, ?, ?, 'running', ?, ?, ?, ?)");
+    ins.bind(1, participant).bind(2, protocol_id).bind(3, number).bind(4, kind).bind(5, std::string(kVersion));
+    ins.bind(6, std::string(seed_hex)).bind(7, row).bind(8, now);
+    if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("create the session"));
+    rec.id = sqlite3_last_insert_rowid(db);
+    for (const Trial& t : rec.schedule.trials) {
+      Stmt one(db,
+               "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view) "
+               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      one.bind(1, rec.id).bind(2, t.index).bind(3, t.block).bind(4, t.repetition).bind(5, t.condition.geometry);
+      one.bind(6, t.condition.texture).bind(7, t.condition.lighting).bind(8, t.condition.area).bind(9, t.condition.view);
+      if (one.step() != SQLITE_DONE) return rollback(impl_->fail("store the schedule"));
+    }
+  }
+  if (Status s = impl_->exec("COMMIT", "commit the session"); !s) return rollback(s.error());
+  return rec;
+}
+
+Status Store::record(const Response& r) {
+  sqlite3* db = impl_->db;
+  ++impl_->records;
+  if (Status s = impl_->exec("BEGIN IMMEDIATE", "start a transaction"); !s) return s;
+  std::string hash;
+  {
+    Stmt q(db, "SELECT p.hash FROM session s JOIN protocol p ON p.id = s.protocol_id WHERE s.id = ?");
+    q.bind(1, r.session_id);
+    if (q.step() != SQLITE_ROW) {
+      impl_->exec("ROLLBACK", "rollback").ok();
+      return Error::runtime(impl_->path + ": session " + std::to_string(r.session_id) + " does not exist");
+    }
+    hash = q.text(0);
+  }
+  Stmt ins(db,
+           "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
+           "app_version) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+  ins.bind(1, r.session_id).bind(2, r.trial_index).bind(3, r.rating);
+  if (r.rt_ms >= 0) ins.bind(4, r.rt_ms);
+  else ins.bind_null(4);
+  if (r.shown_at.empty()) ins.bind_null(5);
+  else ins.bind(5, r.shown_at);
+  ins.bind(6, r.answered_at.empty() ? utc_now() : r.answered_at).bind(7, hash).bind(8, std::string(kVersion));
+  if (ins.step() != SQLITE_DONE) {
+    const bool dup = (sqlite3_extended_errcode(db) == SQLITE_CONSTRAINT_UNIQUE);
+    Error e = dup ? Error::runtime(impl_->path + ": trial " + std::to_string(r.trial_index) + " of session " +
+                                   std::to_string(r.session_id) + " already has a response; it is never overwritten")
+                  : impl_->fail("store the response to trial " + std::to_string(r.trial_index));
+    impl_->exec("ROLLBACK", "rollback").ok();
+    return e;
+  }
+  if (kKillAt > 0 && impl_->records == kKillAt) std::raise(SIGKILL);  // fault injection: uncommitted
+  if (Status s = impl_->exec("COMMIT", "commit the response"); !s) {
+    impl_->exec("ROLLBACK", "rollback").ok();
+    return s;
+  }
+  if (kKillAfter > 0 && impl_->records == kKillAfter) std::raise(SIGKILL);  // fault injection: committed
+  return {};
+}
+
+Status Store::set_status(int64_t session_id, const std::string& status) {
+  Stmt u(impl_->db, "UPDATE session SET status = ?, ended_at = ? WHERE id = ?");
+  u.bind(1, status);
+  if (status == "running") u.bind_null(2);
+  else u.bind(2, utc_now());
+  u.bind(3, session_id);
+  if (u.step() != SQLITE_DONE) return impl_->fail("set the session's status");
+  return {};
+}
+
+Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows, const std::string& source) {
+  // One imported session per participant, holding the file's rows as its schedule, all in one
+  // transaction: the whole file or nothing.
+  std::map<std::string, std::vector<const ImportRow*>> by_participant;
+  for (const ImportRow& r : rows) by_participant[r.participant].push_back(&r);
+  for (const auto& [participant, list] : by_participant) {
+    Stmt q(impl_->db,
+           "SELECT COUNT(*) FROM session s JOIN protocol p ON p.id = s.protocol_id "
+           "WHERE s.participant_id = ? AND p.hash = ?");
+    q.bind(1, participant).bind(2, p.hash);
+    if (q.step() == SQLITE_ROW && q.i64(0) > 0)
+      return Error::bad_input(source + ": line " + std::to_string(list.front()->line) + ": participant '" + participant +
+                              "' already has data for this protocol in " + impl_->path +
+                              "; nothing is overwritten (nothing was imported)");
+  }
+  if (Status s = impl_->exec("BEGIN IMMEDIATE", "start the import"); !s) return s;
+  auto rollback = [&](Error e) -> Status {
+    impl_->exec("ROLLBACK", "rollback").ok();
+    return e;
+  };
+  const std::string now = utc_now();
+  {
+    Stmt ins(impl_->db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at) VALUES (?, ?, ?, ?, ?)");
+    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now);
+    if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("store the protocol"));
+  }
+  for (const auto& [participant, list] : by_participant) {
+    Stmt part(impl_->db, "INSERT OR IGNORE INTO participant (id, created_at) VALUES (?, ?)");
+    part.bind(1, participant).bind(2, now);
+    if (part.step() != SQLITE_DONE) return rollback(impl_->fail("store the participant"));
+    Stmt ses(impl_->db,
+             "INSERT INTO session (participant_id, protocol_id, number, kind, status, app_version, seed, latin_row, "
+             "started_at, ended_at) SELECT ?, id, 1, 'imported', 'finished', ?, '0', -1, ?, ? FROM protocol WHERE hash = ?");
+    ses.bind(1, participant).bind(2, std::string(kVersion)).bind(3, now).bind(4, now).bind(5, p.hash);
+    if (ses.step() != SQLITE_DONE) return rollback(impl_->fail("create the imported session"));
+    const int64_t sid = sqlite3_last_insert_rowid(impl_->db);
+    std::map<std::string, int> reps;  // repetition number per condition
+    for (size_t i = 0; i < list.size(); ++i) {
+      const ImportRow& r = *list[i];
+      const int index = r.trial ? *r.trial : int(i);
+      const int rep = reps[r.condition.describe()]++;
+      Stmt tr(impl_->db,
+              "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view) "
+              "VALUES (?, ?, 0, ?, ?, ?, ?, ?, ?)");
+      tr.bind(1, sid).bind(2, index).bind(3, rep).bind(4, r.condition.geometry).bind(5, r.condition.texture);
+      tr.bind(6, r.condition.lighting).bind(7, r.condition.area).bind(8, r.condition.view);
+      if (tr.step() != SQLITE_DONE)
+        return rollback(Error::bad_input(source + ": line " + std::to_string(r.line) + ": trial " +
+                                         std::to_string(index) + " of participant '" + participant +
+                                         "' appears twice (nothing was imported)"));
+      Stmt rs(impl_->db,
+              "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
+              "app_version) VALUES (?, ?, ?, ?, NULL, ?, ?, ?)");
+      rs.bind(1, sid).bind(2, index).bind(3, r.rating);
+      if (r.rt_ms >= 0) rs.bind(4, r.rt_ms);
+      else rs.bind_null(4);
+      rs.bind(5, r.timestamp.empty() ? now : r.timestamp).bind(6, p.hash).bind(7, std::string(kVersion));
+      if (rs.step() != SQLITE_DONE) return rollback(impl_->fail("import line " + std::to_string(r.line)));
+    }
+  }
+  if (Status s = impl_->exec("COMMIT", "commit the import"); !s) return rollback(s.error());
+  return {};
+}
+
+Result<std::vector<RatingRow>> Store::ratings(const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT s.participant_id, s.status, t.geometry, t.texture, t.lighting, t.area, t.view, t.repetition, r.rating "
+         "FROM response r JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id "
+         "WHERE ?1 = '' OR p.hash = ?1 ORDER BY r.id");
+  if (!q.ok()) return impl_->fail("read the ratings");
+  q.bind(1, protocol_hash);
+  std::vector<RatingRow> out;
+  while (q.step() == SQLITE_ROW)
+    out.push_back({q.text(0), q.text(1), {q.text(2), q.text(3), q.text(4), q.text(5), q.text(6)}, int(q.i64(7)),
+                   int(q.i64(8))});
+  return out;
+}
+
+Result<int64_t> Store::count_responses(int64_t session_id) const {
+  Stmt q(impl_->db, session_id ? "SELECT COUNT(*) FROM response WHERE session_id = ?" : "SELECT COUNT(*) FROM response");
+  if (session_id) q.bind(1, session_id);
+  if (q.step() != SQLITE_ROW) return impl_->fail("count responses");
+  return q.i64(0);
+}
+
+}  // namespace lucent::experiment

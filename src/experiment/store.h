@@ -1,0 +1,106 @@
+// Crash-safe storage of rating sessions in SQLite: a versioned schema (user_version with
+// migrations), WAL with synchronous=FULL, foreign keys. A response is committed before the next
+// trial is shown; no response is ever stored twice or overwritten. sqlite3 stays in store.cpp.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/result.h"
+#include "experiment/protocol.h"
+#include "experiment/schedule.h"
+
+namespace lucent::experiment {
+
+inline constexpr int kSchemaVersion = 1;
+
+struct StoreOptions {
+  // Fault injection for tests (as SQLite's own tests do): the database may not grow beyond this
+  // many pages, so writes past it fail as on a full disk. 0: no limit.
+  long max_pages = 0;
+};
+
+struct SessionRecord {
+  int64_t id = 0;
+  std::string participant;
+  std::string kind;    // gui, headless, simulated, imported
+  std::string status;  // running, finished, aborted
+  int number = 1;      // 1 for the first session of this participant and protocol; more on --rerun
+  Schedule schedule;
+  std::set<int> answered;  // trial indices with a committed response
+
+  // The first trial without a response, or -1 when every trial has one.
+  int next_trial() const;
+};
+
+struct Response {
+  int64_t session_id = 0;
+  int trial_index = 0;
+  int rating = 0;
+  double rt_ms = -1.0;          // < 0: not measured (imported paper forms)
+  std::string shown_at, answered_at;  // ISO 8601 UTC; empty: now
+};
+
+// One stored rating with its condition, for the tables.
+struct RatingRow {
+  std::string participant, session_status;
+  Condition condition;
+  int repetition = 0;
+  int rating = 0;
+};
+
+class Store {
+ public:
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // Opens or creates the database and brings its schema to kSchemaVersion. A database that
+  // cannot be written (read-only file or folder, full disk) is refused here, before any trial.
+  static Result<std::unique_ptr<Store>> open(const std::filesystem::path& path, const StoreOptions& options = {});
+
+  // The participant's session for this protocol: resumed when one is running (same schedule),
+  // refused when the last one finished (unless `rerun`), created otherwise with the next Latin
+  // square row and `seed` (or the default seed). Writes the protocol, participant, session and
+  // schedule rows in one transaction.
+  Result<SessionRecord> open_session(const Protocol& protocol, const std::string& participant, const std::string& kind,
+                                     bool rerun, std::optional<uint64_t> seed = std::nullopt);
+
+  // Commits one response (durable when this returns). A second response for the same trial is
+  // refused: nothing is overwritten.
+  Status record(const Response& r);
+  Status set_status(int64_t session_id, const std::string& status);  // finished / aborted / running
+
+  // Imports a whole file's rows for several participants in one transaction (all or nothing).
+  struct ImportRow {
+    std::string participant;
+    Condition condition;
+    int rating = 0;
+    std::optional<int> trial;
+    std::string timestamp;
+    double rt_ms = -1.0;
+    int line = 0;
+  };
+  Status import_rows(const Protocol& protocol, const std::vector<ImportRow>& rows, const std::string& source);
+
+  Result<std::vector<RatingRow>> ratings(const std::string& protocol_hash = "") const;
+  Result<int64_t> count_responses(int64_t session_id = 0) const;
+  std::string path() const { return path_; }
+
+  struct Impl;
+
+ private:
+  explicit Store(std::unique_ptr<Impl> impl, std::string path);
+  std::unique_ptr<Impl> impl_;
+  std::string path_;
+};
+
+// Now, as ISO 8601 UTC with milliseconds.
+std::string utc_now();
+
+}  // namespace lucent::experiment
