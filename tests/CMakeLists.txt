@@ -43,3 +43,5 @@ add_test(NAME ViewE2E.KeysChangeTheStimulusAsDocumented
 set_tests_properties(ViewE2E.KeysChangeTheStimulusAsDocumented PROPERTIES LABELS needs_display TIMEOUT 120)
 lucent_test(test_stimulus_file LABEL quick SOURCES test_stimulus_file.cpp LIBS lucent_render)
 target_compile_definitions(test_stimulus_file PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+lucent_test(test_experiment LABEL quick SOURCES test_experiment.cpp LIBS lucent_experiment SQLite::SQLite3)
+target_compile_definitions(test_experiment PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,385 @@
+// Protocols, schedules, the session state machine and the SQLite store.
+#include <gtest/gtest.h>
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "experiment/responses_csv.h"
+#include "experiment/session.h"
+#include "test_support.h"
+
+namespace lucent::experiment {
+namespace {
+
+using test::TempDir;
+using test::write_file;
+
+const std::filesystem::path kShipped = std::filesystem::path(LUCENT_SOURCE_DIR) / "protocols/printed-texture-study.toml";
+
+// A small protocol: 2 geometries x 2 textures x 2 lightings x 1 area, fixed; + 1 dynamic lighting.
+const char* kTiny = R"(
+[study]
+name = "tiny"
+version = "2"
+instructions = "Rate."
+[scale]
+values = [0, 1, 2, 3, 4, 5, 6]
+labels = ["opaque", "", "", "", "", "", "transparent"]
+[stimuli]
+geometries = ["bunny", "dragon"]
+textures = ["none", "texture1"]
+[factors]
+lighting = ["diffused", "back"]
+area = ["whole"]
+view = ["fixed", "dynamic"]
+[[parts]]
+view = "fixed"
+lighting = ["diffused", "back"]
+area = ["whole"]
+[[parts]]
+view = "dynamic"
+lighting = ["diffused"]
+area = ["whole"]
+[design]
+break_every = 5
+)";
+
+Protocol tiny() {
+  Result<Protocol> p = parse_protocol(kTiny, "tiny.toml");
+  EXPECT_TRUE(p.ok()) << p.error().message;
+  return p.value();
+}
+
+TEST(Protocol, ShippedStudyIsThePapersDesign) {
+  Result<Protocol> p = load_protocol(kShipped);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_EQ(p->geometries, (std::vector<std::string>{"dragon", "bunny", "buddha", "armadillo"}));
+  EXPECT_EQ(p->textures, (std::vector<std::string>{"none", "texture1", "texture2"}));
+  EXPECT_EQ(p->lightings, (std::vector<std::string>{"diffused", "top", "front", "back"}));
+  EXPECT_EQ(p->areas, (std::vector<std::string>{"whole", "local"}));
+  ASSERT_EQ(p->scale.size(), 7u);
+  EXPECT_EQ(p->scale.front().label, "opaque");
+  EXPECT_EQ(p->scale.back().label, "transparent");
+  EXPECT_EQ(p->scale[3].reference, "reference-middle");
+  EXPECT_EQ(p->trials_per_participant(), 120u);  // 4 x 3 x 4 x 2 fixed + 4 x 3 x 2 dynamic
+  EXPECT_EQ(p->hash.size(), 16u);
+}
+
+void expect_refused(const std::string& text, const std::string& fragment) {
+  Result<Protocol> p = parse_protocol(text, "p.toml");
+  ASSERT_FALSE(p.ok()) << fragment;
+  EXPECT_NE(p.error().message.find(fragment), std::string::npos) << p.error().message;
+}
+
+TEST(Protocol, RefusalsNameTheKeyAndLine) {
+  std::string t = kTiny;
+  expect_refused(t + "[extra]\nx = 1\n", "p.toml:26: extra: unknown key");
+  std::string bad_light = t;
+  const std::string part_light = "lighting = [\"diffused\", \"back\"]\narea = [\"whole\"]\n[[parts]]";
+  bad_light.replace(bad_light.find(part_light), part_light.size(), "lighting = [\"diffused\", \"sun\"]\narea = [\"whole\"]\n[[parts]]");
+  expect_refused(bad_light, "'sun' is not a level of factors.lighting");
+  std::string dup = t;
+  dup.replace(dup.find("view = \"dynamic\"\nlighting"), 16, "view = \"fixed\"  ");
+  expect_refused(dup, "is already in an earlier part");
+  std::string scale = t;
+  scale.replace(scale.find("values = [0, 1"), 14, "values = [1, 0");
+  expect_refused(scale, "p.toml:7: scale.values: values must increase");
+  std::string labels = t;
+  labels.replace(labels.find("labels = [\"opaque\", \"\""), 22, "labels = [\"opaque\"");
+  expect_refused(labels, "scale.labels: expected 7 labels");
+  expect_refused("[study]\nname = \"x\"\n", "scale.values");
+  expect_refused(std::string(kTiny).replace(std::string(kTiny).find("[design]"), 8, "[design\n"), "p.toml:");
+  std::string names = t;
+  names.replace(names.find("\"bunny\", \"dragon\""), 17, "\"bunny\", \"bunny\"");
+  expect_refused(names, "'bunny' is listed twice");
+}
+
+TEST(LatinSquare, BalancedForEvenAndOddOrders) {
+  for (int n = 1; n <= 7; ++n) {
+    const auto rows = balanced_latin_square(n);
+    ASSERT_EQ(rows.size(), size_t(n % 2 ? 2 * n : n)) << n;
+    std::map<std::pair<int, int>, int> follows;
+    for (size_t c = 0; c < size_t(n); ++c) {
+      std::map<int, int> in_column;
+      for (const auto& r : rows) ++in_column[r[c]];
+      for (int v = 0; v < n; ++v) EXPECT_EQ(in_column[v], n % 2 ? 2 : 1) << "n " << n << " column " << c;
+    }
+    for (const auto& r : rows) {
+      EXPECT_EQ(std::set<int>(r.begin(), r.end()).size(), size_t(n));
+      for (size_t i = 0; i + 1 < r.size(); ++i) ++follows[{r[i], r[i + 1]}];
+    }
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b)
+        if (a != b) {
+          EXPECT_EQ(follows[std::make_pair(a, b)], (n % 2 ? 2 : 1)) << "n " << n << ": " << a << " then " << b;
+        }
+  }
+}
+
+TEST(Schedule, BlockedByLightingCounterbalancedAndReproducible) {
+  Result<Protocol> p = load_protocol(kShipped);
+  ASSERT_TRUE(p.ok());
+  std::map<std::string, std::set<int>> positions;  // lighting -> block positions over 4 participants
+  for (int row = 0; row < 4; ++row) {
+    const Schedule s = make_schedule(*p, row, 1234 + uint64_t(row));
+    ASSERT_EQ(s.trials.size(), 120u);
+    // Five blocks of 24: four fixed-view lightings, then the dynamic part.
+    for (int b = 0; b < 5; ++b) {
+      std::set<std::string> lights, views;
+      for (int i = 24 * b; i < 24 * (b + 1); ++i) {
+        EXPECT_EQ(s.trials[size_t(i)].block, b);
+        lights.insert(s.trials[size_t(i)].condition.lighting);
+        views.insert(s.trials[size_t(i)].condition.view);
+      }
+      ASSERT_EQ(lights.size(), 1u);
+      ASSERT_EQ(views.size(), 1u);
+      if (b < 4) {
+        positions[*lights.begin()].insert(b);
+      } else {
+        EXPECT_EQ(*views.begin(), "dynamic");
+      }
+    }
+    // Every condition exactly once.
+    std::set<std::string> cells;
+    for (const Trial& t : s.trials) cells.insert(t.condition.describe());
+    EXPECT_EQ(cells.size(), 120u);
+  }
+  for (const auto& [lighting, pos] : positions) EXPECT_EQ(pos.size(), 4u) << lighting << " is not in every position";
+  // The same seed gives the same order; another seed shuffles within blocks.
+  const Schedule a = make_schedule(*p, 1, 99), b = make_schedule(*p, 1, 99), c = make_schedule(*p, 1, 100);
+  for (size_t i = 0; i < 120; ++i) EXPECT_EQ(a.trials[i].condition, b.trials[i].condition);
+  int differ = 0;
+  for (size_t i = 0; i < 120; ++i) {
+    differ += a.trials[i].condition == c.trials[i].condition ? 0 : 1;
+    EXPECT_EQ(a.trials[i].block, c.trials[i].block);
+    EXPECT_EQ(a.trials[i].condition.lighting, c.trials[i].condition.lighting);
+  }
+  EXPECT_GT(differ, 60);
+}
+
+TEST(Schedule, SplitMixIsTheKnownSequence) {
+  // splitmix64's published reference outputs for seed 0.
+  SplitMix64 r{0};
+  EXPECT_EQ(r.next(), 0xe220a8397b1dcdafull);
+  EXPECT_EQ(r.next(), 0x6e789e6aa1b965f4ull);
+}
+
+TEST(Store, SchemaWalAndNoDuplicates) {
+  TempDir dir;
+  const Protocol p = tiny();
+  Result<std::unique_ptr<Store>> st = Store::open(dir / "s.db");
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  Result<SessionRecord> rec = (*st)->open_session(p, "p1", "headless", false);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_EQ(rec->schedule.trials.size(), 12u);
+  ASSERT_TRUE((*st)->record({rec->id, 3, 4, 500.0, "", ""}).ok());
+  Status again = (*st)->record({rec->id, 3, 5, 500.0, "", ""});
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.error().message.find("never overwritten"), std::string::npos);
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "s.db").c_str(), &db), SQLITE_OK);
+  auto one = [&](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    sqlite3_prepare_v2(db, sql, -1, &s, nullptr);
+    std::string v = sqlite3_step(s) == SQLITE_ROW ? reinterpret_cast<const char*>(sqlite3_column_text(s, 0)) : "";
+    sqlite3_finalize(s);
+    return v;
+  };
+  EXPECT_EQ(one("PRAGMA user_version"), std::to_string(kSchemaVersion));
+  EXPECT_EQ(one("PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(one("SELECT rating FROM response WHERE trial_index = 3"), "4");
+  EXPECT_EQ(one("SELECT protocol_hash = (SELECT hash FROM protocol) FROM response"), "1");
+  EXPECT_EQ(one("SELECT app_version FROM response"), "0.1.0");
+  EXPECT_NE(sqlite3_exec(db, "UPDATE response SET rating = 0", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_NE(sqlite3_exec(db, "DELETE FROM response", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_EQ(one("SELECT rating FROM response WHERE trial_index = 3"), "4");
+  sqlite3_close(db);
+}
+
+TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
+  TempDir dir;
+  const Protocol p = tiny();
+  std::vector<Trial> first;
+  int64_t id = 0;
+  {
+    auto st = Store::open(dir / "s.db");
+    ASSERT_TRUE(st.ok());
+    auto rec = (*st)->open_session(p, "p1", "headless", false);
+    ASSERT_TRUE(rec.ok());
+    first = rec->schedule.trials;
+    id = rec->id;
+    for (int i : {0, 1, 2, 4}) ASSERT_TRUE((*st)->record({id, i, 3, -1, "", ""}).ok());
+  }
+  auto st = Store::open(dir / "s.db");
+  ASSERT_TRUE(st.ok());
+  auto rec = (*st)->open_session(p, "p1", "headless", false);
+  ASSERT_TRUE(rec.ok());
+  EXPECT_EQ(rec->id, id);
+  EXPECT_EQ(rec->answered, (std::set<int>{0, 1, 2, 4}));
+  EXPECT_EQ(rec->next_trial(), 3);
+  ASSERT_EQ(rec->schedule.trials.size(), first.size());
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_EQ(rec->schedule.trials[i].condition, first[i].condition);
+
+  ASSERT_TRUE((*st)->set_status(id, "finished").ok());
+  auto again = (*st)->open_session(p, "p1", "headless", false);
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.error().message.find("--rerun"), std::string::npos);
+  auto rerun = (*st)->open_session(p, "p1", "headless", true);
+  ASSERT_TRUE(rerun.ok());
+  EXPECT_EQ(rerun->number, 2);
+  EXPECT_NE(rerun->id, id);
+  EXPECT_EQ(rerun->schedule.latin_row, rec->schedule.latin_row);
+  EXPECT_TRUE(rerun->answered.empty());
+  // The next participant gets the next Latin-square row.
+  auto p2 = (*st)->open_session(p, "p2", "headless", false);
+  ASSERT_TRUE(p2.ok());
+  EXPECT_EQ(p2->schedule.latin_row, 1);
+}
+
+TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
+  TempDir dir;
+  auto st = Store::open(dir / "full.db", {.max_pages = 32});
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  Result<Protocol> p = load_protocol(kShipped);
+  auto rec = (*st)->open_session(*p, "p1", "headless", false);  // the schedule does not fit
+  ASSERT_FALSE(rec.ok());
+  EXPECT_NE(rec.error().message.find("full"), std::string::npos) << rec.error().message;
+  EXPECT_EQ(rec.error().exit_code(), 1);
+}
+
+TEST(Store, AReadOnlyDatabaseIsRefusedAtOpen) {
+  TempDir dir;
+  { ASSERT_TRUE(Store::open(dir / "ro.db").ok()); }
+  if (std::system(("chattr +i '" + (dir / "ro.db").string() + "' 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "chattr +i is not available here (it makes a file read-only even for root)";
+  auto st = Store::open(dir / "ro.db");
+  std::system(("chattr -i '" + (dir / "ro.db").string() + "'").c_str());
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("read-only"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("ro.db"), std::string::npos);
+  auto missing = Store::open(dir / "no/such/folder/x.db");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("does not exist"), std::string::npos);
+}
+
+TEST(SessionRunner, StagesBreaksPauseAbortAndResume) {
+  TempDir dir;
+  const Protocol p = tiny();
+  auto st = Store::open(dir / "s.db");
+  ASSERT_TRUE(st.ok());
+  auto rec = (*st)->open_session(p, "p1", "gui", false);
+  ASSERT_TRUE(rec.ok());
+  SessionRunner run(p, **st, *rec);
+  EXPECT_EQ(run.stage(), Stage::Welcome);
+  EXPECT_FALSE(run.rate(3).ok());  // no rating outside a trial
+  ASSERT_TRUE(run.next().ok());
+  EXPECT_EQ(run.stage(), Stage::Instructions);
+  EXPECT_EQ(run.screen().participant_text, "Rate.");
+  ASSERT_TRUE(run.next().ok());
+  EXPECT_EQ(run.stage(), Stage::Training);
+  ASSERT_TRUE(run.next().ok());
+  ASSERT_EQ(run.stage(), Stage::Trial);
+  EXPECT_NE(run.screen().experimenter_text.find("Place sample " + run.current()->condition.geometry), std::string::npos);
+  EXPECT_FALSE(run.rate(7).ok());  // off the scale
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(run.rate(i).ok());
+  EXPECT_EQ(run.stage(), Stage::Break);  // break_every = 5
+  ASSERT_TRUE(run.next().ok());
+  run.pause();
+  EXPECT_EQ(run.stage(), Stage::Paused);
+  EXPECT_FALSE(run.rate(1).ok());
+  run.resume();
+  ASSERT_TRUE(run.rate(6).ok());
+  ASSERT_TRUE(run.abort().ok());
+  EXPECT_EQ(run.stage(), Stage::Aborted);
+  EXPECT_EQ(*(*st)->count_responses(), 6);
+
+  auto again = (*st)->open_session(p, "p1", "gui", false);  // an aborted session resumes
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->answered.size(), 6u);
+  SessionRunner run2(p, **st, *again);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(run2.next().ok());
+  int guard = 0;
+  while (run2.stage() != Stage::Finished && guard++ < 100) {
+    if (run2.stage() == Stage::Break) ASSERT_TRUE(run2.next().ok());
+    else ASSERT_TRUE(run2.rate(2).ok());
+  }
+  EXPECT_EQ(run2.stage(), Stage::Finished);
+  EXPECT_EQ(*(*st)->count_responses(), 12);
+  EXPECT_FALSE((*st)->open_session(p, "p1", "gui", false).ok());
+}
+
+TEST(SimulatedObserver, DeterministicOnTheScaleAndSensitiveToTexture) {
+  Result<Protocol> p = load_protocol(kShipped);
+  const Schedule s = make_schedule(*p, 0, 5);
+  double none = 0, tex = 0;
+  int nn = 0, nt = 0;
+  for (const Trial& t : s.trials) {
+    const int r = simulated_rating(*p, t, 42);
+    EXPECT_EQ(r, simulated_rating(*p, t, 42));
+    EXPECT_TRUE(p->valid_rating(r));
+    if (t.condition.texture == "none") {
+      none += r;
+      ++nn;
+    } else {
+      tex += r;
+      ++nt;
+    }
+  }
+  EXPECT_GT(tex / nt, none / nn);
+}
+
+TEST(Import, RefusesTheWholeFileWithLineNumbers) {
+  TempDir dir;
+  const Protocol p = tiny();
+  write_file(dir / "bad.csv",
+             "participant,geometry,texture,lighting,area,view,rating\n"
+             "p1,bunny,none,diffused,whole,fixed,3\n"
+             "p1,teapot,none,diffused,whole,fixed,3\n"
+             "p1,bunny,none,back,whole,fixed,9\n"
+             "p1,bunny,none,back,whole,dynamic,2\n"
+             "p1,bunny,none,diffused,whole,fixed,4\n");
+  Result<std::vector<Store::ImportRow>> r = read_responses(p, dir / "bad.csv");
+  ASSERT_FALSE(r.ok());
+  const std::string& m = r.error().message;
+  EXPECT_NE(m.find("4 problem(s); nothing was imported"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 3: unknown geometry 'teapot'"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 4: rating '9' is not on the scale (0 to 6)"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 5: the condition bunny / none / back / whole / dynamic is not part of the protocol"),
+            std::string::npos) << m;
+  EXPECT_NE(m.find("line 6: participant 'p1' rates bunny / none / diffused / whole / fixed more often"),
+            std::string::npos) << m;
+  write_file(dir / "nohead.csv", "participant,geometry\np1,bunny\n");
+  ASSERT_FALSE(read_responses(p, dir / "nohead.csv").ok());
+}
+
+TEST(Import, StoresAGoodFileOnceAndNeverOverwrites) {
+  TempDir dir;
+  const Protocol p = tiny();
+  write_file(dir / "good.csv",
+             "participant,geometry,texture,lighting,area,view,rating,rt_ms\r\n"
+             "p7,bunny,none,diffused,whole,fixed,3,1200\r\n"
+             "\"p7\",dragon,texture1,back,whole,fixed,5,\r\n"
+             "p8,bunny,texture1,diffused,whole,dynamic,6,900\r\n");
+  auto rows = read_responses(p, dir / "good.csv");
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  auto st = Store::open(dir / "s.db");
+  ASSERT_TRUE(st.ok());
+  ASSERT_TRUE((*st)->import_rows(p, *rows, "good.csv").ok());
+  EXPECT_EQ(*(*st)->count_responses(), 3);
+  Status again = (*st)->import_rows(p, *rows, "good.csv");
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.error().message.find("already has data"), std::string::npos);
+  EXPECT_EQ(*(*st)->count_responses(), 3);
+  auto ratings = (*st)->ratings(p.hash);
+  ASSERT_TRUE(ratings.ok());
+  ASSERT_EQ(ratings->size(), 3u);
+  EXPECT_EQ((*ratings)[1].condition.geometry, "dragon");
+  EXPECT_EQ((*ratings)[1].rating, 5);
+}
+
+}  // namespace
+}  // namespace lucent::experiment
