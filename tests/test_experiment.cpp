@@ -241,9 +241,18 @@ TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
 }
 
 TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
+  // The smallest database that holds the schema: the session and its schedule cannot fit.
   TempDir dir;
-  auto st = Store::open(dir / "full.db", {.max_pages = 32});
-  ASSERT_TRUE(st.ok()) << st.error().message;
+  Result<std::unique_ptr<Store>> st = Error::runtime("");
+  long pages = 4;
+  for (; pages < 200; ++pages) {
+    for (const char* f : {"full.db", "full.db-wal", "full.db-shm"}) std::filesystem::remove(dir / f);
+    st = Store::open(dir / "full.db", {.max_pages = pages});
+    if (st.ok()) break;
+    EXPECT_NE(st.error().message.find("full"), std::string::npos) << st.error().message;  // refused at open
+  }
+  ASSERT_TRUE(st.ok()) << "the schema needs more than 200 pages?";
+  SCOPED_TRACE("database limited to " + std::to_string(pages) + " pages");
   Result<Protocol> p = load_protocol(kShipped);
   auto rec = (*st)->open_session(*p, "p1", "headless", false);  // the schedule does not fit
   ASSERT_FALSE(rec.ok());
