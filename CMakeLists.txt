@@ -19,6 +19,9 @@ option(LUCENT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 add_library(lucent_warnings INTERFACE)
 target_compile_options(lucent_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
+  # GCC 12 reports "accessing 9223372036854775810 bytes" for `"x" + std::string` at -O2 (GCC bug
+  # 105329): a false positive in libstdc++, not in Lucent.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${LUCENT_WERROR}>:-Werror>)
 
 add_library(lucent_sanitizers INTERFACE)

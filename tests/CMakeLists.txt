@@ -45,3 +45,6 @@ lucent_test(test_stimulus_file LABEL quick SOURCES test_stimulus_file.cpp LIBS l
 target_compile_definitions(test_stimulus_file PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_experiment LABEL quick SOURCES test_experiment.cpp LIBS lucent_experiment SQLite::SQLite3)
 target_compile_definitions(test_experiment PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+lucent_test(test_session_cli LABEL full SOURCES test_session_cli.cpp LIBS lucent_experiment SQLite::SQLite3)
+target_compile_definitions(test_session_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_session_cli lucent)

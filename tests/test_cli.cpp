@@ -1,9 +1,6 @@
 // The `lucent` command line as a user meets it: exit codes, help, errors, outputs.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
-#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -17,23 +14,9 @@ namespace {
 
 using test::TempDir;
 
-struct CliRun {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
+using CliRun = test::ProcessRun;
 
-CliRun lucent(const std::string& args) {
-  const std::string cmd = std::string("'") + LUCENT_BINARY + "' " + args + " 2>&1";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CliRun lucent(const std::string& args) { return test::run_command(std::string("'") + LUCENT_BINARY + "' " + args); }
 
 bool has(const CliRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
 

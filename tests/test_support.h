@@ -9,7 +9,10 @@
 #include <optional>
 #include <string>
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include "core/mesh.h"
 
@@ -70,6 +73,28 @@ inline void write_file(const std::filesystem::path& p, const std::string& conten
 inline std::string read_file(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A shell command's outcome: exit code (-1 when it did not exit), whether SIGKILL ended it,
+// and its stdout and stderr together.
+struct ProcessRun {
+  int code = -1;
+  bool killed = false;
+  std::string output;
+};
+
+inline ProcessRun run_command(const std::string& command) {
+  ProcessRun r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  // popen runs through sh: a child killed by a signal shows as exit 128 + signal.
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.killed = r.code == 128 + 9 || (WIFSIGNALED(status) && WTERMSIG(status) == 9);
+  return r;
 }
 
 // A unit cube [0,1]^3, 8 vertices, 12 triangles, outward.

@@ -69,6 +69,7 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
   std::printf("session %lld: participant %s, %s, %d trials%s\n", static_cast<long long>(runner.record().id),
               participant.c_str(), o.protocol.name.c_str(), runner.total(),
               resumed ? (", resumed at " + std::to_string(runner.answered()) + " answered").c_str() : "");
+  std::fflush(stdout);  // progress is visible even if the process is killed
   for (int i = 0; i < 3; ++i)
     if (Status s = runner.next(); !s) return report(s.error());  // welcome, instructions, training
   std::map<std::string, size_t> used;
@@ -99,7 +100,7 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
     }
     if (Status s = runner.rate(rating, rt); !s) return report(s.error());
     if (runner.answered() % 20 == 0 || runner.stage() == Stage::Finished)
-      std::printf("  %d / %d answered\n", runner.answered(), runner.total());
+      std::printf("  %d / %d answered\n", runner.answered(), runner.total()), std::fflush(stdout);
   }
   std::printf("finished: %d responses stored in %s\n", runner.answered(), o.store->path().c_str());
   return kOk;
