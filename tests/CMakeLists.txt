@@ -48,3 +48,12 @@ target_compile_definitions(test_experiment PRIVATE LUCENT_SOURCE_DIR="${PROJECT_
 lucent_test(test_session_cli LABEL full SOURCES test_session_cli.cpp LIBS lucent_experiment SQLite::SQLite3)
 target_compile_definitions(test_session_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_session_cli lucent)
+
+# The session window under Xvfb, driven by xdotool.
+add_executable(test_session_gui test_session_gui.cpp)
+target_link_libraries(test_session_gui PRIVATE lucent_core SQLite::SQLite3 GTest::gtest GTest::gtest_main lucent_warnings
+  lucent_sanitizers)
+target_compile_definitions(test_session_gui PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
+add_dependencies(test_session_gui lucent)
+add_test(NAME SessionGui COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_session_gui>)
+set_tests_properties(SessionGui PROPERTIES LABELS needs_display TIMEOUT 180)

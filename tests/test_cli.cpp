@@ -143,7 +143,8 @@ TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
 
 TEST(Cli, DemoWritesEveryOutput) {
   TempDir dir;
-  CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120");
+  CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120 --protocol '" +
+                    std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml'");
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f : {"info.json", "info.txt", "stimuli.png", "stimulus_back_reversed.png", "stimulus_back_opaque.png",
                         "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png"})
@@ -155,7 +156,8 @@ TEST(Cli, DemoWritesEveryOutput) {
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);
   EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[2/2] stimuli"));
+  EXPECT_TRUE(has(r, "[2/3] stimuli"));
+  EXPECT_TRUE(has(r, "(960 responses)")) << r.output;  // 8 simulated observers x 120 trials
 }
 
 }  // namespace

@@ -96,8 +96,10 @@ const std::vector<Command>& commands() {
        "Runs every stage Lucent has on the built-in default scene (a finned object with thin parts\n"
        "and deep crevices) and writes the results to DIR: the mesh report (info.json, info.txt) and\n"
        "the translucency-shader stimuli, opaque and reversed under the diffused and back booths\n"
-       "(stimulus_*.png, and all four in stimuli.png).",
+       "(stimulus_*.png, and all four in stimuli.png), and rating sessions of the shipped protocol\n"
+       "answered by simulated observers (sessions.db, remade on every run).",
        {{"out", "DIR", "output folder", "results/demo"},
+        {"protocol", "FILE", "protocol for the simulated sessions", "protocols/printed-texture-study.toml"},
         {"width", "W", "stimulus width in pixels", "640"},
         {"height", "H", "stimulus height in pixels", "480"}},
        0, 0, run_demo},

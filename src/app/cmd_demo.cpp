@@ -6,6 +6,7 @@
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
 #include "core/default_scene.h"
+#include "experiment/session.h"
 #include "io/image_io.h"
 #include "io/mesh_report.h"
 #include "render/gl_context.h"
@@ -38,7 +39,7 @@ int run_demo(const Args& args) {
   Result<long> h = args.integer("height", 480, 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
-  const int stages = 2;
+  const int stages = 3;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -76,6 +77,37 @@ int run_demo(const Args& args) {
   if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
   std::printf("  [2/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
               stages, seconds_since(t0));
+  // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
+  t0 = std::chrono::steady_clock::now();
+  const std::filesystem::path protocol_file = args.value_or("protocol", "protocols/printed-texture-study.toml");
+  Result<experiment::Protocol> protocol = experiment::load_protocol(protocol_file);
+  if (!protocol) return report(protocol.error());
+  const std::filesystem::path db = out / "sessions.db";
+  for (const char* f : {"sessions.db", "sessions.db-wal", "sessions.db-shm"}) {
+    std::error_code ec;
+    std::filesystem::remove(out / f, ec);  // the demo's own simulated data, made anew each run
+  }
+  Result<std::unique_ptr<experiment::Store>> store = experiment::Store::open(db);
+  if (!store) return report(store.error());
+  const int observers = 8;
+  for (int i = 0; i < observers; ++i) {
+    char id[16];
+    std::snprintf(id, sizeof id, "sim%02d", i + 1);
+    Result<experiment::SessionRecord> rec = (*store)->open_session(*protocol, id, "simulated", false);
+    if (!rec) return report(rec.error());
+    experiment::SessionRunner runner(*protocol, **store, std::move(rec).value());
+    while (runner.stage() != experiment::Stage::Finished) {
+      Status s = runner.stage() == experiment::Stage::Trial
+                     ? runner.rate(experiment::simulated_rating(*protocol, *runner.current(), 1000 + uint64_t(i)), 900.0)
+                     : runner.next();
+      if (!s) return report(s.error());
+    }
+  }
+  Result<int64_t> n = (*store)->count_responses();
+  if (!n) return report(n.error());
+  std::printf("  [3/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
+              stages, observers, protocol->trials_per_participant(), protocol->name.c_str(), db.c_str(),
+              static_cast<long long>(*n), seconds_since(t0));
   std::cout << "done.\n";
   return kOk;
 }

@@ -1,0 +1,139 @@
+// The session window under Xvfb, typed into by xdotool as a participant would; the database then
+// holds exactly what was typed. CTest runs this under xvfb-run.
+#include <gtest/gtest.h>
+
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "test_support.h"
+
+namespace lucent {
+namespace {
+
+using namespace std::chrono_literals;
+
+const char* kFourTrials = R"(
+[study]
+name = "gui-test"
+instructions = "Rate each one."
+[scale]
+values = [0, 1, 2, 3, 4, 5, 6]
+labels = ["opaque", "", "", "", "", "", "transparent"]
+[stimuli]
+geometries = ["bunny"]
+textures = ["none", "texture1"]
+[factors]
+lighting = ["top", "back"]
+area = ["whole"]
+view = ["fixed"]
+[[parts]]
+view = "fixed"
+lighting = ["top", "back"]
+area = ["whole"]
+[design]
+break_every = 2
+)";
+
+int sh(const std::string& c) { return std::system(c.c_str()); }
+
+pid_t start(const std::filesystem::path& protocol, const std::string& participant, const std::filesystem::path& db) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl(LUCENT_BINARY, LUCENT_BINARY, "session", protocol.c_str(), "--participant", participant.c_str(), "--db",
+          db.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = -1;
+  for (int i = 0; i < 150; ++i) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::this_thread::sleep_for(100ms);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -2;
+}
+
+struct Stored {
+  std::vector<int> ratings;  // in trial order
+  std::string status;
+};
+
+Stored stored(const std::filesystem::path& db, const std::string& participant) {
+  Stored out;
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT r.rating, s.status FROM response r JOIN session s ON s.id = r.session_id "
+                     "WHERE s.participant_id = ? ORDER BY r.trial_index",
+                     -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, participant.c_str(), -1, SQLITE_TRANSIENT);
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    out.ratings.push_back(sqlite3_column_int(s, 0));
+    out.status = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return out;
+}
+
+void keys(const std::string& k) { ASSERT_EQ(sh("xdotool key --delay 150 " + k), 0) << k; }
+
+TEST(SessionGui, TypedRatingsAreStoredBreaksAndPausesWork) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  test::write_file(dir / "p.toml", kFourTrials);
+  const pid_t pid = start(dir / "p.toml", "g1", dir / "s.db");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return");  // welcome, instructions, the scale
+  keys("1 2");                   // two trials, then the break
+  keys("Return");                // end the break
+  keys("3 space 5 space 4");     // a pause swallows the 5
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");                // finished: Esc closes
+  EXPECT_EQ(wait_exit(pid), 0);
+  const Stored s = stored(dir / "s.db", "g1");
+  EXPECT_EQ(s.ratings, (std::vector<int>{1, 2, 3, 4}));
+  EXPECT_EQ(s.status, "finished");
+}
+
+TEST(SessionGui, ClosingDuringASessionAsksAndKeepsTheAnswers) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  test::write_file(dir / "p.toml", kFourTrials);
+  const pid_t pid = start(dir / "p.toml", "g2", dir / "s.db");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 6");
+  keys("Escape n");  // asked; no: go on
+  keys("0");
+  keys("Escape y");  // asked; yes: stop, keeping the two answers
+  EXPECT_EQ(wait_exit(pid), 0);
+  Stored s = stored(dir / "s.db", "g2");
+  EXPECT_EQ(s.ratings, (std::vector<int>{6, 0}));
+  EXPECT_EQ(s.status, "aborted");
+
+  // Running the participant again resumes at trial 3.
+  const pid_t again = start(dir / "p.toml", "g2", dir / "s.db");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 2 Return 3");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(again), 0);
+  s = stored(dir / "s.db", "g2");
+  EXPECT_EQ(s.ratings, (std::vector<int>{6, 0, 2, 3}));
+  EXPECT_EQ(s.status, "finished");
+}
+
+}  // namespace
+}  // namespace lucent
