@@ -55,5 +55,6 @@ target_link_libraries(test_session_gui PRIVATE lucent_core SQLite::SQLite3 GTest
   lucent_sanitizers)
 target_compile_definitions(test_session_gui PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
 add_dependencies(test_session_gui lucent)
+target_compile_definitions(test_session_gui PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME SessionGui COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_session_gui>)
 set_tests_properties(SessionGui PROPERTIES LABELS needs_display TIMEOUT 180)

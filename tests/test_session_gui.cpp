@@ -40,11 +40,12 @@ break_every = 2
 
 int sh(const std::string& c) { return std::system(c.c_str()); }
 
-pid_t start(const std::filesystem::path& protocol, const std::string& participant, const std::filesystem::path& db) {
+pid_t start(const std::filesystem::path& protocol, const std::string& participant, const std::filesystem::path& db,
+            const char* present = "physical") {
   const pid_t pid = fork();
   if (pid == 0) {
     execl(LUCENT_BINARY, LUCENT_BINARY, "session", protocol.c_str(), "--participant", participant.c_str(), "--db",
-          db.c_str(), static_cast<char*>(nullptr));
+          db.c_str(), "--present", present, static_cast<char*>(nullptr));
     _exit(127);
   }
   return pid;
@@ -133,6 +134,34 @@ TEST(SessionGui, ClosingDuringASessionAsksAndKeepsTheAnswers) {
   s = stored(dir / "s.db", "g2");
   EXPECT_EQ(s.ratings, (std::vector<int>{6, 0, 2, 3}));
   EXPECT_EQ(s.status, "finished");
+}
+
+TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  // Each geometry/texture names a stimulus file: here the shipped examples (the default scene).
+  const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/";
+  test::write_file(dir / "p.toml", std::string(kFourTrials) + "[stimuli.screen]\nbunny.none = \"" + ex +
+                                       "default-opaque-diffused.toml\"\nbunny.texture1 = \"" + ex +
+                                       "default-reversed-back.toml\"\n");
+  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 4 5 Return 6");  // every trial draws its stimulus file, loaded at start
+  keys("2");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const Stored s = stored(dir / "s.db", "s1");
+  EXPECT_EQ(s.ratings, (std::vector<int>{4, 5, 6, 2}));
+  EXPECT_EQ(s.status, "finished");
+
+  // A protocol without stimulus files refuses on-screen mode before the first trial.
+  test::write_file(dir / "none.toml", kFourTrials);
+  test::ProcessRun r = test::run_command(std::string("'") + LUCENT_BINARY + "' session '" + (dir / "none.toml").string() +
+                                         "' --participant s2 --db '" + (dir / "t.db").string() + "' --present screen");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("needs stimuli.screen.bunny.none"), std::string::npos) << r.output;
 }
 
 }  // namespace
