@@ -34,9 +34,14 @@ target_link_libraries(lucent_experiment PUBLIC lucent_core
   PRIVATE lucent_io PkgConfig::TOMLPP SQLite::SQLite3 lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_experiment INTERFACE lucent_sanitizers)
 
+add_library(lucent_analysis STATIC analysis/plots.cpp analysis/report.cpp analysis/stats.cpp analysis/tables.cpp)
+target_link_libraries(lucent_analysis PUBLIC lucent_core lucent_experiment
+  PRIVATE SQLite::SQLite3 PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
+
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bench.cpp app/cmd_session.cpp app/key_queue.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/key_queue.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

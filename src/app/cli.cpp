@@ -160,6 +160,19 @@ const std::vector<Command>& commands() {
        "any bad row is refused whole, with the line numbers. Data already in DB is never overwritten.",
        {{"db", "DB", "SQLite database", ""}, {"csv", "FILE", "the responses", ""}},
        1, 1, run_import},
+      {"tables", "Tables 1-4, statistics and plots from a session database",
+       "lucent tables --db DB [--protocol P] [--format csv,md,latex,html,plots,psychds|all] [--out DIR] [--complete-only]",
+       "Computes the paper's Tables 1-4 from the stored responses (each participant's repeated\n"
+       "ratings of a cell averaged first; a cell is the mean over participants), with n, SD and 95 %\n"
+       "intervals per cell, Wilcoxon signed-rank tests of each texture against no texture (Holm),\n"
+       "box plots (PNG, SVG), one self-contained HTML report and a Psych-DS dataset. Incomplete data\n"
+       "(cells with fewer participants, unfinished sessions) is listed.",
+       {{"db", "DB", "session database", ""},
+        {"protocol", "P", "protocol file (default: the one stored in DB)", ""},
+        {"format", "LIST", "comma-separated formats", "all"},
+        {"out", "DIR", "output folder", "results/tables"},
+        {"complete-only", "", "only finished sessions", ""}},
+       0, 0, run_tables},
       {"view", "the real-time stimulus viewer (a window)",
        "lucent view [MESH | STIMULUS.toml] [options]",
        "Opens a window with the stimulus under the translucency shader: orbit camera, every parameter\n"

@@ -60,5 +60,6 @@ int run_view(const Args&);
 int run_bench(const Args&);
 int run_session(const Args&);
 int run_import(const Args&);
+int run_tables(const Args&);
 
 }  // namespace lucent::cli

@@ -1,0 +1,306 @@
+#include "analysis/report.h"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/plots.h"
+#include "core/atomic_file.h"
+#include "core/version.h"
+
+namespace lucent::analysis {
+
+std::string format_value(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+namespace {
+std::string full(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else o += c;
+  }
+  return o;
+}
+std::string latex_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '_' || c == '&' || c == '%' || c == '#') o += '\\';
+    o += c;
+  }
+  return o;
+}
+const Table* tables_of(const Analysis& a, int i) {
+  const Table* t[] = {&a.table1, &a.table2, &a.table3, &a.table4};
+  return t[i];
+}
+std::string p_value(double p) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, p < 0.001 ? "%.1e" : "%.3f", p);
+  return buf;
+}
+}  // namespace
+
+std::string tables_csv(const Table& t) {
+  std::string s = "row,column,value,marked,n,sd,ci_low,ci_high\n";
+  for (size_t r = 0; r < t.rows.size(); ++r)
+    for (size_t c = 0; c < t.columns.size(); ++c) {
+      const Cell& cell = t.cells[r][c];
+      s += csv_field(t.rows[r]) + "," + csv_field(t.columns[c]) + "," + (cell.value ? full(*cell.value) : "") + "," +
+           (cell.marked ? "1" : "0") + ",";
+      if (cell.stats.n) s += std::to_string(cell.stats.n) + "," + full(cell.stats.sd) + "," + full(cell.stats.ci_lo) + "," + full(cell.stats.ci_hi);
+      else s += ",,,";
+      s += "\n";
+    }
+  return s;
+}
+
+std::string tests_csv(const Analysis& a) {
+  std::string s = "geometry,texture,against,lighting,area,view,pairs,n_nonzero,w_plus,z,p,p_holm,exact,r,rank_biserial\n";
+  for (const TestRow& t : a.tests)
+    s += t.geometry + "," + t.texture + "," + a.protocol.textures[0] + "," + t.lighting + "," + t.area + "," + t.view + "," +
+         std::to_string(t.pairs) + "," + std::to_string(t.w.n) + "," + full(t.w.w_plus) + "," + full(t.w.z) + "," +
+         full(t.w.p) + "," + full(t.p_holm) + "," + (t.w.exact ? "1" : "0") + "," + full(t.w.r) + "," +
+         full(t.w.rank_biserial) + "\n";
+  return s;
+}
+
+std::string tables_markdown(const Analysis& a) {
+  std::ostringstream o;
+  o << "# " << a.protocol.name << " " << a.protocol.version << ": results\n\n"
+    << a.participants << " participants, " << a.responses << " responses"
+    << (a.complete_only ? " (finished sessions only)" : "") << ". Each participant's repeated ratings of a cell are "
+    << "averaged first; a cell is the mean over participants. Marked values are **bold**.\n\n";
+  for (int i = 0; i < 4; ++i) {
+    const Table& t = *tables_of(a, i);
+    o << "## " << t.title << "\n\n";
+    if (!t.note.empty()) o << t.note << "\n\n";
+    o << "| |";
+    for (const auto& c : t.columns) o << " " << c << " |";
+    o << "\n|---|";
+    for (size_t c = 0; c < t.columns.size(); ++c) o << "---:|";
+    o << "\n";
+    for (size_t r = 0; r < t.rows.size(); ++r) {
+      o << "| " << t.rows[r] << " |";
+      for (const Cell& c : t.cells[r]) {
+        const std::string v = c.value ? format_value(*c.value, t.decimals) : "–";
+        o << " " << (c.marked ? "**" + v + "**" : v) << " |";
+      }
+      o << "\n";
+    }
+    o << "\n";
+  }
+  o << "## Table 1 per cell: n, SD, 95 % confidence interval\n\n| sample | condition | mean | n | SD | 95 % CI |\n|---|---|---:|---:|---:|---|\n";
+  for (size_t r = 0; r < a.table1.rows.size(); ++r)
+    for (size_t c = 0; c < a.table1.columns.size(); ++c) {
+      const Cell& cell = a.table1.cells[r][c];
+      if (!cell.value) continue;
+      o << "| " << a.table1.rows[r] << " | " << a.table1.columns[c] << " | " << format_value(*cell.value, 2) << " | "
+        << cell.stats.n << " | " << format_value(cell.stats.sd, 2) << " | [" << format_value(cell.stats.ci_lo, 2) << ", "
+        << format_value(cell.stats.ci_hi, 2) << "] |\n";
+    }
+  o << "\n## Each texture against " << a.protocol.textures[0]
+    << ": Wilcoxon signed-rank tests (paired by participant), Holm-corrected over all " << a.tests.size()
+    << " tests\n\n| geometry | texture | condition | pairs | W+ | z | p | p (Holm) | r |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const TestRow& t : a.tests)
+    o << "| " << t.geometry << " | " << t.texture << " | " << t.lighting << " / " << t.area << " / " << t.view << " | "
+      << t.pairs << " | " << format_value(t.w.w_plus, 1) << " | " << format_value(t.w.z, 2) << " | " << p_value(t.w.p)
+      << (t.w.exact ? " (exact)" : "") << " | " << (t.p_holm < 0.05 ? "**" + p_value(t.p_holm) + "**" : p_value(t.p_holm))
+      << " | " << format_value(t.w.r, 2) << " |\n";
+  o << "\n## Incomplete data\n\n";
+  if (a.incomplete_cells.empty() && a.unfinished_participants.empty()) o << "None: every cell has every participant.\n";
+  for (const auto& s : a.incomplete_cells) o << "- cell " << s << "\n";
+  for (const auto& s : a.unfinished_participants) o << "- unfinished: " << s << "\n";
+  return o.str();
+}
+
+std::string tables_latex(const Analysis& a) {
+  std::ostringstream o;
+  o << "% " << a.protocol.name << ": Tables 1-4 (Lucent " << kVersion << "). Needs \\usepackage{xcolor}.\n";
+  for (int i = 0; i < 4; ++i) {
+    const Table& t = *tables_of(a, i);
+    o << "\\begin{table}[ht]\n\\centering\n\\caption{" << latex_escape(t.title) << "}\n\\begin{tabular}{l";
+    for (size_t c = 0; c < t.columns.size(); ++c) o << "r";
+    o << "}\n\\hline\n";
+    for (const auto& c : t.columns) o << " & " << latex_escape(c);
+    o << " \\\\\n\\hline\n";
+    for (size_t r = 0; r < t.rows.size(); ++r) {
+      o << latex_escape(t.rows[r]);
+      for (const Cell& c : t.cells[r]) {
+        const std::string v = c.value ? format_value(*c.value, t.decimals) : "--";
+        o << " & " << (c.marked ? "\\textcolor{red}{" + v + "}" : v);
+      }
+      o << " \\\\\n";
+    }
+    o << "\\hline\n\\end{tabular}\n\\end{table}\n\n";
+  }
+  return o.str();
+}
+
+std::string report_html(const Analysis& a, const std::vector<std::string>& svgs) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << html_escape(a.protocol.name)
+    << " results</title>\n<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:"
+       "collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th:first-child,td:first-child"
+       "{text-align:left}.m{color:red;font-weight:bold}svg{max-width:100%;height:auto}</style></head><body>\n";
+  o << "<h1>" << html_escape(a.protocol.name) << " " << html_escape(a.protocol.version) << "</h1>\n<p>" << a.participants
+    << " participants, " << a.responses << " responses" << (a.complete_only ? " (finished sessions only)" : "")
+    << ". Marked values in <span class=\"m\">red</span>. Made by Lucent " << kVersion << ".</p>\n";
+  for (int i = 0; i < 4; ++i) {
+    const Table& t = *tables_of(a, i);
+    o << "<h2>" << html_escape(t.title) << "</h2>\n";
+    if (!t.note.empty()) o << "<p>" << html_escape(t.note) << "</p>\n";
+    o << "<table><tr><th></th>";
+    for (const auto& c : t.columns) o << "<th>" << html_escape(c) << "</th>";
+    o << "</tr>\n";
+    for (size_t r = 0; r < t.rows.size(); ++r) {
+      o << "<tr><td>" << html_escape(t.rows[r]) << "</td>";
+      for (const Cell& c : t.cells[r]) {
+        const std::string v = c.value ? format_value(*c.value, t.decimals) : "&ndash;";
+        const std::string title = c.stats.n ? " title=\"n " + std::to_string(c.stats.n) + ", SD " +
+                                                  format_value(c.stats.sd, 2) + ", 95% CI [" + format_value(c.stats.ci_lo, 2) +
+                                                  ", " + format_value(c.stats.ci_hi, 2) + "]\""
+                                            : "";
+        o << "<td" << (c.marked ? " class=\"m\"" : "") << title << ">" << v << "</td>";
+      }
+      o << "</tr>\n";
+    }
+    o << "</table>\n";
+  }
+  o << "<h2>Rating distributions</h2>\n";
+  for (const std::string& svg : svgs) {
+    const size_t start = svg.find("<svg");
+    o << "<figure>" << (start == std::string::npos ? svg : svg.substr(start)) << "</figure>\n";
+  }
+  o << "<h2>Each texture against " << html_escape(a.protocol.textures[0])
+    << ": Wilcoxon signed-rank, Holm-corrected</h2>\n<table><tr><th>geometry</th><th>texture</th><th>condition</th><th>"
+       "pairs</th><th>z</th><th>p</th><th>p (Holm)</th><th>r</th></tr>\n";
+  for (const TestRow& t : a.tests)
+    o << "<tr><td>" << t.geometry << "</td><td>" << t.texture << "</td><td>" << t.lighting << " / " << t.area << " / "
+      << t.view << "</td><td>" << t.pairs << "</td><td>" << format_value(t.w.z, 2) << "</td><td>" << p_value(t.w.p)
+      << "</td><td" << (t.p_holm < 0.05 ? " class=\"m\"" : "") << ">" << p_value(t.p_holm) << "</td><td>"
+      << format_value(t.w.r, 2) << "</td></tr>\n";
+  o << "</table>\n<h2>Incomplete data</h2>\n<ul>\n";
+  if (a.incomplete_cells.empty() && a.unfinished_participants.empty()) o << "<li>None.</li>\n";
+  for (const auto& s : a.incomplete_cells) o << "<li>cell " << html_escape(s) << "</li>\n";
+  for (const auto& s : a.unfinished_participants) o << "<li>unfinished: " << html_escape(s) << "</li>\n";
+  o << "</ul>\n</body></html>\n";
+  return o.str();
+}
+
+Result<std::vector<std::filesystem::path>> write_report(const Analysis& a, const std::vector<std::string>& formats,
+                                                        const std::filesystem::path& dir, const std::filesystem::path& db) {
+  std::vector<std::filesystem::path> files;
+  auto want = [&](const char* f) {
+    return std::find(formats.begin(), formats.end(), f) != formats.end() ||
+           std::find(formats.begin(), formats.end(), "all") != formats.end();
+  };
+  if (Status s = ensure_directory(dir); !s) return s.error();
+  auto put = [&](const std::string& name, const std::string& text) -> Status {
+    if (Status s = write_text_file(dir / name, text); !s) return s;
+    files.push_back(dir / name);
+    return {};
+  };
+  if (want("csv")) {
+    for (int i = 0; i < 4; ++i)
+      if (Status s = put(tables_of(a, i)->id + ".csv", tables_csv(*tables_of(a, i))); !s) return s.error();
+    if (Status s = put("tests.csv", tests_csv(a)); !s) return s.error();
+  }
+  if (want("md"))
+    if (Status s = put("tables.md", tables_markdown(a)); !s) return s.error();
+  if (want("latex"))
+    if (Status s = put("tables.tex", tables_latex(a)); !s) return s.error();
+  if (want("html") || want("plots")) {
+    Result<std::vector<std::filesystem::path>> plots = write_box_plots(a, dir);
+    if (!plots) return plots.error();
+    std::vector<std::string> svgs;
+    for (const auto& p : *plots) {
+      files.push_back(p);
+      if (p.extension() == ".svg") {
+        std::ifstream in(p);
+        std::ostringstream ss;
+        ss << in.rdbuf();
+        svgs.push_back(ss.str());
+      }
+    }
+    if (want("html"))
+      if (Status s = put("report.html", report_html(a, svgs)); !s) return s.error();
+  }
+  if (want("psychds")) {
+    Result<std::vector<std::filesystem::path>> p = write_psych_ds(db, a, dir / "psych-ds");
+    if (!p) return p.error();
+    files.insert(files.end(), p->begin(), p->end());
+  }
+  return files;
+}
+
+Result<std::vector<std::filesystem::path>> write_psych_ds(const std::filesystem::path& db, const Analysis& a,
+                                                          const std::filesystem::path& dir) {
+  sqlite3* h = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(h);
+    return Error::bad_input(db.string() + ": cannot open the database");
+  }
+  const char* sql =
+      "SELECT s.participant_id, s.number, s.kind, s.status, t.trial_index, t.block, t.repetition, t.geometry, t.texture, "
+      "t.lighting, t.area, t.view, r.rating, r.rt_ms, r.shown_at, r.answered_at FROM response r "
+      "JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+      "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ? "
+      "ORDER BY s.participant_id, s.number, t.trial_index";
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, sql, -1, &st, nullptr);
+  sqlite3_bind_text(st, 1, a.protocol.hash.c_str(), -1, SQLITE_TRANSIENT);
+  const char* cols[] = {"participant_id", "session", "session_kind", "session_status", "trial", "block", "repetition",
+                        "geometry", "texture", "lighting", "area", "view", "rating", "rt_ms", "shown_at", "answered_at"};
+  std::string csv;
+  for (size_t i = 0; i < 16; ++i) csv += std::string(i ? "," : "") + cols[i];
+  csv += "\n";
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    for (int i = 0; i < 16; ++i) {
+      const unsigned char* t = sqlite3_column_text(st, i);
+      csv += std::string(i ? "," : "") + csv_field(t ? reinterpret_cast<const char*>(t) : "NA");
+    }
+    csv += "\n";
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  nlohmann::json variables = nlohmann::json::array();
+  for (const char* c : cols) variables.push_back(c);
+  const nlohmann::json desc = {
+      {"@context", "https://schema.org/"},
+      {"@type", "Dataset"},
+      {"name", a.protocol.name},
+      {"description", "Translucency ratings (scale " + std::to_string(a.protocol.min_rating()) + " = " +
+                          a.protocol.scale.front().label + " to " + std::to_string(a.protocol.max_rating()) + " = " +
+                          a.protocol.scale.back().label + ") collected with Lucent " + kVersion + ", protocol " +
+                          a.protocol.name + " " + a.protocol.version + " (hash " + a.protocol.hash + ")."},
+      {"variableMeasured", variables}};
+  if (Status s = ensure_directory(dir / "data"); !s) return s.error();
+  const std::filesystem::path data = dir / "data" / ("study-" + a.protocol.name + "_data.csv");
+  if (Status s = write_text_file(dir / "dataset_description.json", desc.dump(2) + "\n"); !s) return s.error();
+  if (Status s = write_text_file(data, csv); !s) return s.error();
+  return std::vector<std::filesystem::path>{dir / "dataset_description.json", data};
+}
+
+}  // namespace lucent::analysis

@@ -1,0 +1,58 @@
+// Tables 1-4 of "Perceptual Translucency in 3D Printing Using Surface Texture" (section 4.3),
+// computed in SQL from a session database, with what a reviewer asks for next: n, SD and 95 %
+// intervals per cell, Wilcoxon signed-rank tests of each texture against none with Holm's
+// correction, the rating distributions behind the box plots, and the incomplete data.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/stats.h"
+#include "core/result.h"
+#include "experiment/protocol.h"
+
+namespace lucent::analysis {
+
+struct Cell {
+  std::optional<double> value;  // empty: no data
+  bool marked = false;          // the paper's red
+  Describe stats;               // over participants' means (Table 1)
+};
+
+struct Table {
+  std::string id, title, note;
+  std::vector<std::string> rows, columns;
+  std::vector<std::vector<Cell>> cells;  // [row][column]
+  int decimals = 2;                      // in print; CSV has full precision
+};
+
+struct TestRow {
+  std::string geometry, texture, lighting, area, view;
+  Wilcoxon w;
+  size_t pairs = 0;      // participants with both cells
+  double p_holm = 1;
+};
+
+struct Analysis {
+  experiment::Protocol protocol;
+  Table table1, table2, table3, table4;
+  std::vector<TestRow> tests;
+  // Ratings (participants' cell means) per sample "geometry/texture" and condition "lighting/area/view".
+  std::map<std::string, std::map<std::string, std::vector<double>>> distributions;
+  std::vector<std::string> incomplete_cells;        // cells with fewer participants than the most
+  std::vector<std::string> unfinished_participants;  // "p07 (session 1: running, 57 of 120)"
+  size_t participants = 0, responses = 0;
+  bool complete_only = false;
+};
+
+struct AnalysisOptions {
+  std::optional<std::filesystem::path> protocol;  // default: the one protocol in the database
+  bool complete_only = false;                      // only finished sessions
+};
+
+Result<Analysis> analyze(const std::filesystem::path& db, const AnalysisOptions& options = {});
+
+}  // namespace lucent::analysis
