@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <unordered_map>
 
 namespace lucent::analysis {
 
@@ -38,20 +39,6 @@ class Query {
   sqlite3_stmt* s_ = nullptr;
   bool ok_ = false;
 };
-
-// Participants' means per cell: the first step of every table (repeated ratings averaged).
-const char* kParticipantCells = R"(
-  WITH pc AS (
-    SELECT s.participant_id AS participant, t.geometry AS g, t.texture AS x, t.lighting AS l, t.area AS a,
-           t.view AS v, AVG(r.rating) AS m
-    FROM response r
-    JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index
-    JOIN session s ON s.id = r.session_id
-    JOIN protocol p ON p.id = s.protocol_id
-    WHERE p.hash = ?1 AND (?2 = 0 OR s.status = 'finished')
-    GROUP BY s.participant_id, t.geometry, t.texture, t.lighting, t.area, t.view),
-  cell AS (SELECT g, x, l, a, v, AVG(m) AS cm, COUNT(*) AS n FROM pc GROUP BY g, x, l, a, v)
-)";
 
 size_t index_of(const std::vector<std::string>& v, const std::string& s) {
   return size_t(std::find(v.begin(), v.end(), s) - v.begin());
@@ -117,6 +104,100 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
   const experiment::Protocol& P = an.protocol;
   const int only_finished = options.complete_only ? 1 : 0;
 
+  // Sessions of this protocol -> participant index; unfinished ones are listed.
+  std::unordered_map<int64_t, size_t> session_person;
+  std::vector<std::string> people;
+  {
+    Query q(db.h,
+            "SELECT s.id, s.participant_id, s.status, s.number, (SELECT COUNT(*) FROM response r WHERE r.session_id = s.id), "
+            "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id) FROM session s JOIN protocol p ON p.id = s.protocol_id "
+            "WHERE p.hash = ?1 ORDER BY s.participant_id, s.number");
+    if (!q.ok()) return fail("list the sessions (is this a Lucent session database?)");
+    q.bind(1, P.hash);
+    std::map<std::string, size_t> index;
+    while (q.row()) {
+      const std::string who = q.text(1), status = q.text(2);
+      if (status != "finished")
+        an.unfinished_participants.push_back(who + " (session " + std::to_string(q.i64(3)) + ": " + status + ", " +
+                                             std::to_string(q.i64(4)) + " of " + std::to_string(q.i64(5)) + " answered)");
+      if (only_finished && status != "finished") continue;
+      auto [it, fresh] = index.try_emplace(who, people.size());
+      if (fresh) people.push_back(who);
+      session_person[q.i64(0)] = it->second;
+    }
+  }
+  // Conditions -> their place in the protocol's factor orders.
+  struct Where {
+    size_t g, x, l, a, v;
+  };
+  std::unordered_map<int64_t, Where> conditions;
+  {
+    Query q(db.h, "SELECT id, geometry, texture, lighting, area, view FROM condition");
+    if (!q.ok()) return fail("read the conditions");
+    while (q.row()) {
+      const Where w{index_of(P.geometries, q.text(1)), index_of(P.textures, q.text(2)), index_of(P.lightings, q.text(3)),
+                    index_of(P.areas, q.text(4)), index_of(P.views, q.text(5))};
+      if (w.g < P.geometries.size() && w.x < P.textures.size() && w.l < P.lightings.size() && w.a < P.areas.size() &&
+          w.v < P.views.size())
+        conditions[q.i64(0)] = w;
+    }
+  }
+  // The SQL step: ratings summed per session and condition, over the covering index
+  // response_cell (no join, no text keys), for this protocol's sessions.
+  const size_t nl = P.lightings.size(), na = P.areas.size(), nv = P.views.size(), nx = P.textures.size();
+  const size_t ncell = P.geometries.size() * nx * nl * na * nv;
+  auto cell_of = [&](const Where& w) { return (((w.g * nx + w.x) * nl + w.l) * na + w.a) * nv + w.v; };
+  std::vector<double> sum(people.size() * ncell, 0.0);
+  std::vector<int> count(people.size() * ncell, 0);
+  {
+    Query q(db.h,
+            "SELECT session_id, condition_id, SUM(rating), COUNT(*) FROM response WHERE session_id IN "
+            "(SELECT s.id FROM session s JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ?1 AND "
+            "(?2 = 0 OR s.status = 'finished')) GROUP BY session_id, condition_id");
+    if (!q.ok()) return fail("sum the ratings");
+    q.bind(1, P.hash);
+    q.bind(2, only_finished);
+    while (q.row()) {
+      auto person = session_person.find(q.i64(0));
+      auto where = conditions.find(q.i64(1));
+      if (person == session_person.end() || where == conditions.end()) continue;
+      const size_t k = person->second * ncell + cell_of(where->second);
+      sum[k] += q.num(2);
+      count[k] += int(q.i64(3));
+      an.responses += size_t(q.i64(3));
+    }
+  }
+  // Each participant's repeated ratings of a cell averaged first (a rerun's too).
+  std::vector<std::vector<double>> means(ncell);
+  std::vector<std::vector<size_t>> who(ncell);
+  for (size_t p = 0; p < people.size(); ++p)
+    for (size_t c = 0; c < ncell; ++c)
+      if (count[p * ncell + c]) {
+        means[c].push_back(sum[p * ncell + c] / count[p * ncell + c]);
+        who[c].push_back(p);
+      }
+  std::set<size_t> active;
+  for (size_t c = 0; c < ncell; ++c)
+    for (size_t p : who[c]) active.insert(p);
+  an.participants = active.size();
+  auto cell_mean = [&](size_t g, size_t x, size_t l, size_t a, size_t v) -> std::optional<double> {
+    const auto& m = means[cell_of({g, x, l, a, v})];
+    if (m.empty()) return std::nullopt;
+    double t = 0;
+    for (double d : m) t += d;
+    return t / double(m.size());
+  };
+  for (size_t c = 0; c < ncell; ++c) {
+    if (means[c].empty()) continue;
+    size_t r = c;
+    const size_t v = r % nv; r /= nv;
+    const size_t a = r % na; r /= na;
+    const size_t l = r % nl; r /= nl;
+    const size_t x = r % nx; r /= nx;
+    an.distributions[P.geometries[r] + "/" + P.textures[x]][P.lightings[l] + "/" + P.areas[a] + "/" + P.views[v]] = means[c];
+  }
+  const size_t fixed = index_of(P.views, "fixed") < nv ? index_of(P.views, "fixed") : 0;
+
   // Table 1: geometry x texture by lighting x area, fixed view.
   std::vector<std::string> rows1, cols1;
   for (const auto& g : P.geometries)
@@ -125,165 +206,103 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
     for (const auto& a : P.areas) cols1.push_back(l + " / " + a);
   an.table1 = empty_table("table1", "Table 1. Mean rating per sample, lighting and area (fixed view)", rows1, cols1);
   an.table1.note = "A texture's cell is marked when it is higher than the same geometry's no-texture cell.";
-  {
-    // The distributions, per participant: the same CTE, without the last aggregation.
-    Query q(db.h, std::string(kParticipantCells) + "SELECT participant, g, x, l, a, v, m FROM pc ORDER BY participant");
-    if (!q.ok()) return fail("read the ratings");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    std::set<std::string> people;
-    while (q.row()) {
-      people.insert(q.text(0));
-      an.distributions[q.text(1) + "/" + q.text(2)][q.text(3) + "/" + q.text(4) + "/" + q.text(5)].push_back(q.num(6));
-    }
-    an.participants = people.size();
-  }
-  for (const auto& g : P.geometries)
-    for (const auto& x : P.textures)
-      for (const auto& l : P.lightings)
-        for (const auto& a : P.areas) {
-          auto s = an.distributions.find(g + "/" + x);
-          if (s == an.distributions.end()) continue;
-          auto c = s->second.find(l + "/" + a + "/fixed");
-          if (c == s->second.end()) continue;
-          Cell& cell = an.table1.cells[index_of(P.geometries, g) * P.textures.size() + index_of(P.textures, x)]
-                                      [index_of(P.lightings, l) * P.areas.size() + index_of(P.areas, a)];
-          cell.stats = describe(c->second);
-        }
-  {
-    Query q(db.h, std::string(kParticipantCells) + "SELECT g, x, l, a, cm, n FROM cell WHERE v = 'fixed'");
-    if (!q.ok()) return fail("compute Table 1");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    while (q.row()) {
-      const size_t gi = index_of(P.geometries, q.text(0)), xi = index_of(P.textures, q.text(1));
-      const size_t li = index_of(P.lightings, q.text(2)), ai = index_of(P.areas, q.text(3));
-      if (gi >= P.geometries.size() || xi >= P.textures.size() || li >= P.lightings.size() || ai >= P.areas.size())
-        continue;
-      an.table1.cells[gi * P.textures.size() + xi][li * P.areas.size() + ai].value = q.num(4);
-    }
-  }
-  // Marks: a texture above the same geometry's first texture level ("none") in that column.
   bool one_decimal = true;
-  for (size_t gi = 0; gi < P.geometries.size(); ++gi)
+  for (size_t g = 0; g < P.geometries.size(); ++g)
+    for (size_t x = 0; x < nx; ++x)
+      for (size_t l = 0; l < nl; ++l)
+        for (size_t a = 0; a < na; ++a) {
+          Cell& cell = an.table1.cells[g * nx + x][l * na + a];
+          cell.value = cell_mean(g, x, l, a, fixed);
+          cell.stats = describe(means[cell_of({g, x, l, a, fixed})]);
+          if (cell.value && std::abs(*cell.value * 10 - std::round(*cell.value * 10)) > 1e-9) one_decimal = false;
+        }
+  for (size_t g = 0; g < P.geometries.size(); ++g)
     for (size_t col = 0; col < cols1.size(); ++col) {
-      const Cell& base = an.table1.cells[gi * P.textures.size()][col];
-      for (size_t xi = 1; xi < P.textures.size(); ++xi) {
-        Cell& c = an.table1.cells[gi * P.textures.size() + xi][col];
+      const Cell& base = an.table1.cells[g * nx][col];
+      for (size_t x = 1; x < nx; ++x) {
+        Cell& c = an.table1.cells[g * nx + x][col];
         c.marked = c.value && base.value && *c.value > *base.value;
       }
     }
-  for (const auto& row : an.table1.cells)
-    for (const Cell& c : row)
-      if (c.value && std::abs(*c.value * 10 - std::round(*c.value * 10)) > 1e-9) one_decimal = false;
   an.table1.decimals = one_decimal ? 1 : 2;  // "one decimal where the data allow", as in the paper
 
-  auto simple = [&](Table& t, const std::string& sql, const std::vector<std::string>& cols) -> Status {
-    Query q(db.h, std::string(kParticipantCells) + sql);
-    if (!q.ok()) return fail("compute " + t.id);
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    while (q.row()) {
-      const size_t gi = index_of(P.geometries, q.text(0)), ci = index_of(cols, q.text(1));
-      if (gi < t.rows.size() && ci < t.columns.size()) t.cells[gi][ci].value = q.num(2);
-    }
-    mark_row_max(t);
-    return {};
+  // Tables 2-4: means of cell means.
+  auto mean_of = [&](auto pick) -> std::optional<double> {
+    double t = 0;
+    int n = 0;
+    for (size_t g = 0; g < P.geometries.size(); ++g)
+      for (size_t x = 0; x < nx; ++x)
+        for (size_t l = 0; l < nl; ++l)
+          for (size_t a = 0; a < na; ++a)
+            for (size_t v = 0; v < nv; ++v)
+              if (pick(g, x, l, a, v))
+                if (auto m = cell_mean(g, x, l, a, v)) t += *m, ++n;
+    if (!n) return std::nullopt;
+    return t / n;
   };
   an.table2 = empty_table("table2", "Table 2. Mean rating per area (fixed view; over lightings and textures)",
                           P.geometries, P.areas);
-  if (Status s = simple(an.table2, "SELECT g, a, AVG(cm) FROM cell WHERE v = 'fixed' GROUP BY g, a", P.areas); !s)
-    return s.error();
   an.table3 = empty_table("table3", "Table 3. Mean rating per lighting (fixed view; over areas and textures)",
                           P.geometries, P.lightings);
-  if (Status s = simple(an.table3, "SELECT g, l, AVG(cm) FROM cell WHERE v = 'fixed' GROUP BY g, l", P.lightings); !s)
-    return s.error();
   an.table4 = empty_table("table4", "Table 4. Mean rating per view (diffused lighting; over areas and textures)",
                           P.geometries, P.views);
-  if (Status s = simple(an.table4, "SELECT g, v, AVG(cm) FROM cell WHERE l = 'diffused' GROUP BY g, v", P.views); !s)
-    return s.error();
+  const size_t diffused = index_of(P.lightings, "diffused");
+  for (size_t g0 = 0; g0 < P.geometries.size(); ++g0) {
+    for (size_t a0 = 0; a0 < na; ++a0)
+      an.table2.cells[g0][a0].value =
+          mean_of([&](size_t g, size_t, size_t, size_t a, size_t v) { return g == g0 && a == a0 && v == fixed; });
+    for (size_t l0 = 0; l0 < nl; ++l0)
+      an.table3.cells[g0][l0].value =
+          mean_of([&](size_t g, size_t, size_t l, size_t, size_t v) { return g == g0 && l == l0 && v == fixed; });
+    for (size_t v0 = 0; v0 < nv; ++v0)
+      an.table4.cells[g0][v0].value =
+          mean_of([&](size_t g, size_t, size_t l, size_t, size_t v) { return g == g0 && l == diffused && v == v0; });
+  }
+  mark_row_max(an.table2);
+  mark_row_max(an.table3);
+  mark_row_max(an.table4);
 
   // Wilcoxon: each texture against the first texture level, per geometry and condition, paired
-  // by participant.
-  {
-    Query q(db.h, std::string(kParticipantCells) + "SELECT participant, g, x, l, a, v, m FROM pc");
-    if (!q.ok()) return fail("read the ratings for the tests");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    std::map<std::string, std::map<std::string, double>> by;  // condition+texture -> participant -> mean
-    while (q.row()) by[q.text(1) + "|" + q.text(3) + "|" + q.text(4) + "|" + q.text(5) + "|" + q.text(2)][q.text(0)] = q.num(6);
-    for (const auto& g : P.geometries)
+  // by participant; Holm over all of them.
+  std::vector<double> base(people.size(), std::nan(""));  // a participant's no-texture mean
+  for (size_t g = 0; g < P.geometries.size(); ++g)
+    for (const auto& part : P.parts)
+      for (const auto& ln : part.lightings)
+        for (const auto& an_ : part.areas)
+          for (size_t x = 1; x < nx; ++x) {
+            const size_t l = index_of(P.lightings, ln), a = index_of(P.areas, an_), v = index_of(P.views, part.view);
+            const size_t cb = cell_of({g, 0, l, a, v}), ct = cell_of({g, x, l, a, v});
+            for (size_t i = 0; i < who[cb].size(); ++i) base[who[cb][i]] = means[cb][i];
+            std::vector<double> xs, ys;
+            for (size_t i = 0; i < who[ct].size(); ++i)
+              if (const double b = base[who[ct][i]]; !std::isnan(b)) {
+                xs.push_back(means[ct][i]);
+                ys.push_back(b);
+              }
+            for (size_t i = 0; i < who[cb].size(); ++i) base[who[cb][i]] = std::nan("");
+            if (xs.empty()) continue;
+            an.tests.push_back({P.geometries[g], P.textures[x], ln, an_, part.view, wilcoxon_signed_rank(xs, ys), xs.size(), 1});
+          }
+  std::vector<double> ps;
+  for (const TestRow& t : an.tests) ps.push_back(t.w.p);
+  const std::vector<double> adj = holm(ps);
+  for (size_t i = 0; i < an.tests.size(); ++i) an.tests[i].p_holm = adj[i];
+
+  // Incomplete data: the protocol's cells with fewer participants than the fullest one.
+  size_t most = 0;
+  for (const auto& w : who) most = std::max(most, w.size());
+  for (size_t g = 0; g < P.geometries.size(); ++g)
+    for (size_t x = 0; x < nx; ++x)
       for (const auto& part : P.parts)
         for (const auto& l : part.lightings)
-          for (const auto& a : part.areas)
-            for (size_t xi = 1; xi < P.textures.size(); ++xi) {
-              const std::string key = g + "|" + l + "|" + a + "|" + part.view + "|";
-              const auto& base = by[key + P.textures[0]];
-              const auto& tex = by[key + P.textures[xi]];
-              std::vector<double> xs, ys;
-              for (const auto& [person, v] : tex) {
-                auto it = base.find(person);
-                if (it != base.end()) {
-                  xs.push_back(v);
-                  ys.push_back(it->second);
-                }
-              }
-              if (xs.empty()) continue;
-              TestRow t{g, P.textures[xi], l, a, part.view, wilcoxon_signed_rank(xs, ys), xs.size(), 1};
-              an.tests.push_back(t);
-            }
-    std::vector<double> ps;
-    for (const TestRow& t : an.tests) ps.push_back(t.w.p);
-    const std::vector<double> adj = holm(ps);
-    for (size_t i = 0; i < an.tests.size(); ++i) an.tests[i].p_holm = adj[i];
-  }
-
-  // Incomplete data: cells with fewer participants than the fullest cell; unfinished sessions.
-  {
-    Query q(db.h, std::string(kParticipantCells) + "SELECT g, x, l, a, v, n FROM cell");
-    if (!q.ok()) return fail("count the cells");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    std::vector<std::pair<std::string, int64_t>> counts;
-    int64_t most = 0;
-    while (q.row()) {
-      counts.push_back({q.text(0) + " / " + q.text(1) + " / " + q.text(2) + " / " + q.text(3) + " / " + q.text(4), q.i64(5)});
-      most = std::max(most, q.i64(5));
-    }
-    // Cells of the protocol with no data at all count too.
-    std::set<std::string> present;
-    for (const auto& c : counts) present.insert(c.first);
-    for (const auto& g : P.geometries)
-      for (const auto& x : P.textures)
-        for (const auto& part : P.parts)
-          for (const auto& l : part.lightings)
-            for (const auto& a : part.areas) {
-              const std::string name = g + " / " + x + " / " + l + " / " + a + " / " + part.view;
-              if (!present.count(name)) counts.push_back({name, 0});
-            }
-    for (const auto& [name, n] : counts)
-      if (n < most) an.incomplete_cells.push_back(name + ": " + std::to_string(n) + " of " + std::to_string(most) + " participants");
-    std::sort(an.incomplete_cells.begin(), an.incomplete_cells.end());
-  }
-  {
-    Query q(db.h,
-            "SELECT s.participant_id, s.number, s.status, (SELECT COUNT(*) FROM response r WHERE r.session_id = s.id), "
-            "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id) FROM session s JOIN protocol p ON p.id = s.protocol_id "
-            "WHERE p.hash = ?1 AND s.status <> 'finished' ORDER BY s.participant_id, s.number");
-    if (!q.ok()) return fail("list the sessions");
-    q.bind(1, P.hash);
-    while (q.row())
-      an.unfinished_participants.push_back(q.text(0) + " (session " + std::to_string(q.i64(1)) + ": " + q.text(2) + ", " +
-                                           std::to_string(q.i64(3)) + " of " + std::to_string(q.i64(4)) + " answered)");
-  }
-  {
-    Query q(db.h,
-            "SELECT COUNT(*) FROM response r JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id "
-            "WHERE p.hash = ?1 AND (?2 = 0 OR s.status = 'finished')");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    if (q.row()) an.responses = size_t(q.i64(0));
-  }
+          for (const auto& a : part.areas) {
+            const size_t n = who[cell_of({g, x, index_of(P.lightings, l), index_of(P.areas, a), index_of(P.views, part.view)})].size();
+            if (n < most)
+              an.incomplete_cells.push_back(P.geometries[g] + " / " + P.textures[x] + " / " + l + " / " + a + " / " +
+                                            part.view + ": " + std::to_string(n) + " of " + std::to_string(most) +
+                                            " participants");
+          }
+  std::sort(an.incomplete_cells.begin(), an.incomplete_cells.end());
   return an;
 }
 

@@ -1,5 +1,7 @@
-// Tables 1-4 of "Perceptual Translucency in 3D Printing Using Surface Texture" (section 4.3),
-// computed in SQL from a session database, with what a reviewer asks for next: n, SD and 95 %
+// Tables 1-4 of "Perceptual Translucency in 3D Printing Using Surface Texture" (section 4.3)
+// from a session database: SQL sums the ratings per session and condition over a covering index
+// (a million responses in well under a second); the participants' cell means and the tables
+// follow from those sums. With what a reviewer asks for next: n, SD and 95 %
 // intervals per cell, Wilcoxon signed-rank tests of each texture against none with Holm's
 // correction, the rating distributions behind the box plots, and the incomplete data.
 #pragma once

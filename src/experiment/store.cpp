@@ -70,6 +70,26 @@ CREATE TRIGGER response_never_deleted BEFORE DELETE ON response
 CREATE INDEX trial_condition ON trial (geometry, texture, lighting, area, view);
 CREATE INDEX session_participant ON session (participant_id, protocol_id);
 )",
+    // v2: conditions as integers, copied into each response, so that the tables of a million
+    // responses group over one covering index instead of joins and text keys.
+    R"(
+CREATE TABLE condition (
+  id INTEGER PRIMARY KEY,
+  geometry TEXT NOT NULL, texture TEXT NOT NULL, lighting TEXT NOT NULL, area TEXT NOT NULL, view TEXT NOT NULL,
+  UNIQUE (geometry, texture, lighting, area, view));
+INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view)
+  SELECT DISTINCT geometry, texture, lighting, area, view FROM trial;
+ALTER TABLE trial ADD COLUMN condition_id INTEGER REFERENCES condition(id);
+UPDATE trial SET condition_id = (SELECT c.id FROM condition c WHERE c.geometry = trial.geometry AND
+  c.texture = trial.texture AND c.lighting = trial.lighting AND c.area = trial.area AND c.view = trial.view);
+DROP TRIGGER response_never_changes;
+ALTER TABLE response ADD COLUMN condition_id INTEGER REFERENCES condition(id);
+UPDATE response SET condition_id = (SELECT t.condition_id FROM trial t
+  WHERE t.session_id = response.session_id AND t.trial_index = response.trial_index);
+CREATE TRIGGER response_never_changes BEFORE UPDATE ON response
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
+CREATE INDEX response_cell ON response (session_id, condition_id, rating);
+)",
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 
@@ -143,6 +163,11 @@ class Stmt {
     return *this;
   }
   int step() { return sqlite3_step(s_); }
+  // Ready for the next row's binds.
+  void reset() {
+    sqlite3_reset(s_);
+    sqlite3_clear_bindings(s_);
+  }
   int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
   std::string text(int c) const {
     const unsigned char* t = sqlite3_column_text(s_, c);
@@ -300,10 +325,17 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
     ins.bind(6, std::string(seed_hex)).bind(7, row).bind(8, now);
     if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("create the session"));
     rec.id = sqlite3_last_insert_rowid(db);
+    Stmt cond(db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view) VALUES (?, ?, ?, ?, ?)");
+    Stmt one(db,
+             "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view, "
+             "condition_id) SELECT ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, id FROM condition "
+             "WHERE geometry = ?5 AND texture = ?6 AND lighting = ?7 AND area = ?8 AND view = ?9");
     for (const Trial& t : rec.schedule.trials) {
-      Stmt one(db,
-               "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view) "
-               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      cond.reset();
+      cond.bind(1, t.condition.geometry).bind(2, t.condition.texture).bind(3, t.condition.lighting);
+      cond.bind(4, t.condition.area).bind(5, t.condition.view);
+      if (cond.step() != SQLITE_DONE) return rollback(impl_->fail("store the conditions"));
+      one.reset();
       one.bind(1, rec.id).bind(2, t.index).bind(3, t.block).bind(4, t.repetition).bind(5, t.condition.geometry);
       one.bind(6, t.condition.texture).bind(7, t.condition.lighting).bind(8, t.condition.area).bind(9, t.condition.view);
       if (one.step() != SQLITE_DONE) return rollback(impl_->fail("store the schedule"));
@@ -329,7 +361,8 @@ Status Store::record(const Response& r) {
   }
   Stmt ins(db,
            "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
-           "app_version) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+           "app_version, condition_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+           "(SELECT condition_id FROM trial WHERE session_id = ?1 AND trial_index = ?2))");
   ins.bind(1, r.session_id).bind(2, r.trial_index).bind(3, r.rating);
   if (r.rt_ms >= 0) ins.bind(4, r.rt_ms);
   else ins.bind_null(4);
@@ -400,22 +433,31 @@ Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows,
     if (ses.step() != SQLITE_DONE) return rollback(impl_->fail("create the imported session"));
     const int64_t sid = sqlite3_last_insert_rowid(impl_->db);
     std::map<std::string, int> reps;  // repetition number per condition
+    Stmt cond(impl_->db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view) VALUES (?, ?, ?, ?, ?)");
+    Stmt tr(impl_->db,
+            "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view, "
+            "condition_id) SELECT ?1, ?2, 0, ?3, ?4, ?5, ?6, ?7, ?8, id FROM condition "
+            "WHERE geometry = ?4 AND texture = ?5 AND lighting = ?6 AND area = ?7 AND view = ?8");
+    Stmt rs(impl_->db,
+            "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
+            "app_version, condition_id) VALUES (?1, ?2, ?3, ?4, NULL, ?5, ?6, ?7, "
+            "(SELECT condition_id FROM trial WHERE session_id = ?1 AND trial_index = ?2))");
     for (size_t i = 0; i < list.size(); ++i) {
       const ImportRow& r = *list[i];
       const int index = r.trial ? *r.trial : int(i);
       const int rep = reps[r.condition.describe()]++;
-      Stmt tr(impl_->db,
-              "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view) "
-              "VALUES (?, ?, 0, ?, ?, ?, ?, ?, ?)");
+      cond.reset();
+      cond.bind(1, r.condition.geometry).bind(2, r.condition.texture).bind(3, r.condition.lighting);
+      cond.bind(4, r.condition.area).bind(5, r.condition.view);
+      if (cond.step() != SQLITE_DONE) return rollback(impl_->fail("store the conditions"));
+      tr.reset();
+      rs.reset();
       tr.bind(1, sid).bind(2, index).bind(3, rep).bind(4, r.condition.geometry).bind(5, r.condition.texture);
       tr.bind(6, r.condition.lighting).bind(7, r.condition.area).bind(8, r.condition.view);
       if (tr.step() != SQLITE_DONE)
         return rollback(Error::bad_input(source + ": line " + std::to_string(r.line) + ": trial " +
                                          std::to_string(index) + " of participant '" + participant +
                                          "' appears twice (nothing was imported)"));
-      Stmt rs(impl_->db,
-              "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
-              "app_version) VALUES (?, ?, ?, ?, NULL, ?, ?, ?)");
       rs.bind(1, sid).bind(2, index).bind(3, r.rating);
       if (r.rt_ms >= 0) rs.bind(4, r.rt_ms);
       else rs.bind_null(4);
