@@ -240,6 +240,48 @@ TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
   EXPECT_EQ(p2->schedule.latin_row, 1);
 }
 
+TEST(Store, MigratesAVersion1DatabaseKeepingItsResponses) {
+  TempDir dir;
+  const Protocol p = tiny();
+  {
+    // A database exactly as schema 1 left it, with a session, its schedule and two responses.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open((dir / "old.db").c_str(), &raw), SQLITE_OK);
+    const Schedule sched = make_schedule(p, 0, 7);
+    std::string sql = std::string(schema_migration(0)) + "PRAGMA user_version = 1;" +
+                      "INSERT INTO protocol VALUES (1, '" + p.hash + "', 'tiny', '2', '', 'then');" +
+                      "INSERT INTO participant VALUES ('p1', 'then');" +
+                      "INSERT INTO session VALUES (1, 'p1', 1, 1, 'headless', 'running', '0.0.9', '0000000000000007', 0, 'then', NULL);";
+    for (const Trial& t : sched.trials)
+      sql += "INSERT INTO trial VALUES (1, " + std::to_string(t.index) + ", " + std::to_string(t.block) + ", 0, '" +
+             t.condition.geometry + "', '" + t.condition.texture + "', '" + t.condition.lighting + "', '" +
+             t.condition.area + "', '" + t.condition.view + "');";
+    sql += "INSERT INTO response VALUES (1, 1, 0, 5, 900, NULL, 'then', '" + p.hash + "', '0.0.9');";
+    sql += "INSERT INTO response VALUES (2, 1, 1, 2, 900, NULL, 'then', '" + p.hash + "', '0.0.9');";
+    char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
+    sqlite3_close(raw);
+  }
+  auto st = Store::open(dir / "old.db");  // migrates to kSchemaVersion
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  EXPECT_EQ(*(*st)->count_responses(), 2);
+  auto rec = (*st)->open_session(p, "p1", "headless", false);  // resumes across the migration
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_EQ(rec->answered, (std::set<int>{0, 1}));
+  ASSERT_TRUE((*st)->record({rec->id, 2, 6, -1, "", ""}).ok());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "old.db").c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, "SELECT COUNT(*), (SELECT user_version FROM pragma_user_version) FROM response WHERE condition_id IS NOT NULL",
+                     -1, &s, nullptr);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), 3);  // the two old ones got their condition, the new one too
+  EXPECT_EQ(sqlite3_column_int(s, 1), kSchemaVersion);
+  sqlite3_finalize(s);
+  EXPECT_NE(sqlite3_exec(db, "UPDATE response SET rating = 0", nullptr, nullptr, nullptr), SQLITE_OK);  // still guarded
+  sqlite3_close(db);
+}
+
 TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
   // The smallest database that holds the schema: the session and its schedule cannot fit.
   TempDir dir;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <algorithm>
 #include <map>
 
 #include "core/version.h"
@@ -103,6 +104,8 @@ const long kKillAt = env_long("LUCENT_FAULT_KILL_AT");
 const long kKillAfter = env_long("LUCENT_FAULT_KILL_AFTER");
 
 }  // namespace
+
+const char* schema_migration(int v) { return v >= 0 && v < kSchemaVersion ? kMigrations[v] : ""; }
 
 struct Store::Impl {
   sqlite3* db = nullptr;

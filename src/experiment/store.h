@@ -25,6 +25,9 @@ struct StoreOptions {
   long max_pages = 0;
 };
 
+// The SQL that takes a database from schema version v to v + 1 (for the migration tests).
+const char* schema_migration(int v);
+
 struct SessionRecord {
   int64_t id = 0;
   std::string participant;
