@@ -135,6 +135,25 @@ TEST(Cli, RenderRefusesBadStimulusOptions) {
   EXPECT_EQ(lucent("render --out x.png --mode glass").code, 2);
 }
 
+TEST(Cli, TablesFromASessionDatabase) {
+  TempDir dir;
+  const std::string protocol = std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml";
+  for (const char* p : {"t1", "t2", "t3"})
+    ASSERT_EQ(lucent("session '" + protocol + "' --participant " + p + " --db '" + (dir / "s.db").string() + "' --simulate 3").code, 0);
+  CliRun r = lucent("tables --db '" + (dir / "s.db").string() + "' --out '" + (dir / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "printed-texture-study: 3 participants, 360 responses"));
+  EXPECT_TRUE(has(r, "## Table 4. Mean rating per view"));
+  for (const char* f : {"table1.csv", "tables.md", "tables.tex", "report.html", "boxplot_dragon.svg", "boxplot_armadillo.png",
+                        "psych-ds/dataset_description.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / f)) << f;
+  CliRun md = lucent("tables --db '" + (dir / "s.db").string() + "' --format md --complete-only --out '" + (dir / "md").string() + "'");
+  EXPECT_EQ(md.code, 0) << md.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "md/report.html"));
+  EXPECT_EQ(lucent("tables --db '" + (dir / "none.db").string() + "'").code, 2);
+  EXPECT_EQ(lucent("tables --db '" + (dir / "s.db").string() + "' --format pdf").code, 2);
+}
+
 TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
   CliRun r = lucent("render --out /proc/lucent-cannot-write-here.png --width 8 --height 8");
   EXPECT_EQ(r.code, 1);

@@ -33,6 +33,7 @@ constexpr KeyHelp kKeys[] = {
     {"Q / A", "rho_d up / down (0.05)"},       {"W / S", "rho_s up / down (0.02)"},
     {"E / D", "alpha up / down (x1.25)"},      {"M", "mode: reversed <-> opaque"},
     {"L", "next lighting preset"},             {"arrows", "orbit the camera"},
+    {"mesh / texture", "type paths, then load"},
     {"mouse drag", "orbit the camera"},        {"P", "screenshot (the stimulus, without the UI)"},
     {"Esc", "quit"},
 };
@@ -72,6 +73,9 @@ int run_view(const Args& args) {
   for (int i = 0; i < 5; ++i)
     if (kPresets[i] == stim.spec.lighting) preset_index = i;
   int shot = 0;
+  char mesh_path[1024] = {0}, texture_path[1024] = {0};
+  if (stim.spec.mesh) std::snprintf(mesh_path, sizeof mesh_path, "%s", stim.spec.mesh->c_str());
+  if (stim.spec.texture) std::snprintf(texture_path, sizeof texture_path, "%s", stim.spec.texture->c_str());
   double frame_ms = 0.0;
   std::string status;
   long frames = 0;
@@ -134,6 +138,23 @@ int run_view(const Args& args) {
     ImGui::ColorEdit3("base colour", &m.base_color.x);
     ImGui::SliderFloat("exposure (EV)", &stim.spec.exposure, -6.0f, 6.0f);
     if (ImGui::Button("screenshot (P)")) screenshot = true;
+    ImGui::Separator();
+    // Load another mesh or print texture (the stimulus keeps its material and lighting).
+    ImGui::InputText("mesh", mesh_path, sizeof mesh_path);
+    ImGui::InputText("texture", texture_path, sizeof texture_path);
+    if (ImGui::Button("load")) {
+      StimulusSpec next = stim.spec;
+      next.mesh = mesh_path[0] ? std::optional<std::filesystem::path>(mesh_path) : std::nullopt;
+      next.texture = texture_path[0] ? std::optional<std::filesystem::path>(texture_path) : std::nullopt;
+      Result<LoadedStimulus> l = load_stimulus_files(next);
+      if (l) {
+        stim = std::move(l).value();
+        status = "loaded " + (next.mesh ? next.mesh->string() : std::string("the default scene")) +
+                 (next.texture ? " with " + next.texture->string() : std::string());
+      } else {
+        status = l.error().message;  // the old stimulus stays on screen
+      }
+    }
     ImGui::Separator();
     ImGui::Text("frame %.2f ms   variant %s", frame_ms,
                 effects_for(m, stim.scene().lighting, stim.texture.has_value()).name().c_str());
