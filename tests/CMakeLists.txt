@@ -38,9 +38,8 @@ target_link_libraries(test_view_e2e PRIVATE lucent_io GTest::gtest GTest::gtest_
 target_compile_definitions(test_view_e2e PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
 add_dependencies(test_view_e2e lucent)
 find_program(XDOTOOL xdotool REQUIRED)
-add_test(NAME ViewE2E.KeysChangeTheStimulusAsDocumented
-  COMMAND ${XVFB_RUN} -a -s "-screen 0 800x600x24" $<TARGET_FILE:test_view_e2e>)
-set_tests_properties(ViewE2E.KeysChangeTheStimulusAsDocumented PROPERTIES LABELS needs_display TIMEOUT 120)
+add_test(NAME ViewE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24" $<TARGET_FILE:test_view_e2e>)
+set_tests_properties(ViewE2E PROPERTIES LABELS needs_display TIMEOUT 120)
 lucent_test(test_stimulus_file LABEL quick SOURCES test_stimulus_file.cpp LIBS lucent_render)
 target_compile_definitions(test_stimulus_file PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_experiment LABEL quick SOURCES test_experiment.cpp LIBS lucent_experiment SQLite::SQLite3)

@@ -95,5 +95,38 @@ TEST(ViewE2E, KeysChangeTheStimulusAsDocumented) {
   EXPECT_LT(reversed_lit, reversed - 0.05) << reversed << " -> " << reversed_lit;
 }
 
+TEST(ViewE2E, LoadsAnotherMeshFromTheWindow) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  test::write_file(dir / "cube.obj",
+                   "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                   "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 4 8 7 3\nf 1 5 8 4\nf 2 3 7 6\n");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (!freopen((dir / "out.txt").c_str(), "w", stdout)) _exit(126);
+    execl(LUCENT_BINARY, LUCENT_BINARY, "view", "--width", "900", "--height", "700", "--screenshot-dir",
+          dir.path().c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent - default' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(800ms);
+  // The "mesh" field and the "load" button of the panel at the window's top left (ImGui's default
+  // font and spacing put them 306 and 352 pixels down).
+  ASSERT_EQ(sh("xdotool mousemove 120 306 click 1 sleep 0.3 type --delay 20 '" + (dir / "cube.obj").string() + "'"), 0);
+  ASSERT_EQ(sh("xdotool sleep 0.3 mousemove 30 352 click 1 sleep 0.8 mousemove 600 600 click 1 sleep 0.3 key p"), 0);
+  ASSERT_TRUE(wait_for(dir / "view-000.png", 15s));
+  ASSERT_EQ(sh("xdotool key Escape"), 0);
+  int status = -1;
+  for (int i = 0; i < 100 && waitpid(pid, &status, WNOHANG) != pid; ++i) std::this_thread::sleep_for(100ms);
+  if (waitpid(pid, &status, WNOHANG) == 0) kill(pid, SIGKILL);
+  const std::string out = test::read_file(dir / "out.txt");
+  EXPECT_NE(out.find("view: loaded " + (dir / "cube.obj").string()), std::string::npos) << out;
+  // A cube framed from above-front: most of the frame's middle is object.
+  Result<Image> img = read_image(dir / "view-000.png");
+  ASSERT_TRUE(img.ok());
+  EXPECT_GT(img->at(450, 350, 1), 0.05f);
+}
+
 }  // namespace
 }  // namespace lucent

@@ -154,6 +154,7 @@ int run_view(const Args& args) {
       } else {
         status = l.error().message;  // the old stimulus stays on screen
       }
+      std::cout << "view: " << status << std::endl;
     }
     ImGui::Separator();
     ImGui::Text("frame %.2f ms   variant %s", frame_ms,
