@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "io/mesh_import.h"
+#include "import_support.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -25,13 +26,7 @@ std::string crlf(std::string s) {
   return out;
 }
 
-void expect_refused(const std::filesystem::path& file, const std::string& fragment) {
-  Result<ImportedMesh> r = import_mesh(file);
-  ASSERT_FALSE(r.ok()) << file;
-  EXPECT_EQ(r.error().exit_code(), 2);
-  EXPECT_NE(r.error().message.find(file.string()), std::string::npos) << r.error().message;
-  EXPECT_NE(r.error().message.find(fragment), std::string::npos) << r.error().message;
-}
+const auto expect_refused = test::expect_import_refused;  // names the file and the element
 
 TEST(AssimpImport, ObjQuadsTriangulateToAClosedCube) {
   TempDir dir;

@@ -7,6 +7,7 @@
 #include "core/topology.h"
 #include "gltf_builder.h"
 #include "io/mesh_import.h"
+#include "import_support.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -126,14 +127,7 @@ TEST(GltfImport, SeamSplitVerticesAreWeldedForTopology) {
   EXPECT_EQ(r->report.file_topology->boundary_loops, 1u);
 }
 
-// Refusals: each names the file and the element.
-void expect_refused(const std::filesystem::path& file, const std::string& fragment) {
-  Result<ImportedMesh> r = import_mesh(file);
-  ASSERT_FALSE(r.ok()) << file;
-  EXPECT_EQ(r.error().exit_code(), 2);
-  EXPECT_NE(r.error().message.find(file.string()), std::string::npos) << r.error().message;
-  EXPECT_NE(r.error().message.find(fragment), std::string::npos) << r.error().message;
-}
+const auto expect_refused = test::expect_import_refused;  // names the file and the element
 
 TEST(GltfImport, RefusesSparseAccessors) {
   TempDir dir;
