@@ -112,9 +112,17 @@ TEST(ViewE2E, LoadsAnotherMeshFromTheWindow) {
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent - default' windowfocus --sync"), 0);
   std::this_thread::sleep_for(800ms);
   // The "mesh" field and the "load" button of the panel at the window's top left (ImGui's default
-  // font and spacing put them 306 and 352 pixels down).
-  ASSERT_EQ(sh("xdotool mousemove 120 306 click 1 sleep 0.3 type --delay 20 '" + (dir / "cube.obj").string() + "'"), 0);
-  ASSERT_EQ(sh("xdotool sleep 0.3 mousemove 30 352 click 1 sleep 0.8 mousemove 600 600 click 1 sleep 0.3 key p"), 0);
+  // font and spacing put them 306 and 352 pixels down). Buttons are held for a while: ImGui 1.86
+  // misses a press and release that fall in one frame (slow frames under the sanitizers).
+  auto click = [&](int x, int y) {
+    return sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y) +
+              " sleep 0.4 mousedown 1 sleep 0.4 mouseup 1 sleep 0.4");
+  };
+  ASSERT_EQ(click(120, 306), 0);
+  ASSERT_EQ(sh("xdotool type --delay 40 '" + (dir / "cube.obj").string() + "'"), 0);
+  ASSERT_EQ(click(30, 352), 0);
+  ASSERT_EQ(click(600, 600), 0);  // away from the panel, so that keys reach the viewer
+  ASSERT_EQ(sh("xdotool key p"), 0);
   ASSERT_TRUE(wait_for(dir / "view-000.png", 15s));
   ASSERT_EQ(sh("xdotool key Escape"), 0);
   int status = -1;
