@@ -27,6 +27,10 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
+add_library(lucent_bake STATIC bake/ao_integrator.cpp)
+target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE embree Threads::Threads lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
+
 add_library(lucent_experiment STATIC
   experiment/protocol.cpp experiment/responses_csv.cpp experiment/schedule.cpp experiment/session.cpp
   experiment/store.cpp)

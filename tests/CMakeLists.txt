@@ -58,3 +58,4 @@ target_compile_definitions(test_session_gui PRIVATE LUCENT_SOURCE_DIR="${PROJECT
 add_test(NAME SessionGui COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_session_gui>)
 set_tests_properties(SessionGui PROPERTIES LABELS needs_display TIMEOUT 180)
 lucent_test(test_analysis LABEL quick SOURCES test_analysis.cpp LIBS lucent_analysis lucent_experiment)
+lucent_test(test_ao_integrator LABEL quick SOURCES test_ao_integrator.cpp LIBS lucent_bake)

@@ -1,0 +1,163 @@
+#include "bake/ao_integrator.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <thread>
+
+#include <glm/geometric.hpp>
+
+namespace lucent::bake {
+
+struct RayScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr, scene_front = nullptr;  // scene_front: back-face hits filtered out
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (scene_front) rtcReleaseScene(scene_front);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+namespace {
+
+// Occlusion filter: a hit on a face seen from behind (geometric normal along the ray) is ignored.
+void front_faces_only(const RTCFilterFunctionNArguments* args) {
+  RTCRayN* ray = args->ray;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const float dx = RTCRayN_dir_x(ray, args->N, i);
+    const float dy = RTCRayN_dir_y(ray, args->N, i);
+    const float dz = RTCRayN_dir_z(ray, args->N, i);
+    const float nx = RTCHitN_Ng_x(args->hit, args->N, i), ny = RTCHitN_Ng_y(args->hit, args->N, i),
+                nz = RTCHitN_Ng_z(args->hit, args->N, i);
+    if (dx * nx + dy * ny + dz * nz > 0.0f) args->valid[i] = 0;
+  }
+}
+
+RTCScene make_scene(RTCDevice device, const Mesh& mesh, bool filter) {
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                        3 * sizeof(float), mesh.positions.size()));
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    v[3 * i] = mesh.positions[i].x;
+    v[3 * i + 1] = mesh.positions[i].y;
+    v[3 * i + 2] = mesh.positions[i].z;
+  }
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                             3 * sizeof(unsigned), mesh.triangle_count()));
+  std::copy(mesh.indices.begin(), mesh.indices.end(), idx);
+  if (filter) rtcSetGeometryOccludedFilterFunction(geom, front_faces_only);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(scene);
+  return scene;
+}
+
+uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+RayScene::RayScene(std::unique_ptr<Impl> impl, float diagonal) : impl_(std::move(impl)), diagonal_(diagonal) {}
+RayScene::~RayScene() = default;
+
+Result<std::unique_ptr<RayScene>> RayScene::build(const Mesh& mesh) {
+  if (mesh.triangle_count() == 0) return Error::bad_input("ray scene: the mesh has no triangles");
+  auto impl = std::make_unique<Impl>();
+  impl->device = rtcNewDevice("threads=0");
+  if (!impl->device) return Error::runtime("Embree: cannot create a device");
+  impl->scene = make_scene(impl->device, mesh, false);
+  impl->scene_front = make_scene(impl->device, mesh, true);
+  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE) return Error::runtime("Embree: the scene could not be built");
+  return std::unique_ptr<RayScene>(new RayScene(std::move(impl), compute_bounds(mesh).diagonal()));
+}
+
+Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vector<glm::vec3>& points,
+                                             const std::vector<glm::vec3>& normals, const AoOptions& o) {
+  if (points.size() != normals.size()) return Error::runtime("ambient_occlusion: points and normals differ in number");
+  if (o.samples < 1 || o.samples > (1 << 20)) return Error::bad_input("--samples must be 1 to 1048576");
+  if (!(o.max_distance >= 0.0f)) return Error::bad_input("--max-distance must not be negative");
+  std::vector<float> ao(points.size(), 0.0f);
+  RTCScene scene = o.ignore_backfaces ? rs.impl().scene_front : rs.impl().scene;
+  const float eps = 1e-5f * rs.diagonal();  // the offset scales with the mesh
+  const float tfar = o.max_distance > 0.0f ? o.max_distance * rs.diagonal() : std::numeric_limits<float>::infinity();
+  const int threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex progress_mutex;
+  constexpr size_t kChunk = 256;
+  auto work = [&]() {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay16 rays;
+    int valid[16];
+    for (size_t begin; (begin = next.fetch_add(kChunk)) < points.size();) {
+      const size_t end = std::min(points.size(), begin + kChunk);
+      for (size_t i = begin; i < end; ++i) {
+        glm::vec3 n = normals[i];
+        const float nl = glm::length(n);
+        n = nl > 0.0f && std::isfinite(nl) ? n / nl : glm::vec3(0, 0, 1);
+        // Orthonormal basis (Duff et al. 2017).
+        const float sign = std::copysign(1.0f, n.z);
+        const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
+        const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
+        const glm::vec3 bt(b, sign + n.y * n.y * a, -n.y);
+        const glm::vec3 origin = points[i] + n * eps;
+        // The R2 sequence (Roberts), rotated per point (Cranley-Patterson) from a hash of the seed
+        // and the point's index: low discrepancy along a point's samples, decorrelated across points.
+        const uint64_t h = mix64(o.seed * 0x9e3779b97f4a7c15ull + i);
+        const double r1 = double(h >> 11) * 0x1.0p-53, r2 = double(mix64(h) >> 11) * 0x1.0p-53;
+        int open = 0;
+        for (int s0 = 0; s0 < o.samples; s0 += 16) {
+          const int count = std::min(16, o.samples - s0);
+          for (int k = 0; k < 16; ++k) {
+            valid[k] = k < count ? -1 : 0;
+            const int s = s0 + k;
+            double u1 = r1 + 0.7548776662466927 * (s + 1), u2 = r2 + 0.5698402909980532 * (s + 1);
+            u1 -= std::floor(u1);
+            u2 -= std::floor(u2);
+            const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
+            const float lx = r * std::cos(phi), ly = r * std::sin(phi), lz = float(std::sqrt(std::max(0.0, 1.0 - u1)));
+            const glm::vec3 d = lx * t + ly * bt + lz * n;
+            rays.org_x[k] = origin.x;
+            rays.org_y[k] = origin.y;
+            rays.org_z[k] = origin.z;
+            rays.dir_x[k] = d.x;
+            rays.dir_y[k] = d.y;
+            rays.dir_z[k] = d.z;
+            rays.tnear[k] = 0.0f;
+            rays.tfar[k] = tfar;
+            rays.time[k] = 0.0f;
+            rays.mask[k] = 0xffffffffu;
+            rays.id[k] = unsigned(k);
+            rays.flags[k] = 0;
+          }
+          rtcOccluded16(valid, scene, &ctx, &rays);
+          for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
+        }
+        ao[i] = float(open) / float(o.samples);
+      }
+      const size_t d = done.fetch_add(end - begin) + (end - begin);
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        o.progress(d, points.size());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  return ao;
+}
+
+}  // namespace lucent::bake

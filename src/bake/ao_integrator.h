@@ -1,0 +1,53 @@
+// Eq. 1 of the printing paper: the cosine-weighted fraction of the hemisphere that the object
+// leaves open, estimated with Embree occlusion rays. With cosine-weighted directions the
+// estimator is the plain open fraction. Deterministic: a point's samples depend only on the seed
+// and the point's index, never on the thread count.
+//
+// This is the integrator of the AO-baking issue; the UV atlas, texel rasterisation, dilation
+// and `lucent bake` build on it.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/mesh.h"
+#include "core/result.h"
+
+namespace lucent::bake {
+
+// An Embree scene of one mesh (Embree's types stay in the .cpp).
+class RayScene {
+ public:
+  ~RayScene();
+  RayScene(const RayScene&) = delete;
+  RayScene& operator=(const RayScene&) = delete;
+  static Result<std::unique_ptr<RayScene>> build(const Mesh& mesh);
+  float diagonal() const { return diagonal_; }
+  struct Impl;
+  Impl& impl() const { return *impl_; }
+
+ private:
+  RayScene(std::unique_ptr<Impl> impl, float diagonal);
+  std::unique_ptr<Impl> impl_;
+  float diagonal_;
+};
+
+struct AoOptions {
+  int samples = 256;
+  uint64_t seed = 1;
+  float max_distance = 0.0f;     // relative to the bounding-box diagonal; 0: unlimited (the paper)
+  bool ignore_backfaces = false; // rays pass through faces they meet from behind
+  int threads = 0;               // 0: all cores
+  std::function<void(size_t done, size_t total)> progress{};  // called from one thread at a time
+};
+
+// AO at points with unit normals. Offsets each ray origin along the normal by a bound that scales
+// with the mesh (scans come in millimetres and in metres).
+Result<std::vector<float>> ambient_occlusion(const RayScene& scene, const std::vector<glm::vec3>& points,
+                                             const std::vector<glm::vec3>& normals, const AoOptions& options);
+
+}  // namespace lucent::bake
