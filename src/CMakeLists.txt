@@ -27,7 +27,7 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
-add_library(lucent_bake STATIC bake/ao_integrator.cpp)
+add_library(lucent_bake STATIC bake/ao_integrator.cpp bake/atlas.cpp bake/texels.cpp)
 target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE embree Threads::Threads lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
 

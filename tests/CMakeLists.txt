@@ -59,3 +59,4 @@ add_test(NAME SessionGui COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TAR
 set_tests_properties(SessionGui PROPERTIES LABELS needs_display TIMEOUT 180)
 lucent_test(test_analysis LABEL quick SOURCES test_analysis.cpp LIBS lucent_analysis lucent_experiment)
 lucent_test(test_ao_integrator LABEL quick SOURCES test_ao_integrator.cpp LIBS lucent_bake)
+lucent_test(test_atlas LABEL quick SOURCES test_atlas.cpp LIBS lucent_bake)

@@ -1,0 +1,131 @@
+#include "bake/texels.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+
+namespace lucent::bake {
+
+namespace {
+
+// Barycentric coordinates of p in the 2D triangle (a, b, c); false for a degenerate one.
+bool barycentric(const glm::dvec2& p, const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c, glm::dvec3& w) {
+  const double den = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
+  if (std::abs(den) < 1e-300) return false;
+  w.x = ((b.y - c.y) * (p.x - c.x) + (c.x - b.x) * (p.y - c.y)) / den;
+  w.y = ((c.y - a.y) * (p.x - c.x) + (a.x - c.x) * (p.y - c.y)) / den;
+  w.z = 1.0 - w.x - w.y;
+  return true;
+}
+
+// The closest point of the 2D triangle to p, as barycentric coordinates (clamped to the edges).
+glm::dvec3 closest_barycentric(const glm::dvec2& p, const glm::dvec2 v[3]) {
+  glm::dvec3 w;
+  if (barycentric(p, v[0], v[1], v[2], w) && w.x >= 0 && w.y >= 0 && w.z >= 0) return w;
+  double best = 1e300;
+  glm::dvec3 out(1.0 / 3.0);
+  for (int e = 0; e < 3; ++e) {
+    const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
+    const glm::dvec2 ab = b - a;
+    const double len2 = glm::dot(ab, ab);
+    const double t = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+    const double d = glm::length(p - (a + t * ab));
+    if (d < best) {
+      best = d;
+      out = glm::dvec3(0.0);
+      out[e] = 1 - t;
+      out[(e + 1) % 3] = t;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TexelSet rasterize_texels(const Mesh& mesh, int res) {
+  TexelSet ts;
+  ts.resolution = res;
+  std::vector<int32_t> owner(size_t(res) * size_t(res), -1);
+  std::vector<uint8_t> inside(size_t(res) * size_t(res), 0);
+  // Pass 1: texel centres inside triangles. Pass 2: texels the triangles touch only partly.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+      glm::dvec2 v[3];
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec2 uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
+        v[k] = glm::dvec2(uv.x * res, (1.0 - uv.y) * res);  // pixel space, rows from the top
+      }
+      const double x0 = std::min({v[0].x, v[1].x, v[2].x}), x1 = std::max({v[0].x, v[1].x, v[2].x});
+      const double y0 = std::min({v[0].y, v[1].y, v[2].y}), y1 = std::max({v[0].y, v[1].y, v[2].y});
+      const int ix0 = std::max(0, int(std::floor(x0)) - pass), ix1 = std::min(res - 1, int(std::floor(x1)) + pass);
+      const int iy0 = std::max(0, int(std::floor(y0)) - pass), iy1 = std::min(res - 1, int(std::floor(y1)) + pass);
+      for (int y = iy0; y <= iy1; ++y)
+        for (int x = ix0; x <= ix1; ++x) {
+          const size_t id = size_t(y) * size_t(res) + size_t(x);
+          if (owner[id] >= 0) continue;
+          const glm::dvec2 c(x + 0.5, y + 0.5);
+          glm::dvec3 w;
+          if (pass == 0) {
+            if (!barycentric(c, v[0], v[1], v[2], w) || w.x < 0 || w.y < 0 || w.z < 0) continue;
+            inside[id] = 1;
+          } else {
+            // Partly covered: the texel's square meets the triangle's bounding box grown by one
+            // texel; take the triangle's point closest to the centre if it lies in the square.
+            w = closest_barycentric(c, v);
+            const glm::dvec2 q = w.x * v[0] + w.y * v[1] + w.z * v[2];
+            if (std::abs(q.x - c.x) > 0.5 || std::abs(q.y - c.y) > 0.5) continue;
+          }
+          owner[id] = int32_t(t);
+          const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+          const glm::vec3 p = float(w.x) * mesh.positions[i0] + float(w.y) * mesh.positions[i1] + float(w.z) * mesh.positions[i2];
+          glm::vec3 n = float(w.x) * mesh.normals[i0] + float(w.y) * mesh.normals[i1] + float(w.z) * mesh.normals[i2];
+          const float nl = glm::length(n);
+          if (!(nl > 1e-20f)) {
+            n = glm::cross(mesh.positions[i1] - mesh.positions[i0], mesh.positions[i2] - mesh.positions[i0]);
+            const float l2 = glm::length(n);
+            n = l2 > 0 ? n / l2 : glm::vec3(0, 0, 1);
+          } else {
+            n /= nl;
+          }
+          ts.texel.push_back(uint32_t(id));
+          ts.position.push_back(p);
+          ts.normal.push_back(n);
+        }
+    }
+  }
+  ts.fully_covered = size_t(std::count(inside.begin(), inside.end(), 1));
+  return ts;
+}
+
+void dilate(Image& img, std::vector<uint8_t>& covered, int passes) {
+  const int w = img.width, h = img.height, ch = img.channels;
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<uint32_t> fill;
+    std::vector<float> values;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if (covered[size_t(y) * size_t(w) + size_t(x)]) continue;
+        std::vector<float> sum(size_t(ch), 0.0f);
+        int n = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= w || yy >= h || !covered[size_t(yy) * size_t(w) + size_t(xx)]) continue;
+            for (int c = 0; c < ch; ++c) sum[size_t(c)] += img.at(xx, yy, c);
+            ++n;
+          }
+        if (!n) continue;
+        fill.push_back(uint32_t(y * w + x));
+        for (int c = 0; c < ch; ++c) values.push_back(sum[size_t(c)] / float(n));
+      }
+    if (fill.empty()) return;
+    for (size_t i = 0; i < fill.size(); ++i) {
+      covered[fill[i]] = 1;
+      for (int c = 0; c < ch; ++c) img.pixels[size_t(fill[i]) * size_t(ch) + size_t(c)] = values[i * size_t(ch) + size_t(c)];
+    }
+  }
+}
+
+}  // namespace lucent::bake
