@@ -27,8 +27,10 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
-add_library(lucent_bake STATIC bake/ao_integrator.cpp bake/atlas.cpp bake/texels.cpp)
-target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE embree Threads::Threads lucent_warnings lucent_sanitizers)
+add_library(lucent_bake STATIC bake/ao_integrator.cpp bake/atlas.cpp bake/baker.cpp bake/texels.cpp)
+target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE lucent_io embree Threads::Threads nlohmann_json::nlohmann_json
+  lucent_warnings lucent_sanitizers)
+target_include_directories(lucent_bake PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
 
 add_library(lucent_experiment STATIC
@@ -45,7 +47,7 @@ target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/key_queue.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/key_queue.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

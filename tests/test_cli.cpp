@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/image_io.h"
+#include "io/mesh_import.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -34,11 +35,11 @@ TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: demo, info, render, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: demo, info, bake, render, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* c : {"demo", "info", "render", "bench", "session", "import", "tables", "view"}) {
+  for (const char* c : {"demo", "info", "bake", "render", "bench", "session", "import", "tables", "view"}) {
     CliRun r = lucent(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_TRUE(has(r, std::string("usage: lucent ") + c)) << r.output;
@@ -135,6 +136,34 @@ TEST(Cli, RenderRefusesBadStimulusOptions) {
   EXPECT_EQ(lucent("render --out x.png --mode glass").code, 2);
 }
 
+TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
+  TempDir dir;
+  CliRun r = lucent("bake --out '" + dir.path().string() + "' --res 128 --samples 32");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "baked default scene:")) << r.output;
+  Result<Image> ao = read_image(dir / "ao.png");
+  ASSERT_TRUE(ao.ok());
+  EXPECT_EQ(ao->width, 128);
+  EXPECT_EQ(ao->channels, 1);
+  float lo = 1, hi = 0;
+  for (float v : ao->pixels) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  EXPECT_GT(hi - lo, 0.2f);  // the crevices are darker than the fins
+  Result<Image> exr = read_image(dir / "ao.exr");
+  ASSERT_TRUE(exr.ok());
+  Result<ImportedMesh> glb = import_mesh(dir / "mesh.glb");
+  ASSERT_TRUE(glb.ok()) << glb.error().message;
+  EXPECT_TRUE(glb->mesh.has_uvs());
+  EXPECT_EQ(glb->mesh.triangle_count(), 81920u);
+  const auto j = nlohmann::json::parse(test::read_file(dir / "bake.json"));
+  EXPECT_EQ(j["options"]["samples"], 32);
+  EXPECT_EQ(j["rays"].get<size_t>(), j["texels"].get<size_t>() * 32);
+  EXPECT_GT(j["atlas"]["utilization"].get<double>(), 0.1);  // 0.18 at 128 texels: the 4-texel gutters dominate
+  EXPECT_EQ(lucent("bake --out '" + dir.path().string() + "' --res 4").code, 2);
+}
+
 TEST(Cli, TablesFromASessionDatabase) {
   TempDir dir;
   const std::string protocol = std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml";
@@ -175,7 +204,8 @@ TEST(Cli, DemoWritesEveryOutput) {
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);
   EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[2/3] stimuli"));
+  EXPECT_TRUE(has(r, "[3/4] stimuli"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "bake/ao.png"));
   EXPECT_TRUE(has(r, "(960 responses)")) << r.output;  // 8 simulated observers x 120 trials
 }
 

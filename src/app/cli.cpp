@@ -94,8 +94,8 @@ const std::vector<Command>& commands() {
       {"demo", "run the whole pipeline on the built-in default scene",
        "lucent demo [--out DIR] [--width W] [--height H]",
        "Runs every stage Lucent has on the built-in default scene (a finned object with thin parts\n"
-       "and deep crevices) and writes the results to DIR: the mesh report (info.json, info.txt) and\n"
-       "the translucency-shader stimuli, opaque and reversed under the diffused and back booths\n"
+       "and deep crevices) and writes the results to DIR: the mesh report (info.json, info.txt), an\n"
+       "AO bake (bake/: ao.png, ao.exr, mesh.glb, bake.json), the translucency-shader stimuli, opaque and reversed under the diffused and back booths\n"
        "(stimulus_*.png, and all four in stimuli.png), and rating sessions of the shipped protocol\n"
        "answered by simulated observers (sessions.db, remade on every run).",
        {{"out", "DIR", "output folder", "results/demo"},
@@ -112,6 +112,21 @@ const std::vector<Command>& commands() {
        {{"json", "FILE", "also write the report as JSON to FILE ('-': standard output)", ""},
         {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
        1, 1, run_info},
+      {"bake", "bake an ambient-occlusion texture (Eq. 1) over a UV atlas",
+       "lucent bake [MESH] --out DIR [--res 2048] [--samples 256] [--max-distance D] [--seed S]",
+       "Keeps the mesh's UVs when they are valid, or makes an atlas; computes for every texel the\n"
+       "cosine-weighted open fraction of the hemisphere with Embree (all cores, the same result for\n"
+       "any thread count), dilates into the gutters, and writes ao.png (16-bit gray), ao.exr (float),\n"
+       "mesh.glb (the mesh with its atlas) and bake.json. Without MESH: the built-in default scene.",
+       {{"out", "DIR", "output folder", ""},
+        {"res", "N", "texture resolution", "2048"},
+        {"samples", "N", "rays per texel", "256"},
+        {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", "0"},
+        {"seed", "S", "sample seed", "1"},
+        {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},
+        {"dilate", "N", "texels of dilation into the gutters", "16"},
+        {"threads", "N", "threads (0: all cores)", "0"}},
+       0, 1, run_bake},
       {"render", "render stimuli with the translucency shader, offscreen",
        "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
        "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"

@@ -54,6 +54,7 @@ int report(const Error& error);
 
 // The commands, each in its own file.
 int run_demo(const Args&);
+int run_bake(const Args&);
 int run_info(const Args&);
 int run_render(const Args&);
 int run_view(const Args&);

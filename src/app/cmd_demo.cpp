@@ -5,6 +5,7 @@
 #include "app/cli.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
+#include "bake/baker.h"
 #include "core/default_scene.h"
 #include "experiment/session.h"
 #include "io/image_io.h"
@@ -39,7 +40,7 @@ int run_demo(const Args& args) {
   Result<long> h = args.integer("height", 480, 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
-  const int stages = 3;
+  const int stages = 4;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -50,6 +51,20 @@ int run_demo(const Args& args) {
   if (Status s = write_text_file(out / "info.txt", format_text(info)); !s) return report(s.error());
   std::printf("  [1/%d] scene     %zu vertices, %zu triangles, watertight %s (%.2f s)\n", stages, info.vertices,
               info.triangles, info.topology.watertight() ? "yes" : "no", seconds_since(t0));
+
+  // Bake: the AO texture of the default scene over its atlas (small, for a quick demo).
+  t0 = std::chrono::steady_clock::now();
+  {
+    bake::BakeOptions bo;
+    bo.resolution = 512;
+    bo.samples = 64;
+    Result<bake::BakeResult> b = bake::bake_ao(scene.mesh, bo);
+    if (!b) return report(b.error());
+    if (Status s = bake::write_bake(*b, bo, out / "bake", "default scene"); !s) return report(s.error());
+    std::printf("  [2/%d] bake      %s/bake: ao.png, ao.exr, mesh.glb, bake.json (%d charts, %.0f %% used, %zu texels x %d) "
+                "(%.2f s)\n", stages, out.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels, bo.samples,
+                seconds_since(t0));
+  }
 
   // Stimuli: opaque and reversed, under the diffused and the back booth.
   t0 = std::chrono::steady_clock::now();
@@ -75,7 +90,7 @@ int run_demo(const Args& args) {
       tiles.push_back(std::move(img).value());
     }
   if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
-  std::printf("  [2/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
+  std::printf("  [3/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();
@@ -105,7 +120,7 @@ int run_demo(const Args& args) {
   }
   Result<int64_t> n = (*store)->count_responses();
   if (!n) return report(n.error());
-  std::printf("  [3/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
+  std::printf("  [4/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
               stages, observers, protocol->trials_per_participant(), protocol->name.c_str(), db.c_str(),
               static_cast<long long>(*n), seconds_since(t0));
   std::cout << "done.\n";

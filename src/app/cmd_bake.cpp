@@ -1,0 +1,83 @@
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "app/cli.h"
+#include "bake/baker.h"
+#include "core/default_scene.h"
+#include "io/mesh_import.h"
+
+namespace lucent::cli {
+
+namespace {
+
+// A progress bar with ETA on a terminal; a line per phase otherwise (logs, CI).
+struct ProgressBar {
+  bool tty = isatty(STDERR_FILENO) != 0;
+  std::string last_phase;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), phase_start = start;
+  void operator()(const char* phase, double f) {
+    const auto now = std::chrono::steady_clock::now();
+    if (last_phase != phase) {
+      if (tty && !last_phase.empty()) std::fprintf(stderr, "\n");
+      last_phase = phase;
+      phase_start = now;
+      if (!tty && last_phase != "done") std::fprintf(stderr, "  %s...\n", phase);
+    }
+    if (!tty || last_phase == "done") return;
+    const double el = std::chrono::duration<double>(now - phase_start).count();
+    const double eta = f > 1e-3 ? el * (1 - f) / f : 0;
+    char bar[31];
+    for (int i = 0; i < 30; ++i) bar[i] = i < int(f * 30) ? '#' : '.';
+    bar[30] = 0;
+    std::fprintf(stderr, "\r  %-7s [%s] %3d%%  ETA %5.1f s", phase, bar, int(f * 100), eta);
+    std::fflush(stderr);
+  }
+};
+
+}  // namespace
+
+int run_bake(const Args& args) {
+  auto out = args.value("out");
+  if (!out) return report(Error::bad_input("--out DIR is required"));
+  bake::BakeOptions o;
+  Result<long> res = args.integer("res", 2048, 16, 16384), samples = args.integer("samples", 256, 1, 1 << 20),
+               seed = args.integer("seed", 1, 0, 1L << 62), dil = args.integer("dilate", 16, 0, 1024),
+               threads = args.integer("threads", 0, 0, 1024);
+  for (auto* r : {&res, &samples, &seed, &dil, &threads})
+    if (!*r) return report(r->error());
+  Result<double> maxd = args.number("max-distance", 0.0, 0.0, 1e6);
+  if (!maxd) return report(maxd.error());
+  o.resolution = int(*res);
+  o.samples = int(*samples);
+  o.seed = uint64_t(*seed);
+  o.dilation = int(*dil);
+  o.threads = int(*threads);
+  o.max_distance = float(*maxd);
+  o.ignore_backfaces = args.flag("ignore-backfaces");
+  ProgressBar bar;
+  o.progress = [&](const char* phase, double f) { bar(phase, f); };
+
+  Mesh mesh;
+  std::string source = "default scene";
+  if (args.positional.empty()) {
+    mesh = make_default_scene();
+  } else {
+    source = args.positional[0];
+    Result<ImportedMesh> m = import_mesh(source, {.flip_inward = true});
+    if (!m) return report(m.error());
+    for (const std::string& n : m->report.notes) std::cerr << "  note: " << n << "\n";
+    mesh = std::move(m->mesh);
+  }
+  Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), o);
+  if (!b) return report(b.error());
+  if (Status s = bake::write_bake(*b, o, *out, source); !s) return report(s.error());
+  std::printf("baked %s: %d charts, %.1f %% of the texture used, %zu texels x %d samples in %.2f s (%.1f Mrays/s) -> %s\n",
+              source.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels, o.samples, b->seconds_ao,
+              double(b->rays) / std::max(b->seconds_ao, 1e-9) / 1e6, out->c_str());
+  return kOk;
+}
+
+}  // namespace lucent::cli

@@ -1,0 +1,156 @@
+#include "bake/baker.h"
+
+#include <chrono>
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
+
+#include "bake/texels.h"
+#include "core/atomic_file.h"
+#include "core/version.h"
+#include "io/image_io.h"
+
+namespace lucent::bake {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+}  // namespace
+
+Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
+  if (o.resolution < 16 || o.resolution > 16384) return Error::bad_input("--res must be 16 to 16384");
+  BakeResult out;
+  auto phase = [&](const char* name, double f) {
+    if (o.progress) o.progress(name, f);
+  };
+  auto t = Clock::now();
+  phase("atlas", 0);
+  Result<AtlasReport> atlas = make_atlas(mesh, {.resolution = o.resolution, .gutter = 4, .max_angle_deg = 50});
+  if (!atlas) return atlas.error();
+  out.atlas = *atlas;
+  out.seconds_atlas = since(t);
+  t = Clock::now();
+  phase("texels", 0);
+  const TexelSet ts = rasterize_texels(mesh, o.resolution);
+  out.texels = ts.texel.size();
+  out.seconds_texels = since(t);
+  t = Clock::now();
+  phase("bvh", 0);
+  Result<std::unique_ptr<RayScene>> scene = RayScene::build(mesh);
+  if (!scene) return scene.error();
+  out.seconds_bvh = since(t);
+  t = Clock::now();
+  AoOptions ao;
+  ao.samples = o.samples;
+  ao.seed = o.seed;
+  ao.max_distance = o.max_distance;
+  ao.ignore_backfaces = o.ignore_backfaces;
+  ao.threads = o.threads;
+  ao.progress = [&](size_t done, size_t total) { phase("ao", total ? double(done) / double(total) : 1.0); };
+  Result<std::vector<float>> values = ambient_occlusion(**scene, ts.position, ts.normal, ao);
+  if (!values) return values.error();
+  out.rays = ts.texel.size() * size_t(o.samples);
+  out.seconds_ao = since(t);
+  t = Clock::now();
+  phase("dilate", 0);
+  out.ao = Image(o.resolution, o.resolution, 1, 0.0f);
+  std::vector<uint8_t> covered(size_t(o.resolution) * size_t(o.resolution), 0);
+  for (size_t i = 0; i < ts.texel.size(); ++i) {
+    out.ao.pixels[ts.texel[i]] = (*values)[i];
+    covered[ts.texel[i]] = 1;
+  }
+  dilate(out.ao, covered, o.dilation);
+  out.seconds_dilate = since(t);
+  out.mesh = std::move(mesh);
+  phase("done", 1);
+  return out;
+}
+
+Status write_glb(const Mesh& mesh, const std::filesystem::path& path) {
+  tinygltf::Model model;
+  tinygltf::Buffer buffer;
+  auto append = [&](const void* data, size_t bytes) {
+    while (buffer.data.size() % 4) buffer.data.push_back(0);
+    const size_t offset = buffer.data.size();
+    buffer.data.resize(offset + bytes);
+    std::memcpy(buffer.data.data() + offset, data, bytes);
+    return offset;
+  };
+  auto view_and_accessor = [&](const void* data, size_t bytes, int target, int comp, int type, size_t count) {
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = append(data, bytes);
+    v.byteLength = bytes;
+    v.target = target;
+    model.bufferViews.push_back(v);
+    tinygltf::Accessor a;
+    a.bufferView = int(model.bufferViews.size()) - 1;
+    a.componentType = comp;
+    a.type = type;
+    a.count = count;
+    model.accessors.push_back(a);
+    return int(model.accessors.size()) - 1;
+  };
+  tinygltf::Primitive prim;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  const int pos = view_and_accessor(mesh.positions.data(), mesh.positions.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER,
+                                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, mesh.positions.size());
+  const Bounds b = compute_bounds(mesh);
+  model.accessors[size_t(pos)].minValues = {b.lo.x, b.lo.y, b.lo.z};
+  model.accessors[size_t(pos)].maxValues = {b.hi.x, b.hi.y, b.hi.z};
+  prim.attributes["POSITION"] = pos;
+  if (mesh.has_normals())
+    prim.attributes["NORMAL"] = view_and_accessor(mesh.normals.data(), mesh.normals.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER,
+                                                  TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, mesh.normals.size());
+  std::vector<glm::vec2> uv(mesh.uvs);
+  for (glm::vec2& u : uv) u.y = 1.0f - u.y;  // glTF: (0, 0) is the image's top-left
+  if (!uv.empty())
+    prim.attributes["TEXCOORD_0"] = view_and_accessor(uv.data(), uv.size() * 8, TINYGLTF_TARGET_ARRAY_BUFFER,
+                                                      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, uv.size());
+  prim.indices = view_and_accessor(mesh.indices.data(), mesh.indices.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
+                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, mesh.indices.size());
+  model.buffers.push_back(std::move(buffer));
+  tinygltf::Mesh m;
+  m.name = "baked";
+  m.primitives.push_back(prim);
+  model.meshes.push_back(m);
+  tinygltf::Node node;
+  node.mesh = 0;
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes = {0};
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  model.asset.version = "2.0";
+  model.asset.generator = std::string("Lucent ") + kVersion;
+  return write_atomically(path, [&](const std::filesystem::path& tmp) -> Status {
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToFile(&model, tmp.string(), true, true, false, true))
+      return Error::runtime(path.string() + ": cannot write the glTF file (is the disk full?)");
+    return {};
+  });
+}
+
+Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesystem::path& dir, const std::string& source) {
+  if (Status s = ensure_directory(dir); !s) return s;
+  if (Status s = write_image(dir / "ao.png", b.ao, PixelFormat::UInt16); !s) return s;
+  if (Status s = write_image(dir / "ao.exr", b.ao, PixelFormat::Float32); !s) return s;
+  if (Status s = write_glb(b.mesh, dir / "mesh.glb"); !s) return s;
+  const double ao_s = std::max(b.seconds_ao, 1e-9);
+  const nlohmann::json j = {
+      {"source", source},
+      {"lucent_version", kVersion},
+      {"options", {{"resolution", o.resolution}, {"samples", o.samples}, {"seed", o.seed}, {"max_distance", o.max_distance},
+                   {"ignore_backfaces", o.ignore_backfaces}, {"dilation", o.dilation}, {"threads", o.threads}}},
+      {"atlas", {{"kept_own_uvs", b.atlas.kept_own_uvs}, {"charts", b.atlas.charts}, {"utilization", b.atlas.utilization},
+                 {"mean_stretch", b.atlas.mean_stretch}, {"max_stretch", b.atlas.max_stretch}}},
+      {"texels", b.texels},
+      {"rays", b.rays},
+      {"rays_per_second", double(b.rays) / ao_s},
+      {"seconds", {{"atlas", b.seconds_atlas}, {"texels", b.seconds_texels}, {"bvh", b.seconds_bvh}, {"ao", b.seconds_ao},
+                   {"dilate", b.seconds_dilate}}}};
+  return write_text_file(dir / "bake.json", j.dump(2) + "\n");
+}
+
+}  // namespace lucent::bake

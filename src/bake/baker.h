@@ -1,0 +1,45 @@
+// `lucent bake`: atlas -> texels -> AO (Eq. 1) -> dilation -> ao.png (16-bit), ao.exr, mesh.glb
+// (the mesh with its atlas), bake.json. Outputs appear whole or not at all.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "bake/ao_integrator.h"
+#include "bake/atlas.h"
+#include "core/image.h"
+#include "core/mesh.h"
+#include "core/result.h"
+
+namespace lucent::bake {
+
+struct BakeOptions {
+  int resolution = 2048;
+  int samples = 256;
+  uint64_t seed = 1;
+  float max_distance = 0.0f;  // relative to the bounding-box diagonal; 0: unlimited
+  bool ignore_backfaces = false;
+  int dilation = 16;          // texels
+  int threads = 0;
+  std::function<void(const char* phase, double fraction)> progress{};
+};
+
+struct BakeResult {
+  Mesh mesh;       // with the atlas
+  Image ao;        // 1 channel, resolution^2, dilated
+  AtlasReport atlas;
+  size_t texels = 0, rays = 0;
+  double seconds_atlas = 0, seconds_texels = 0, seconds_bvh = 0, seconds_ao = 0, seconds_dilate = 0;
+};
+
+Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& options);
+
+// Writes ao.png, ao.exr, mesh.glb and bake.json into `dir` (created if needed).
+Status write_bake(const BakeResult& bake, const BakeOptions& options, const std::filesystem::path& dir,
+                  const std::string& source);
+
+// glTF binary of a mesh (positions, normals, UV0, uint32 indices).
+Status write_glb(const Mesh& mesh, const std::filesystem::path& path);
+
+}  // namespace lucent::bake
