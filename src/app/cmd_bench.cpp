@@ -1,6 +1,7 @@
 // `lucent bench`: accuracy and speed measured by the project itself. Ratios are taken within one
 // run (the machine may be shared and noisy); frames alternate between the variants compared.
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -9,6 +10,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "bake/ao_integrator.h"
+#include "bake/atlas.h"
+#include "bake/texels.h"
+#include "core/default_scene.h"
+#include "io/mesh_import.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
 #include "render/gl.h"
@@ -92,18 +98,91 @@ int bench_render(const Args& args) {
   return kOk;
 }
 
+// AO accuracy against time: RMSE against a converged reference on a fixed subset of texels,
+// seconds and rays/s of the whole bake per sample count, and Embree's raw occlusion throughput on
+// the same mesh and threads in the same run.
+int bench_ao(const Args& args) {
+  Result<long> res = args.integer("res", 1024, 16, 8192), ref = args.integer("reference-samples", 8192, 64, 1 << 20),
+               top = args.integer("max-samples", 4096, 16, 1 << 20);
+  for (auto* r : {&res, &ref, &top})
+    if (!*r) return report(r->error());
+  std::vector<std::string> files = args.positional;
+  if (files.empty()) files.push_back("");
+  std::printf("lucent bench ao: %ld x %ld texels, reference %ld samples on a fixed subset of 2000 texels\n", *res, *res,
+              *ref);
+  nlohmann::json out = nlohmann::json::array();
+  for (const std::string& f : files) {
+    Mesh mesh;
+    if (f.empty()) {
+      mesh = make_default_scene();
+    } else {
+      Result<ImportedMesh> m = import_mesh(f, {.flip_inward = true});
+      if (!m) return report(m.error());
+      mesh = std::move(m->mesh);
+    }
+    Result<bake::AtlasReport> atlas = bake::make_atlas(mesh, {.resolution = int(*res)});
+    if (!atlas) return report(atlas.error());
+    const bake::TexelSet ts = bake::rasterize_texels(mesh, int(*res));
+    Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(mesh);
+    if (!scene) return report(scene.error());
+    const size_t stride = std::max<size_t>(1, ts.texel.size() / 2000);
+    std::vector<glm::vec3> sp, sn;
+    for (size_t i = 0; i < ts.texel.size(); i += stride) {
+      sp.push_back(ts.position[i]);
+      sn.push_back(ts.normal[i]);
+    }
+    Result<std::vector<float>> reference = bake::ambient_occlusion(**scene, sp, sn, {.samples = int(*ref), .seed = 777});
+    if (!reference) return report(reference.error());
+    const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
+    std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s\n", name.c_str(), ts.texel.size(),
+                atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw");
+    const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
+                                                           std::min<size_t>(ts.texel.size() * 256, 20000000), 0);
+    long reach = -1;
+    double reach_s = 0;
+    for (long n = 16; n <= *top; n *= 2) {
+      const auto t0 = Clock::now();
+      Result<std::vector<float>> ao = bake::ambient_occlusion(**scene, ts.position, ts.normal, {.samples = int(n), .seed = 1});
+      const double sec = ms_since(t0) / 1000.0;
+      if (!ao) return report(ao.error());
+      double se = 0;
+      for (size_t k = 0, i = 0; i < ts.texel.size(); i += stride, ++k) {
+        const double d = double((*ao)[i]) - double((*reference)[k]);
+        se += d * d;
+      }
+      const double rmse = std::sqrt(se / double(sp.size()));
+      const double rps = double(ts.texel.size()) * double(n) / std::max(sec, 1e-9);
+      std::printf("%8ld %10.5f %10.3f %12.1f %10.2f\n", n, rmse, sec, rps / 1e6, rps / raw);
+      if (reach < 0 && rmse <= 1.0 / 255.0) {
+        reach = n;
+        reach_s = sec;
+      }
+      out.push_back({{"mesh", name}, {"samples", n}, {"rmse", rmse}, {"seconds", sec}, {"rays_per_second", rps},
+                     {"raw_rays_per_second", raw}, {"efficiency", rps / raw}});
+    }
+    std::printf("raw Embree occlusion: %.1f Mrays/s; RMSE 1/255 %s\n", raw / 1e6,
+                reach > 0 ? ("reached at " + std::to_string(reach) + " samples in " + std::to_string(reach_s) + " s").c_str()
+                          : "not reached");
+  }
+  if (auto json = args.value("json")) {
+    if (Status s = write_text_file(*json, out.dump(2) + "\n"); !s) return report(s.error());
+  }
+  return kOk;
+}
+
 }  // namespace
 
 int run_bench(const Args& args) {
   if (args.positional.empty()) {
-    std::cerr << "lucent bench: name a benchmark: render\n";
+    std::cerr << "lucent bench: name a benchmark: render or ao\n";
     return kBadUsage;
   }
   const std::string what = args.positional[0];
   Args rest = args;
   rest.positional.erase(rest.positional.begin());
   if (what == "render") return bench_render(rest);
-  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render\n";
+  if (what == "ao") return bench_ao(rest);
+  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao\n";
   return kBadUsage;
 }
 

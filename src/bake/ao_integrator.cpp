@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <limits>
 #include <cmath>
 #include <mutex>
 #include <thread>
@@ -158,6 +160,61 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
   work();
   for (std::thread& t : pool) t.join();
   return ao;
+}
+
+double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::vec3>& points,
+                                     const std::vector<glm::vec3>& normals, size_t rays, int threads) {
+  if (points.empty() || rays == 0) return 0.0;
+  // The same kind of rays as the integrator's (16 cosine-weighted rays from one texel per packet),
+  // drawn beforehand so that only Embree is timed.
+  const size_t packets = (rays + 15) / 16;
+  std::vector<RTCRay16> batch(packets);
+  const float eps = 1e-5f * rs.diagonal();
+  for (size_t p = 0; p < packets; ++p) {
+    const size_t i = (p * 7919) % points.size();  // spread over the texels
+    glm::vec3 n = normals[i];
+    n = glm::length(n) > 0 ? glm::normalize(n) : glm::vec3(0, 0, 1);
+    const float sign = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
+    const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x), bt(b, sign + n.y * n.y * a, -n.y);
+    const glm::vec3 o = points[i] + n * eps;
+    for (int k = 0; k < 16; ++k) {
+      const uint64_t h = mix64(p * 16 + size_t(k) + 1);
+      const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
+      const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
+      const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * bt + float(std::sqrt(1.0 - u1)) * n;
+      RTCRay16& ray = batch[p];
+      ray.org_x[k] = o.x;
+      ray.org_y[k] = o.y;
+      ray.org_z[k] = o.z;
+      ray.dir_x[k] = d.x;
+      ray.dir_y[k] = d.y;
+      ray.dir_z[k] = d.z;
+      ray.tnear[k] = 0;
+      ray.tfar[k] = std::numeric_limits<float>::infinity();
+      ray.time[k] = 0;
+      ray.mask[k] = 0xffffffffu;
+      ray.id[k] = unsigned(k);
+      ray.flags[k] = 0;
+    }
+  }
+  std::atomic<size_t> next{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto work = [&]() {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    int valid[16];
+    std::fill(valid, valid + 16, -1);
+    for (size_t p; (p = next.fetch_add(64)) < packets;)
+      for (size_t q = p; q < std::min(packets, p + 64); ++q) rtcOccluded16(valid, rs.impl().scene, &ctx, &batch[q]);
+  };
+  std::vector<std::thread> pool;
+  const int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  for (int t = 1; t < n; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return double(packets * 16) / std::max(s, 1e-9);
 }
 
 }  // namespace lucent::bake
