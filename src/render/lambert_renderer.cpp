@@ -6,7 +6,6 @@
 #include <glm/geometric.hpp>
 
 #include "render/gl.h"
-#include "render/gl_context.h"
 #include "render/gl_util.h"
 
 namespace lucent {
@@ -93,13 +92,6 @@ Result<Image> render_lambert(const Mesh& mesh, const Camera& camera, const Lambe
   if (const GLenum e = glGetError(); e != GL_NO_ERROR)
     return Error::runtime("OpenGL error " + std::to_string(e) + " while rendering");
   return img;
-}
-
-Result<Image> render_lambert_offscreen(const Mesh& mesh, const Camera& camera, const LambertParams& params,
-                                       RenderSize size) {
-  Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
-  if (!ctx) return ctx.error();
-  return render_lambert(mesh, camera, params, size);
 }
 
 }  // namespace lucent

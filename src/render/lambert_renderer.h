@@ -34,8 +34,4 @@ struct RenderSize {
 // Renders `mesh` with a current GL context; the caller owns the context.
 Result<Image> render_lambert(const Mesh& mesh, const Camera& camera, const LambertParams& params, RenderSize size);
 
-// Creates an EGL offscreen context, renders, returns RGBA in [0, 1] (rows top to bottom).
-Result<Image> render_lambert_offscreen(const Mesh& mesh, const Camera& camera, const LambertParams& params,
-                                       RenderSize size);
-
 }  // namespace lucent
