@@ -118,3 +118,4 @@ TEST(Texels, DilationFillsTheGutterFromItsNeighbours) {
 
 }  // namespace
 }  // namespace lucent::bake
+

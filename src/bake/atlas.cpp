@@ -19,12 +19,33 @@ double uv_area2(const Mesh& m, size_t t) {  // twice the signed UV area
   return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
 }
 
+// Calls f(texel index) for every texel centre inside the triangle v (pixel space, rows from the top).
+template <class F>
+void for_each_centre(const glm::dvec2 v[3], int res, F&& f) {
+  const double den = (v[1].y - v[2].y) * (v[0].x - v[2].x) + (v[2].x - v[1].x) * (v[0].y - v[2].y);
+  if (std::abs(den) < 1e-300) return;
+  const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+            x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
+  const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+            y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const double px = x + 0.5, py = y + 0.5;
+      const double a = ((v[1].y - v[2].y) * (px - v[2].x) + (v[2].x - v[1].x) * (py - v[2].y)) / den;
+      const double b = ((v[2].y - v[0].y) * (px - v[2].x) + (v[0].x - v[2].x) * (py - v[2].y)) / den;
+      // Strictly inside: a centre on an edge shared by two triangles is no overlap.
+      if (a <= 0 || b <= 0 || a + b >= 1) continue;
+      f(size_t(y) * size_t(res) + size_t(x));
+    }
+}
+
 struct Chart {
   std::vector<uint32_t> faces;
   glm::dvec3 axis{0.0};
   std::vector<glm::dvec2> corner;  // per face corner, in world units, rotated to the tightest box
   glm::dvec2 lo{0.0}, hi{0.0};
   glm::dvec2 offset{0.0};          // where packing put it, in texels
+  double cos_max = 0.0;            // the cone it was grown with
 };
 
 }  // namespace
@@ -48,20 +69,9 @@ Status check_uvs(const Mesh& mesh, int res) {
       const glm::vec2 uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
       v[k] = glm::dvec2(uv.x * res, (1.0 - uv.y) * res);
     }
-    const double den = (v[1].y - v[2].y) * (v[0].x - v[2].x) + (v[2].x - v[1].x) * (v[0].y - v[2].y);
-    if (std::abs(den) < 1e-300) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
-              x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
-    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
-              y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double px = x + 0.5, py = y + 0.5;
-        const double a = ((v[1].y - v[2].y) * (px - v[2].x) + (v[2].x - v[1].x) * (py - v[2].y)) / den;
-        const double b = ((v[2].y - v[0].y) * (px - v[2].x) + (v[0].x - v[2].x) * (py - v[2].y)) / den;
-        if (a < 0 || b < 0 || a + b > 1) continue;
-        if (hits[size_t(y) * size_t(res) + size_t(x)]++) ++overlaps;
-      }
+    for_each_centre(v, res, [&](size_t id) {
+      if (hits[id]++) ++overlaps;
+    });
   }
   if (overlaps) return Error::bad_input(std::to_string(overlaps) + " texels are covered by two triangles (overlapping UVs)");
   return {};
@@ -109,34 +119,51 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
       adj[faces[0]].push_back(faces[1]);
       adj[faces[1]].push_back(faces[0]);
     }
-  // Grow charts from seeds in face order, within the angle of the seed's normal.
-  const double cos_max = std::cos(double(o.max_angle_deg) * 3.14159265358979 / 180.0);
+  // Grow charts from seeds in face order, within the angle of the seed's normal, over `faces`.
   std::vector<int32_t> chart_of(nt, -1);
-  std::vector<Chart> charts;
-  for (uint32_t seed = 0; seed < nt; ++seed) {
-    if (chart_of[seed] >= 0) continue;
-    Chart c;
-    const int32_t id = int32_t(charts.size());
-    std::vector<uint32_t> stack{seed};
-    chart_of[seed] = id;
-    while (!stack.empty()) {
-      const uint32_t f = stack.back();
-      stack.pop_back();
-      c.faces.push_back(f);
-      c.axis += fn[f] * area[f];
-      for (uint32_t g : adj[f])
-        if (chart_of[g] < 0 && glm::dot(fn[g], fn[seed]) >= cos_max) {
-          chart_of[g] = id;
-          stack.push_back(g);
-        }
+  std::vector<uint8_t> allowed(nt, 0);
+  auto grow = [&](const std::vector<uint32_t>& faces, double cos_max, std::vector<Chart>& out) {
+    for (uint32_t f : faces) {
+      allowed[f] = 1;
+      chart_of[f] = -1;
     }
-    const double al = glm::length(c.axis);
-    c.axis = al > 0 ? c.axis / al : fn[seed];
-    charts.push_back(std::move(c));
+    for (uint32_t seed : faces) {
+      if (chart_of[seed] >= 0) continue;
+      Chart c;
+      c.cos_max = cos_max;
+      const int32_t id = int32_t(out.size()) + 1000000000;  // marks "taken in this growth"
+      std::vector<uint32_t> stack{seed};
+      chart_of[seed] = id;
+      while (!stack.empty()) {
+        const uint32_t f = stack.back();
+        stack.pop_back();
+        c.faces.push_back(f);
+        c.axis += fn[f] * area[f];
+        for (uint32_t g : adj[f])
+          if (allowed[g] && chart_of[g] < 0 && glm::dot(fn[g], fn[seed]) >= cos_max) {
+            chart_of[g] = id;
+            stack.push_back(g);
+          }
+      }
+      const double al = glm::length(c.axis);
+      c.axis = al > 0 ? c.axis / al : fn[seed];
+      out.push_back(std::move(c));
+    }
+    for (uint32_t f : faces) allowed[f] = 0;
+  };
+  std::vector<Chart> charts;
+  {
+    std::vector<uint32_t> all(nt);
+    std::iota(all.begin(), all.end(), 0u);
+    grow(all, std::cos(double(o.max_angle_deg) * 3.14159265358979 / 180.0), charts);
   }
+  double s = 0;
+  const double res = o.resolution;
+  for (int round = 0;; ++round) {
   // Flatten: project onto the plane of the chart's mean normal, then turn to the principal axes
   // so that the bounding box is tight.
   for (Chart& c : charts) {
+    if (!c.corner.empty()) continue;  // flattened in an earlier round
     const glm::dvec3 n = c.axis;
     const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     const glm::dvec3 t = glm::normalize(glm::cross(helper, n)), b = glm::cross(n, t);
@@ -182,12 +209,12 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     return charts[a].hi.y - charts[a].lo.y > charts[b].hi.y - charts[b].lo.y;
   });
-  const double res = o.resolution, gutter = o.gutter;
-  auto pack = [&](double s, bool commit) {
+  const double gutter = o.gutter;
+  auto pack = [&](double scale, bool commit) {
     double x = 0, y = 0, shelf = 0;
     for (size_t idx : order) {
       Chart& c = charts[idx];
-      const double w = (c.hi.x - c.lo.x) * s + gutter, h = (c.hi.y - c.lo.y) * s + gutter;
+      const double w = (c.hi.x - c.lo.x) * scale + gutter, h = (c.hi.y - c.lo.y) * scale + gutter;
       if (w > res) return false;
       if (x + w > res) {
         x = 0;
@@ -212,7 +239,43 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
     return Error::runtime("atlas: " + std::to_string(charts.size()) + " charts do not fit a " +
                           std::to_string(o.resolution) + " square with a gutter of " + std::to_string(o.gutter) +
                           " texels; raise the resolution");
-  const double s = lo_s;
+  s = lo_s;
+  // Folds: a projected chart covering a texel centre twice. Such charts are grown again with a
+  // narrower cone (twice), then split into single triangles, and everything is packed anew.
+  std::vector<int32_t> owner(size_t(o.resolution) * size_t(o.resolution), -1);
+  std::vector<uint8_t> folded(charts.size(), 0);
+  size_t n_folded = 0;
+  for (size_t ci = 0; ci < charts.size(); ++ci) {
+    const Chart& c = charts[ci];
+    for (size_t i = 0; i < c.faces.size(); ++i) {
+      glm::dvec2 v[3];
+      for (int k = 0; k < 3; ++k) v[k] = (c.corner[3 * i + size_t(k)] - c.lo) * s + c.offset;
+      for_each_centre(v, o.resolution, [&](size_t id) {
+        if (owner[id] == int32_t(ci) && !folded[ci]) {
+          folded[ci] = 1;
+          ++n_folded;
+        }
+        owner[id] = int32_t(ci);
+      });
+    }
+  }
+  if (n_folded == 0 || round == 8) break;
+  std::vector<Chart> next;
+  for (size_t ci = 0; ci < charts.size(); ++ci) {
+    if (!folded[ci]) {
+      next.push_back(std::move(charts[ci]));
+      continue;
+    }
+    if (round < 2) {
+      const double angle = std::acos(std::clamp(charts[ci].cos_max, -1.0, 1.0)) * 0.6;
+      grow(charts[ci].faces, std::cos(angle), next);
+    } else {
+      // Still folded: one chart per triangle, which cannot fold.
+      for (uint32_t f : charts[ci].faces) grow({f}, 2.0, next);
+    }
+  }
+  charts = std::move(next);
+  }  // rounds
   // Write the UVs, splitting vertices where charts meet.
   Mesh out;
   out.submeshes = mesh.submeshes;

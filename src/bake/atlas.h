@@ -3,10 +3,11 @@
 // with a gutter of texels between charts. A mesh's own UVs are kept when they are valid (inside
 // [0, 1], no flipped and no overlapping triangles).
 //
-// A first version, measured on the Stanford meshes at 2048: 30-37 % utilisation (the goal is 60 %),
-// and a projected chart can fold over itself on the scans (check_uvs finds the overlaps). Both
-// are open work of the baking issue: flattening that cannot fold (LSCM or ABF) and a packer that
-// fills the holes between charts.
+// A projected chart can fold over itself on the scans: charts that cover a texel twice are grown
+// again with a narrower cone, then split into single triangles, over up to nine rounds of packing.
+// A first version, measured on the Stanford meshes at 2048: 29-37 % utilisation (the goal is 60 %);
+// no overlaps left on the bunny, Buddha and armadillo, one texel on the dragon. Open work of the
+// baking issue: flattening that cannot fold (LSCM or ABF) and a packer that fills the holes.
 #pragma once
 
 #include "core/mesh.h"
