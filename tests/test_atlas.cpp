@@ -118,4 +118,3 @@ TEST(Texels, DilationFillsTheGutterFromItsNeighbours) {
 
 }  // namespace
 }  // namespace lucent::bake
-

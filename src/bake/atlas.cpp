@@ -259,7 +259,7 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
       });
     }
   }
-  if (n_folded == 0 || round == 8) break;
+  if (n_folded == 0 || round == 15) break;
   std::vector<Chart> next;
   for (size_t ci = 0; ci < charts.size(); ++ci) {
     if (!folded[ci]) {

@@ -4,10 +4,10 @@
 // [0, 1], no flipped and no overlapping triangles).
 //
 // A projected chart can fold over itself on the scans: charts that cover a texel twice are grown
-// again with a narrower cone, then split into single triangles, over up to nine rounds of packing.
-// A first version, measured on the Stanford meshes at 2048: 29-37 % utilisation (the goal is 60 %);
-// no overlaps left on the bunny, Buddha and armadillo, one texel on the dragon. Open work of the
-// baking issue: flattening that cannot fold (LSCM or ABF) and a packer that fills the holes.
+// again with a narrower cone, then split into single triangles, over up to sixteen rounds of
+// packing. A first version, measured on the Stanford meshes at 2048: 28-37 % utilisation (the goal
+// is 60 %) and no overlaps (test_shared_bake). Open work of the baking issue: flattening that does
+// not fold in the first place (LSCM or ABF) and a packer that fills the holes between charts.
 #pragma once
 
 #include "core/mesh.h"
