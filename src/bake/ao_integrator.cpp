@@ -62,6 +62,35 @@ RTCScene make_scene(RTCDevice device, const Mesh& mesh, bool filter) {
   return scene;
 }
 
+// An orthonormal basis (t, b, n) around a unit normal (Duff et al. 2017).
+void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+  const float sign = std::copysign(1.0f, n.z);
+  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
+  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
+  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
+}
+
+// A cosine-weighted direction around n from two uniform numbers in [0, 1).
+glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& t, const glm::vec3& b, const glm::vec3& n) {
+  const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
+  return r * std::cos(phi) * t + r * std::sin(phi) * b + float(std::sqrt(std::max(0.0, 1.0 - u1))) * n;
+}
+
+void set_ray(RTCRay16& rays, int k, const glm::vec3& o, const glm::vec3& d, float tfar) {
+  rays.org_x[k] = o.x;
+  rays.org_y[k] = o.y;
+  rays.org_z[k] = o.z;
+  rays.dir_x[k] = d.x;
+  rays.dir_y[k] = d.y;
+  rays.dir_z[k] = d.z;
+  rays.tnear[k] = 0.0f;
+  rays.tfar[k] = tfar;
+  rays.time[k] = 0.0f;
+  rays.mask[k] = 0xffffffffu;
+  rays.id[k] = unsigned(k);
+  rays.flags[k] = 0;
+}
+
 uint64_t mix64(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
@@ -108,11 +137,8 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         glm::vec3 n = normals[i];
         const float nl = glm::length(n);
         n = nl > 0.0f && std::isfinite(nl) ? n / nl : glm::vec3(0, 0, 1);
-        // Orthonormal basis (Duff et al. 2017).
-        const float sign = std::copysign(1.0f, n.z);
-        const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
-        const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
-        const glm::vec3 bt(b, sign + n.y * n.y * a, -n.y);
+        glm::vec3 t, bt;
+        basis(n, t, bt);
         const glm::vec3 origin = points[i] + n * eps;
         // The R2 sequence (Roberts), rotated per point (Cranley-Patterson) from a hash of the seed
         // and the point's index: low discrepancy along a point's samples, decorrelated across points.
@@ -127,21 +153,7 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
             double u1 = r1 + 0.7548776662466927 * (s + 1), u2 = r2 + 0.5698402909980532 * (s + 1);
             u1 -= std::floor(u1);
             u2 -= std::floor(u2);
-            const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
-            const float lx = r * std::cos(phi), ly = r * std::sin(phi), lz = float(std::sqrt(std::max(0.0, 1.0 - u1)));
-            const glm::vec3 d = lx * t + ly * bt + lz * n;
-            rays.org_x[k] = origin.x;
-            rays.org_y[k] = origin.y;
-            rays.org_z[k] = origin.z;
-            rays.dir_x[k] = d.x;
-            rays.dir_y[k] = d.y;
-            rays.dir_z[k] = d.z;
-            rays.tnear[k] = 0.0f;
-            rays.tfar[k] = tfar;
-            rays.time[k] = 0.0f;
-            rays.mask[k] = 0xffffffffu;
-            rays.id[k] = unsigned(k);
-            rays.flags[k] = 0;
+            set_ray(rays, k, origin, cosine_direction(u1, u2, t, bt, n), tfar);
           }
           rtcOccluded16(valid, scene, &ctx, &rays);
           for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
@@ -174,28 +186,13 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
     const size_t i = (p * 7919) % points.size();  // spread over the texels
     glm::vec3 n = normals[i];
     n = glm::length(n) > 0 ? glm::normalize(n) : glm::vec3(0, 0, 1);
-    const float sign = std::copysign(1.0f, n.z);
-    const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
-    const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x), bt(b, sign + n.y * n.y * a, -n.y);
+    glm::vec3 t, bt;
+    basis(n, t, bt);
     const glm::vec3 o = points[i] + n * eps;
     for (int k = 0; k < 16; ++k) {
       const uint64_t h = mix64(p * 16 + size_t(k) + 1);
       const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
-      const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
-      const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * bt + float(std::sqrt(1.0 - u1)) * n;
-      RTCRay16& ray = batch[p];
-      ray.org_x[k] = o.x;
-      ray.org_y[k] = o.y;
-      ray.org_z[k] = o.z;
-      ray.dir_x[k] = d.x;
-      ray.dir_y[k] = d.y;
-      ray.dir_z[k] = d.z;
-      ray.tnear[k] = 0;
-      ray.tfar[k] = std::numeric_limits<float>::infinity();
-      ray.time[k] = 0;
-      ray.mask[k] = 0xffffffffu;
-      ray.id[k] = unsigned(k);
-      ray.flags[k] = 0;
+      set_ray(batch[p], k, o, cosine_direction(u1, u2, t, bt, n), std::numeric_limits<float>::infinity());
     }
   }
   std::atomic<size_t> next{0};
