@@ -22,7 +22,7 @@ packages=(
   libstb-dev libembree-dev libglm-dev libfftw3-dev libtomlplusplus-dev libassimp-dev
   libmeshoptimizer-dev lib3mf-dev libplplot-dev plplot-driver-cairo
   libegl-dev libgl-dev libopengl-dev libgl1-mesa-dri libegl-mesa0
-  xvfb xauth xdotool
+  fonts-dejavu-core xvfb xauth xdotool
 )
 
 missing=()

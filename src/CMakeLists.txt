@@ -33,6 +33,13 @@ target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE lucent_io embree Th
 target_include_directories(lucent_bake PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
 
+add_library(lucent_textures STATIC textures/eq2.cpp textures/metrics.cpp textures/selection.cpp
+  textures/selection_render.cpp textures/package.cpp)
+target_link_libraries(lucent_textures PUBLIC lucent_core lucent_bake
+  PRIVATE lucent_render lucent_io embree PkgConfig::FFTW3F Threads::Threads nlohmann_json::nlohmann_json lucent_warnings
+  lucent_sanitizers)
+target_link_libraries(lucent_textures INTERFACE lucent_sanitizers)
+
 add_library(lucent_experiment STATIC
   experiment/protocol.cpp experiment/responses_csv.cpp experiment/schedule.cpp experiment/session.cpp
   experiment/store.cpp)
@@ -47,7 +54,7 @@ target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/key_queue.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/key_queue.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake lucent_textures nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

@@ -127,6 +127,36 @@ const std::vector<Command>& commands() {
         {"dilate", "N", "texels of dilation into the gutters", "16"},
         {"threads", "N", "threads (0: all cores)", "0"}},
        0, 1, run_bake},
+      {"textures", "Eq. 2 print textures over a grid; texture 1 and texture 2 (printing paper 3.3)",
+       "lucent textures [BAKE_DIR | MESH] [--ao ao.png] [--env FILE.hdr|.exr] --out DIR [options]",
+       "Applies Eq. 2 (threshold x gamma grid, default the paper's 4 x 7) to the AO texture, renders\n"
+       "the textured object as an opaque Lambertian surface under the environment (visibility-aware\n"
+       "irradiance path-traced once with Embree; each candidate is then one texture lookup per pixel;\n"
+       "--bounces N renders each in full with interreflections), and picks texture 1 (lowest mean\n"
+       "Michelson contrast over the image and nine Gaussian band-pass sub-bands) and texture 2 (largest\n"
+       "shading-pattern index against the untextured white object). BAKE_DIR is a lucent bake folder;\n"
+       "a MESH without --ao, or nothing (the default scene), is baked first into DIR/bake. Writes\n"
+       "textures/, renders/, scores.csv, selection.json, texture1/2.png (+ .exr), untextured.png and\n"
+       "contact_sheet.png; DIR appears whole or not at all.",
+       {{"out", "DIR", "output folder (refused if it exists, unless --overwrite)", ""},
+        {"ao", "FILE", "AO texture for MESH (or instead of BAKE_DIR/ao.png)", ""},
+        {"env", "FILE", "HDR environment map, equirectangular (.hdr, .exr)", "procedural"},
+        {"thresholds", "LIST", "Eq. 2 thresholds, 1..255", "1,64,128,192"},
+        {"gammas", "LIST", "Eq. 2 gammas, > 0", "0.5,0.7,1.0,1.5,2.0,2.5,3.0"},
+        {"width", "N", "selection render size (square)", "512"},
+        {"spp", "N", "irradiance samples per pixel (paths per pixel with --bounces)", "64"},
+        {"bounces", "N", "interreflections (0: direct light, factorised)", "0"},
+        {"exposure", "E", "display exposure (0: auto from the untextured render)", "0"},
+        {"contrast", "michelson|rms", "the contrast that picks texture 1", "michelson"},
+        {"bands", "LIST", "sub-band centres, cycles per image width", "20,40,...,180"},
+        {"band-width", "F", "sub-band full width at half maximum, cycles per image width", "20"},
+        {"mask-blur", "PX", "object-mask blur sigma in pixels (0: none)", "4"},
+        {"bake-res", "N", "AO resolution when baking first", "1024"},
+        {"bake-samples", "N", "AO samples when baking first", "128"},
+        {"seed", "S", "sample seed", "1"},
+        {"threads", "N", "threads (0: all cores)", "0"},
+        {"overwrite", "", "replace DIR if it exists", ""}},
+       0, 1, run_textures},
       {"render", "render stimuli with the translucency shader, offscreen",
        "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
        "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"

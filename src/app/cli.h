@@ -62,5 +62,6 @@ int run_bench(const Args&);
 int run_session(const Args&);
 int run_import(const Args&);
 int run_tables(const Args&);
+int run_textures(const Args&);
 
 }  // namespace lucent::cli

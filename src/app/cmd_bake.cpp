@@ -1,43 +1,15 @@
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 
 #include "app/cli.h"
+#include "app/progress.h"
 #include "bake/baker.h"
 #include "core/default_scene.h"
 #include "io/mesh_import.h"
 
 namespace lucent::cli {
 
-namespace {
-
-// A progress bar with ETA on a terminal; a line per phase otherwise (logs, CI).
-struct ProgressBar {
-  bool tty = isatty(STDERR_FILENO) != 0;
-  std::string last_phase;
-  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), phase_start = start;
-  void operator()(const char* phase, double f) {
-    const auto now = std::chrono::steady_clock::now();
-    if (last_phase != phase) {
-      if (tty && !last_phase.empty()) std::fprintf(stderr, "\n");
-      last_phase = phase;
-      phase_start = now;
-      if (!tty && last_phase != "done") std::fprintf(stderr, "  %s...\n", phase);
-    }
-    if (!tty || last_phase == "done") return;
-    const double el = std::chrono::duration<double>(now - phase_start).count();
-    const double eta = f > 1e-3 ? el * (1 - f) / f : 0;
-    char bar[31];
-    for (int i = 0; i < 30; ++i) bar[i] = i < int(f * 30) ? '#' : '.';
-    bar[30] = 0;
-    std::fprintf(stderr, "\r  %-7s [%s] %3d%%  ETA %5.1f s", phase, bar, int(f * 100), eta);
-    std::fflush(stderr);
-  }
-};
-
-}  // namespace
 
 int run_bake(const Args& args) {
   auto out = args.value("out");

@@ -1,6 +1,6 @@
 #include "bake/ao_integrator.h"
 
-#include <embree3/rtcore.h>
+#include "bake/detail/ray_scene_impl.h"
 
 #include <algorithm>
 #include <atomic>
@@ -13,16 +13,6 @@
 #include <glm/geometric.hpp>
 
 namespace lucent::bake {
-
-struct RayScene::Impl {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr, scene_front = nullptr;  // scene_front: back-face hits filtered out
-  ~Impl() {
-    if (scene) rtcReleaseScene(scene);
-    if (scene_front) rtcReleaseScene(scene_front);
-    if (device) rtcReleaseDevice(device);
-  }
-};
 
 namespace {
 

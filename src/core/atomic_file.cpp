@@ -56,4 +56,58 @@ Status ensure_directory(const std::filesystem::path& dir) {
   return {};
 }
 
+Result<StagedFolder> StagedFolder::begin(const std::filesystem::path& target, bool overwrite) {
+  std::error_code ec;
+  if (std::filesystem::exists(target, ec) && !overwrite)
+    return Error::bad_input(target.string() + ": already exists; choose another --out or pass --overwrite to replace it");
+  if (std::filesystem::exists(target, ec) && !std::filesystem::is_directory(target, ec))
+    return Error::bad_input(target.string() + ": exists and is not a folder");
+  const std::filesystem::path parent = target.parent_path().empty() ? "." : target.parent_path();
+  if (Status s = ensure_directory(parent); !s) return s.error();
+  StagedFolder f;
+  f.target_ = target;
+  f.overwrite_ = overwrite;
+  std::string name(".");
+  name.append(target.filename().string()).append(".partial-").append(std::to_string(::getpid()));
+  f.staging_ = parent / name;
+  std::filesystem::remove_all(f.staging_, ec);
+  std::filesystem::create_directory(f.staging_, ec);
+  if (ec) return Error::runtime(f.staging_.string() + ": cannot create folder (" + ec.message() + ")");
+  return f;
+}
+
+StagedFolder::StagedFolder(StagedFolder&& o) noexcept
+    : target_(std::move(o.target_)), staging_(std::move(o.staging_)), overwrite_(o.overwrite_), done_(o.done_) {
+  o.done_ = true;
+}
+
+StagedFolder::~StagedFolder() {
+  if (done_) return;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+}
+
+Status StagedFolder::commit() {
+  std::error_code ec;
+  std::filesystem::path old;
+  if (std::filesystem::exists(target_, ec)) {
+    if (!overwrite_) return Error::bad_input(target_.string() + ": appeared while it was being written; not replaced");
+    std::string name(".");
+    name.append(target_.filename().string()).append(".old-").append(std::to_string(::getpid()));
+    old = target_.parent_path() / name;
+    std::filesystem::remove_all(old, ec);
+    std::filesystem::rename(target_, old, ec);
+    if (ec) return Error::runtime(target_.string() + ": cannot move the previous folder aside (" + ec.message() + ")");
+  }
+  std::filesystem::rename(staging_, target_, ec);
+  if (ec) {
+    std::error_code ec2;
+    if (!old.empty()) std::filesystem::rename(old, target_, ec2);  // put the previous one back
+    return Error::runtime(target_.string() + ": cannot move the finished folder into place (" + ec.message() + ")");
+  }
+  done_ = true;
+  if (!old.empty()) std::filesystem::remove_all(old, ec);
+  return {};
+}
+
 }  // namespace lucent

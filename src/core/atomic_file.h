@@ -22,4 +22,23 @@ Status write_text_file(const std::filesystem::path& target, const std::string& t
 // Creates a folder and its parents; the message names the folder when it cannot.
 Status ensure_directory(const std::filesystem::path& dir);
 
+// A folder that appears whole or not at all: its files are written into a hidden sibling, and
+// commit() renames that onto the target. An existing target is refused unless `overwrite`, and
+// then replaced only once the new one is complete. An uncommitted folder is removed.
+class StagedFolder {
+ public:
+  static Result<StagedFolder> begin(const std::filesystem::path& target, bool overwrite);
+  StagedFolder(StagedFolder&& o) noexcept;
+  StagedFolder& operator=(StagedFolder&&) = delete;
+  ~StagedFolder();
+  const std::filesystem::path& dir() const { return staging_; }    // write here
+  const std::filesystem::path& target() const { return target_; }
+  Status commit();
+
+ private:
+  StagedFolder() = default;
+  std::filesystem::path target_, staging_;
+  bool overwrite_ = false, done_ = false;
+};
+
 }  // namespace lucent

@@ -1,5 +1,6 @@
 #include "io/image_io.h"
 
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include "core/atomic_file.h"
@@ -41,6 +42,15 @@ Result<Image> read_image(const std::filesystem::path& path) {
     return Error::bad_input(path.string() + ": " + in->geterror());
   in->close();
   return img;
+}
+
+Status draw_text(Image& image, int x, int y, const std::string& text, int size, float r, float g, float b) {
+  if (image.channels < 3 || image.empty()) return Error::runtime("draw_text: needs an RGB image");
+  OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT), image.pixels.data());
+  const float colour[4] = {r, g, b, 1.0f};
+  if (!OIIO::ImageBufAlgo::render_text(buf, x, y, text, size, "DejaVuSans", OIIO::cspan<float>(colour, image.channels)))
+    return Error::runtime("cannot draw text (is the Debian package fonts-dejavu-core installed?): " + buf.geterror());
+  return {};
 }
 
 }  // namespace lucent

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include "core/image.h"
 #include "core/result.h"
@@ -17,5 +18,9 @@ Status write_image(const std::filesystem::path& path, const Image& image, PixelF
 
 // Reads any format OIIO knows, as float.
 Result<Image> read_image(const std::filesystem::path& path);
+
+// Draws `text` (ASCII) into an RGB image with its baseline's left end at (x, y), in DejaVu Sans
+// (the Debian package fonts-dejavu-core) at `size` pixels. Refused when the font is missing.
+Status draw_text(Image& image, int x, int y, const std::string& text, int size, float r, float g, float b);
 
 }  // namespace lucent

@@ -159,7 +159,7 @@ Result<Environment> load_environment(const std::filesystem::path& path) {
   return make_environment(*img, path.string());
 }
 
-Environment make_procedural_environment() {
+Image procedural_environment_image() {
   const int w = 256, h = 128;
   Image img(w, h, 3);
   for (int y = 0; y < h; ++y)
@@ -173,7 +173,11 @@ Environment make_procedural_environment() {
       if (az > -1.2f && az < -0.5f && el > 0.25f && el < 0.8f) c = glm::vec3(9.0f, 8.5f, 7.5f);
       for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[k];
     }
-  Result<Environment> env = make_environment(img, "procedural");
+  return img;
+}
+
+Environment make_procedural_environment() {
+  Result<Environment> env = make_environment(procedural_environment_image(), "procedural");
   return std::move(env).value();  // a fixed, valid image: cannot fail
 }
 

@@ -36,6 +36,8 @@ Result<Environment> load_environment(const std::filesystem::path& path);
 // The built-in default: a bright overcast sky, a warm floor and one window-like patch, so that
 // shading and highlights have direction.
 Environment make_procedural_environment();
+// The equirectangular image (256 x 128, linear RGB) that make_procedural_environment reduces.
+Image procedural_environment_image();
 
 // E(n) from the SH coefficients (n unit). Never negative.
 glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n);

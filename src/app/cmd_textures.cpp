@@ -1,0 +1,174 @@
+// `lucent textures`: Eq. 2 over a parameter grid and the choice of texture 1 and texture 2 (§3.3).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "app/cli.h"
+#include "app/progress.h"
+#include "app/textures_run.h"
+#include "bake/baker.h"
+#include "core/atomic_file.h"
+#include "core/default_scene.h"
+#include "io/image_io.h"
+#include "io/mesh_import.h"
+#include "render/environment.h"
+#include "textures/package.h"
+
+namespace lucent::cli {
+
+Result<std::vector<double>> number_list(const Args& args, const std::string& name, const std::string& fallback) {
+  const std::string text = args.value_or(name, fallback);
+  std::vector<double> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(v))
+      return Error::bad_input("--" + name + ": '" + item + "' is not a number (expected a comma-separated list such as " +
+                              fallback + ")");
+    out.push_back(v);
+  }
+  if (out.empty()) return Error::bad_input("--" + name + " is empty");
+  return out;
+}
+
+Result<TextureSetup> texture_setup_from_args(const Args& args) {
+  TextureSetup t;
+  Result<std::vector<double>> th = number_list(args, "thresholds", "1,64,128,192");
+  if (!th) return th.error();
+  Result<std::vector<double>> ga = number_list(args, "gammas", "0.5,0.7,1.0,1.5,2.0,2.5,3.0");
+  if (!ga) return ga.error();
+  Result<std::vector<double>> bands = number_list(args, "bands", "20,40,60,80,100,120,140,160,180");
+  if (!bands) return bands.error();
+  t.info.thresholds = *th;
+  t.info.gammas = *ga;
+  t.options.grid = textures::make_grid(*th, *ga);
+  for (const textures::Eq2Params& p : t.options.grid)
+    if (Status s = textures::check_eq2(p); !s) return s.error();
+  t.options.bank.centres = *bands;
+  Result<long> width = args.integer("width", 512, 16, 8192), spp = args.integer("spp", 64, 1, 65536),
+               bounces = args.integer("bounces", 0, 0, 16), seed = args.integer("seed", 1, 0, 1L << 62),
+               threads = args.integer("threads", 0, 0, 1024);
+  for (auto* r : {&width, &spp, &bounces, &seed, &threads})
+    if (!*r) return r->error();
+  Result<double> fwhm = args.number("band-width", 20, 1e-3, 1e6), blur = args.number("mask-blur", 4, 0, 1000),
+                 exposure = args.number("exposure", 0, 0, 1e12);
+  for (auto* r : {&fwhm, &blur, &exposure})
+    if (!*r) return r->error();
+  t.options.render.width = t.options.render.height = int(*width);
+  t.options.render.spp = int(*spp);
+  t.options.render.bounces = int(*bounces);
+  t.options.render.seed = uint64_t(*seed);
+  t.options.render.threads = int(*threads);
+  t.options.bank.fwhm = *fwhm;
+  t.options.mask.blur_sigma_px = *blur;
+  t.options.exposure = float(*exposure);
+  // The filter bank must fit the render (checked before any baking).
+  if (Result<textures::SubbandAnalyzer> a = textures::SubbandAnalyzer::make(int(*width), int(*width), t.options.bank); !a)
+    return a.error();
+  const std::string contrast = args.value_or("contrast", "michelson");
+  if (contrast == "michelson") t.options.contrast = textures::ContrastMetric::Michelson;
+  else if (contrast == "rms") t.options.contrast = textures::ContrastMetric::Rms;
+  else return Error::bad_input("--contrast must be michelson or rms, not '" + contrast + "'");
+
+  // The environment: a file, or the built-in procedural one.
+  Image env_image;
+  if (auto env = args.value("env")) {
+    Result<Image> img = read_image(*env);
+    if (!img) return img.error();
+    env_image = std::move(img).value();
+    t.info.env_source = *env;
+  } else {
+    env_image = procedural_environment_image();
+    t.info.env_source = "procedural (built-in)";
+  }
+  Result<textures::EnvironmentSampler> env = textures::EnvironmentSampler::make(env_image, t.info.env_source);
+  if (!env) return env.error();
+  t.env = std::move(env).value();
+  return t;
+}
+
+Status run_texture_selection(const TextureSetup& setup, textures::SelectionInput input, const std::filesystem::path& dir,
+                             textures::SelectionResult* result_out) {
+  Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(input.mesh);
+  if (!scene) return scene.error();
+  ProgressBar bar;
+  textures::SelectionOptions o = setup.options;
+  o.progress = [&](const char* phase, double f) { bar(phase, f); };
+  Result<textures::SelectionResult> r =
+      textures::select_textures(**scene, input.mesh, input.ao, input.ao_source, setup.env, o);
+  bar("done", 1.0);
+  if (!r) return r.error();
+  textures::PackageInfo info = setup.info;
+  info.mesh_source = input.mesh_source;
+  info.ao_source = input.ao_source;
+  if (Status s = textures::write_selection(*r, input.ao, o, info, dir); !s) return s;
+  if (result_out) *result_out = std::move(r).value();
+  return {};
+}
+
+int run_textures(const Args& args) {
+  auto out = args.value("out");
+  if (!out) return report(Error::bad_input("--out DIR is required"));
+  Result<TextureSetup> setup = texture_setup_from_args(args);
+  if (!setup) return report(setup.error());
+  Result<StagedFolder> staged = StagedFolder::begin(*out, args.flag("overwrite"));
+  if (!staged) return report(staged.error());
+
+  std::optional<std::filesystem::path> ao;
+  if (auto a = args.value("ao")) ao = *a;
+  textures::SelectionInput input;
+  bool need_bake = args.positional.empty();
+  if (!need_bake) {
+    const std::filesystem::path in = args.positional[0];
+    std::error_code ec;
+    need_bake = !std::filesystem::is_directory(in, ec) && !ao;
+    if (!need_bake) {
+      Result<textures::SelectionInput> in_r = textures::load_selection_input(in, ao);
+      if (!in_r) return report(in_r.error());
+      input = std::move(in_r).value();
+    }
+  }
+  if (need_bake) {  // a mesh without an AO texture (or the default scene): bake it first, into DIR/bake
+    Mesh mesh;
+    std::string source = "default scene";
+    if (args.positional.empty()) {
+      mesh = make_default_scene();
+    } else {
+      source = args.positional[0];
+      Result<ImportedMesh> m = import_mesh(source, {.flip_inward = true});
+      if (!m) return report(m.error());
+      mesh = std::move(m->mesh);
+    }
+    bake::BakeOptions bo;
+    Result<long> res = args.integer("bake-res", 1024, 16, 16384), samples = args.integer("bake-samples", 128, 1, 1 << 20);
+    if (!res) return report(res.error());
+    if (!samples) return report(samples.error());
+    bo.resolution = int(*res);
+    bo.samples = int(*samples);
+    ProgressBar bar;
+    bo.progress = [&](const char* phase, double f) { bar(phase, f); };
+    Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
+    if (!b) return report(b.error());
+    if (Status s = bake::write_bake(*b, bo, staged->dir() / "bake", source); !s) return report(s.error());
+    Result<textures::SelectionInput> in_r = textures::load_selection_input(staged->dir() / "bake", std::nullopt);
+    if (!in_r) return report(in_r.error());
+    input = std::move(in_r).value();
+    input.mesh_source = source + " (baked into bake/)";
+  }
+  textures::SelectionResult r;
+  if (Status s = run_texture_selection(*setup, std::move(input), staged->dir(), &r); !s) return report(s.error());
+  if (Status s = staged->commit(); !s) return report(s.error());
+  const textures::Candidate &t1 = r.candidates[r.texture1], &t2 = r.candidates[r.texture2];
+  std::printf("textures: %zu candidates in %.2f s after a %.2f s irradiance pass (%.1f ms each)\n", r.candidates.size(),
+              r.seconds_candidates, r.seconds_frame, 1000 * r.seconds_candidates / double(r.candidates.size()));
+  std::printf("  texture 1: threshold %g, gamma %g (sub-band contrast %.4f, lowest)\n", t1.params.threshold,
+              t1.params.gamma, t1.score);
+  std::printf("  texture 2: threshold %g, gamma %g (shading-pattern index %.4f, largest)\n", t2.params.threshold,
+              t2.params.gamma, t2.pattern_index);
+  std::printf("  -> %s (contact_sheet.png, scores.csv, selection.json, texture1.png, texture2.png)\n", out->c_str());
+  return kOk;
+}
+
+}  // namespace lucent::cli

@@ -1,0 +1,75 @@
+#include "textures/eq2.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace lucent::textures {
+
+std::vector<Eq2Params> make_grid(const std::vector<double>& thresholds, const std::vector<double>& gammas) {
+  std::vector<Eq2Params> grid;
+  for (double t : thresholds)
+    for (double g : gammas) grid.push_back({t, g});
+  return grid;
+}
+
+std::vector<Eq2Params> default_grid() {
+  return make_grid({1, 64, 128, 192}, {0.5, 0.7, 1.0, 1.5, 2.0, 2.5, 3.0});
+}
+
+Status check_eq2(const Eq2Params& p) {
+  char buf[160];
+  if (!(p.threshold >= 1.0 && p.threshold <= 255.0)) {
+    std::snprintf(buf, sizeof buf, "Eq. 2: threshold %g is outside 1..255 (the gray level the texture starts at)", p.threshold);
+    return Error::bad_input(buf);
+  }
+  if (!(p.gamma > 0.0) || !std::isfinite(p.gamma)) {
+    std::snprintf(buf, sizeof buf, "Eq. 2: gamma %g must be a positive number", p.gamma);
+    return Error::bad_input(buf);
+  }
+  return {};
+}
+
+double eq2(double gray_level, const Eq2Params& p) {
+  const double i = std::clamp(gray_level, 0.0, 255.0);
+  const double v = (256.0 - p.threshold) * std::pow((255.0 - i) / 255.0, 1.0 / p.gamma) + p.threshold;
+  return std::min(v, 255.0);
+}
+
+std::string candidate_name(const Eq2Params& p) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "t%03d_g%.2f", int(std::lround(p.threshold)), p.gamma);
+  return buf;
+}
+
+Result<Image> apply_eq2(const Image& ao, const Eq2Params& p, const std::string& source) {
+  if (Status s = check_eq2(p); !s) return s.error();
+  if (ao.channels != 1 || ao.empty()) return Error::bad_input(source + ": the AO texture must be one gray channel");
+  Image out(ao.width, ao.height, 1);
+  for (int y = 0; y < ao.height; ++y)
+    for (int x = 0; x < ao.width; ++x) {
+      const float a = ao.at(x, y, 0);
+      if (!std::isfinite(a)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, ": texel (%d, %d) is %s; the AO texture must hold finite values", x, y,
+                      std::isnan(a) ? "NaN" : "infinite");
+        return Error::bad_input(source + buf);
+      }
+      out.at(x, y, 0) = float(eq2(255.0 * double(a), p) / 255.0);
+    }
+  return out;
+}
+
+float quantize_8bit(float v) { return std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f; }
+
+float srgb_to_linear(float c) {
+  c = std::clamp(c, 0.0f, 1.0f);
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+float linear_to_srgb(float l) {
+  l = std::clamp(l, 0.0f, 1.0f);
+  return l <= 0.0031308f ? 12.92f * l : 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
+}
+
+}  // namespace lucent::textures

@@ -1,0 +1,46 @@
+// Eq. 2 of the printing paper (§3.2): gray-level inversion, range limitation and gamma correction
+// of the AO texture in one step,
+//   I' = (256 - threshold) * ((255 - I) / 255)^(1 / gamma) + threshold,
+// on gray levels I in [0, 255] (the AO value times 255, in float), the result clamped to 255.
+// With threshold 1 and I = 0 the formula gives 256: the clamp is what keeps it a gray level.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "core/result.h"
+
+namespace lucent::textures {
+
+struct Eq2Params {
+  double threshold = 128;
+  double gamma = 1;
+};
+
+// The paper's grid: thresholds 1, 64, 128, 192 x gamma 0.5, 0.7, 1.0, 1.5, 2.0, 2.5, 3.0 (28),
+// threshold-major (the order of the contact sheet's rows and columns).
+std::vector<Eq2Params> default_grid();
+std::vector<Eq2Params> make_grid(const std::vector<double>& thresholds, const std::vector<double>& gammas);
+
+// Refuses a threshold outside [1, 255] or a gamma that is not positive and finite.
+Status check_eq2(const Eq2Params& p);
+
+// Eq. 2 on one gray level; I is clamped to [0, 255] first (a float AO texture may stray a little
+// outside [0, 1]). Always finite for parameters that pass check_eq2.
+double eq2(double gray_level, const Eq2Params& p);
+
+// A short name for files and labels: "t064_g1.50".
+std::string candidate_name(const Eq2Params& p);
+
+// Eq. 2 over a 1-channel AO image with values in [0, 1] (AO 1 = open). Returns I' / 255 in [0, 1],
+// not quantised. A NaN or infinite texel is refused, naming `source` and the texel.
+Result<Image> apply_eq2(const Image& ao, const Eq2Params& p, const std::string& source);
+
+// The 8-bit value a printer receives (round(I'), as a fraction of 255), and the linear albedo
+// that it stands for when the PNG is read as sRGB (how renderers and printer drivers take it).
+float quantize_8bit(float value01);
+float srgb_to_linear(float encoded01);
+float linear_to_srgb(float linear01);
+
+}  // namespace lucent::textures

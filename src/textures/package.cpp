@@ -1,0 +1,193 @@
+#include "textures/package.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "io/image_io.h"
+#include "io/mesh_import.h"
+
+namespace lucent::textures {
+
+namespace {
+Image to_gray_channel(const Image& im) {
+  if (im.channels == 1) return im;
+  Image g(im.width, im.height, 1);
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) g.at(x, y, 0) = im.at(x, y, 0);  // gray files: R = G = B
+  return g;
+}
+
+Image downscale(const Image& im, int factor) {
+  if (factor <= 1) return im;
+  Image out(im.width / factor, im.height / factor, im.channels, 0.0f);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x)
+      for (int c = 0; c < im.channels; ++c) {
+        float s = 0;
+        for (int j = 0; j < factor; ++j)
+          for (int i = 0; i < factor; ++i) s += im.at(x * factor + i, y * factor + j, c);
+        out.at(x, y, c) = s / float(factor * factor);
+      }
+  return out;
+}
+
+std::string fmt(double v, const char* f = "%.6g") {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+}  // namespace
+
+Result<SelectionInput> load_selection_input(const std::filesystem::path& in, const std::optional<std::filesystem::path>& ao) {
+  SelectionInput s;
+  std::filesystem::path mesh_file = in, ao_file;
+  std::error_code ec;
+  if (std::filesystem::is_directory(in, ec)) {
+    mesh_file = in / "mesh.glb";
+    ao_file = ao ? *ao : in / "ao.png";
+    if (!std::filesystem::exists(mesh_file, ec))
+      return Error::bad_input(in.string() + ": not a bake folder (no mesh.glb; make one with lucent bake)");
+  } else if (ao) {
+    ao_file = *ao;
+  }
+  Result<ImportedMesh> m = import_mesh(mesh_file, {.flip_inward = true});
+  if (!m) return m.error();
+  s.mesh = std::move(m->mesh);
+  s.mesh_source = mesh_file.string();
+  if (ao_file.empty()) return Error::bad_input(mesh_file.string() + ": no AO texture given (--ao FILE), so it must be baked first");
+  if (!s.mesh.has_uvs())
+    return Error::bad_input(mesh_file.string() + ": the mesh has no UVs for the AO texture " + ao_file.string() +
+                            " (use the bake folder's mesh.glb)");
+  Result<Image> img = read_image(ao_file);
+  if (!img) return img.error();
+  s.ao = to_gray_channel(*img);
+  s.ao_source = ao_file.string();
+  if (Status st = check_ao(s.ao, s.ao_source); !st) return st.error();
+  return s;
+}
+
+Result<Image> contact_sheet(const SelectionResult& r, const PackageInfo& info) {
+  const size_t rows = std::max<size_t>(1, info.thresholds.size()), cols = std::max<size_t>(1, info.gammas.size());
+  if (r.candidates.empty() || r.candidates[0].render.empty()) return Error::runtime("contact sheet: no renders kept");
+  const int factor = std::max(1, r.candidates[0].render.width / 256);
+  const int tw = r.candidates[0].render.width / factor, th = r.candidates[0].render.height / factor;
+  const int pad = 6, label = 34, header = 40;
+  const int cw = tw + 2 * pad, ch = th + 2 * pad + label;
+  Image sheet(int(cols) * cw + pad, int(rows) * ch + header, 3, 0.08f);
+  if (Status s = draw_text(sheet, pad + 4, 26, "Eq. 2 candidates: rows threshold, columns gamma.  Orange: texture 1 "
+                           "(lowest sub-band contrast).  Cyan: texture 2 (largest shading-pattern change).", 15, 1, 1, 1);
+      !s)
+    return s.error();
+  for (size_t i = 0; i < r.candidates.size(); ++i) {
+    const Candidate& c = r.candidates[i];
+    const int ox = int(i % cols) * cw + pad, oy = int(i / cols) * ch + header;
+    const bool t1 = i == r.texture1, t2 = i == r.texture2;
+    if (t1 || t2) {  // a frame around the tile
+      const float col[3] = {t1 ? 1.0f : 0.1f, t1 ? 0.55f : 0.85f, t1 ? 0.1f : 1.0f};
+      for (int y = oy; y < oy + th + 2 * pad; ++y)
+        for (int x = ox; x < ox + tw + 2 * pad; ++x)
+          for (int k = 0; k < 3; ++k) sheet.at(x, y, k) = col[k];
+    }
+    const Image tile = downscale(c.render, factor);
+    for (int y = 0; y < th; ++y)
+      for (int x = 0; x < tw; ++x)
+        for (int k = 0; k < 3; ++k) sheet.at(ox + pad + x, oy + pad + y, k) = tile.at(x, y, k);
+    std::string text = "t " + fmt(c.params.threshold, "%g") + "  gamma " + fmt(c.params.gamma, "%.2g");
+    std::string text2 = "C " + fmt(c.score, "%.3f") + "  SPI " + fmt(c.pattern_index, "%.3f");
+    if (t1 && t2) text += "  [texture 1 + 2]";
+    else if (t1) text += "  [texture 1]";
+    else if (t2) text += "  [texture 2]";
+    if (Status s = draw_text(sheet, ox + pad, oy + th + 2 * pad + 13, text, 13, 1, 1, 1); !s) return s.error();
+    if (Status s = draw_text(sheet, ox + pad, oy + th + 2 * pad + 28, text2, 12, 0.75f, 0.75f, 0.75f); !s) return s.error();
+  }
+  return sheet;
+}
+
+Status write_selection(const SelectionResult& r, const Image& ao, const SelectionOptions& o, const PackageInfo& info,
+                       const std::filesystem::path& dir) {
+  for (const char* sub : {"textures", "renders"})
+    if (Status s = ensure_directory(dir / sub); !s) return s;
+  auto texture_of = [&](const Eq2Params& p) -> Result<Image> { return apply_eq2(ao, p, info.ao_source); };
+  for (size_t i = 0; i < r.candidates.size(); ++i) {
+    const Candidate& c = r.candidates[i];
+    Result<Image> t = texture_of(c.params);
+    if (!t) return t.error();
+    for (float& v : t->pixels) v = quantize_8bit(v);
+    const std::string name = candidate_name(c.params);
+    if (Status s = write_image(dir / "textures" / (name + ".png"), *t, PixelFormat::UInt8); !s) return s;
+    if (!c.render.empty())
+      if (Status s = write_image(dir / "renders" / (name + ".png"), c.render, PixelFormat::UInt8); !s) return s;
+  }
+  for (int k = 1; k <= 2; ++k) {
+    const Candidate& c = r.candidates[k == 1 ? r.texture1 : r.texture2];
+    Result<Image> t = texture_of(c.params);
+    if (!t) return t.error();
+    const std::string base = "texture" + std::to_string(k);
+    if (Status s = write_image(dir / (base + ".exr"), *t, PixelFormat::Float32); !s) return s;
+    for (float& v : t->pixels) v = quantize_8bit(v);
+    if (Status s = write_image(dir / (base + ".png"), *t, PixelFormat::UInt8); !s) return s;
+    if (!c.render.empty())
+      if (Status s = write_image(dir / (base + "_render.png"), c.render, PixelFormat::UInt8); !s) return s;
+  }
+  if (Status s = write_image(dir / "untextured.png", r.untextured_render, PixelFormat::UInt8); !s) return s;
+
+  // scores.csv: one row per candidate, in grid order.
+  std::ostringstream csv;
+  const size_t bands = r.candidates.empty() ? 0 : r.candidates[0].contrast.michelson.size();
+  csv << "name,threshold,gamma,michelson_mean,rms_mean,shading_pattern_index,texture1,texture2";
+  for (size_t b = 0; b < bands; ++b) csv << ",michelson_" << (b == 0 ? std::string("image") : "band" + std::to_string(b));
+  for (size_t b = 0; b < bands; ++b) csv << ",rms_" << (b == 0 ? std::string("image") : "band" + std::to_string(b));
+  csv << "\n";
+  for (size_t i = 0; i < r.candidates.size(); ++i) {
+    const Candidate& c = r.candidates[i];
+    csv << candidate_name(c.params) << "," << fmt(c.params.threshold) << "," << fmt(c.params.gamma) << ","
+        << fmt(c.contrast.michelson_mean, "%.9g") << "," << fmt(c.contrast.rms_mean, "%.9g") << ","
+        << fmt(c.pattern_index, "%.9g") << "," << (i == r.texture1) << "," << (i == r.texture2);
+    for (double v : c.contrast.michelson) csv << "," << fmt(v, "%.9g");
+    for (double v : c.contrast.rms) csv << "," << fmt(v, "%.9g");
+    csv << "\n";
+  }
+  if (Status s = write_text_file(dir / "scores.csv", csv.str()); !s) return s;
+
+  nlohmann::json j;
+  auto winner = [&](size_t i, const char* why, const char* file) {
+    const Candidate& c = r.candidates[i];
+    return nlohmann::json{{"name", candidate_name(c.params)}, {"threshold", c.params.threshold}, {"gamma", c.params.gamma},
+                          {"michelson_mean", c.contrast.michelson_mean}, {"rms_mean", c.contrast.rms_mean},
+                          {"shading_pattern_index", c.pattern_index}, {"rule", why}, {"file", file}};
+  };
+  j["texture1"] = winner(r.texture1, o.contrast == ContrastMetric::Michelson ? "lowest mean sub-band Michelson contrast"
+                                                                               : "lowest mean sub-band RMS contrast",
+                        "texture1.png");
+  j["texture2"] = winner(r.texture2, "largest shading-pattern index", "texture2.png");
+  j["tie_rule"] = "texture 1 ties go to the larger shading-pattern index, texture 2 ties to the lower contrast, then to "
+                  "the earlier candidate in grid order";
+  j["inputs"] = {{"mesh", info.mesh_source}, {"ao", info.ao_source}, {"environment", info.env_source}};
+  j["grid"] = {{"thresholds", info.thresholds}, {"gammas", info.gammas}, {"candidates", r.candidates.size()}};
+  j["render"] = {{"width", o.render.width}, {"height", o.render.height}, {"spp", o.render.spp},
+                 {"bounces", o.render.bounces}, {"seed", o.render.seed},
+                 {"albedo", "Eq. 2 quantised to 8 bits, read as sRGB; untextured = white (albedo 1)"},
+                 {"display_transform", "Rec. 709 luminance x exposure, clamped to [0, 1], sRGB-encoded"},
+                 {"exposure", r.exposure}, {"exposure_rule", o.exposure > 0 ? "given" : "99th percentile of the untextured render inside the object -> 1"}};
+  j["metric"] = {{"contrast", o.contrast == ContrastMetric::Michelson ? "michelson" : "rms"},
+                 {"band_centres_cycles_per_image_width", o.bank.centres}, {"band_fwhm_cycles_per_image_width", o.bank.fwhm},
+                 {"band_shape", "Gaussian in radial frequency, gain 0 at DC"},
+                 {"mask_blur_sigma_px", o.mask.blur_sigma_px}, {"mask_keep_above", o.mask.keep_above},
+                 {"object_pixels", r.object_pixels}, {"measured_pixels", r.metric_pixels}};
+  j["untextured"] = {{"michelson_mean", r.untextured_contrast.michelson_mean}, {"rms_mean", r.untextured_contrast.rms_mean}};
+  j["seconds"] = {{"frame", r.seconds_frame}, {"candidates", r.seconds_candidates},
+                  {"per_candidate", r.candidates.empty() ? 0.0 : r.seconds_candidates / double(r.candidates.size())}};
+  j["rays"] = r.rays;
+  if (Status s = write_text_file(dir / "selection.json", j.dump(2) + "\n"); !s) return s;
+
+  Result<Image> sheet = contact_sheet(r, info);
+  if (!sheet) return sheet.error();
+  return write_image(dir / "contact_sheet.png", *sheet, PixelFormat::UInt8);
+}
+
+}  // namespace lucent::textures

@@ -1,0 +1,201 @@
+#include "textures/selection.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+namespace lucent::textures {
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The four bilinear taps of a UV (as sample_bilinear takes them) on an image of w x h.
+struct Taps {
+  uint32_t index[4];
+  float weight[4];
+};
+
+Taps taps_of(const glm::vec2& uv, int w, int h) {
+  const float fx = uv.x * float(w) - 0.5f, fy = (1.0f - uv.y) * float(h) - 0.5f;
+  const float flx = std::floor(fx), fly = std::floor(fy);
+  const int x0 = int(flx), y0 = int(fly);
+  const float ax = fx - flx, ay = fy - fly;
+  Taps t{};
+  const int xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+  const float ws[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+  for (int k = 0; k < 4; ++k) {
+    const int x = std::clamp(xs[k], 0, w - 1), y = std::clamp(ys[k], 0, h - 1);
+    t.index[k] = uint32_t(y) * uint32_t(w) + uint32_t(x);
+    t.weight[k] = ws[k];
+  }
+  return t;
+}
+
+float albedo_of(float ao, const Eq2Params& p) {
+  return srgb_to_linear(quantize_8bit(float(eq2(255.0 * double(ao), p) / 255.0)));
+}
+}  // namespace
+
+Status check_ao(const Image& ao, const std::string& source) {
+  if (ao.empty()) return Error::bad_input(source + ": the AO texture is empty");
+  if (ao.channels != 1) return Error::bad_input(source + ": the AO texture must have one gray channel");
+  for (int y = 0; y < ao.height; ++y)
+    for (int x = 0; x < ao.width; ++x)
+      if (!std::isfinite(ao.at(x, y, 0))) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, ": texel (%d, %d) is %s; the AO texture must hold finite values", x, y,
+                      std::isnan(ao.at(x, y, 0)) ? "NaN" : "infinite");
+        return Error::bad_input(source + buf);
+      }
+  return {};
+}
+
+Image candidate_albedo(const Image& ao, const Eq2Params& p) {
+  Image out(ao.width, ao.height, 1);
+  for (size_t i = 0; i < ao.pixels.size(); ++i) out.pixels[i] = albedo_of(ao.pixels[i], p);
+  return out;
+}
+
+size_t pick_texture1(const std::vector<Candidate>& c) {
+  size_t best = 0;
+  for (size_t i = 1; i < c.size(); ++i) {
+    const double d = c[i].score - c[best].score;
+    if (d < -1e-12 || (std::abs(d) <= 1e-12 && c[i].pattern_index > c[best].pattern_index)) best = i;
+  }
+  return best;
+}
+
+size_t pick_texture2(const std::vector<Candidate>& c) {
+  size_t best = 0;
+  for (size_t i = 1; i < c.size(); ++i) {
+    const double d = c[i].pattern_index - c[best].pattern_index;
+    if (d > 1e-12 || (std::abs(d) <= 1e-12 && c[i].score < c[best].score - 1e-12)) best = i;
+  }
+  return best;
+}
+
+Result<SelectionResult> select_textures(const bake::RayScene& scene, const Mesh& mesh, const Image& ao,
+                                        const std::string& ao_source, const EnvironmentSampler& env,
+                                        const SelectionOptions& o) {
+  if (o.grid.empty()) return Error::bad_input("texture selection: the parameter grid is empty");
+  for (const Eq2Params& p : o.grid)
+    if (Status s = check_eq2(p); !s) return s.error();
+  if (Status s = check_ao(ao, ao_source); !s) return s.error();
+  if (!(o.exposure >= 0.0f) || !std::isfinite(o.exposure)) return Error::bad_input("--exposure must be a positive number");
+  Result<SubbandAnalyzer> probe = SubbandAnalyzer::make(o.render.width, o.render.height, o.bank);
+  if (!probe) return probe.error();
+
+  SelectionResult r;
+  auto t0 = std::chrono::steady_clock::now();
+  RenderOptions ro = o.render;
+  if (o.progress) ro.progress = [&](double f) { o.progress(o.render.bounces > 0 ? "primary" : "irradiance", f); };
+  // With bounces the frame only needs the primary hits: one irradiance iteration is enough.
+  if (o.render.bounces > 0) ro.spp = 1;
+  Result<SelectionFrame> frame = trace_frame(scene, mesh, env, ro);
+  if (!frame) return frame.error();
+  r.rays = frame->rays;
+  for (uint8_t m : frame->mask) r.object_pixels += m;
+  if (r.object_pixels == 0) return Error::bad_input(ao_source + ": the object covers no pixel of the selection render");
+
+  std::vector<glm::vec3> white;
+  RenderOptions full = o.render;
+  full.progress = nullptr;
+  if (o.render.bounces > 0) {
+    Result<std::vector<glm::vec3>> w = shade_path_traced(scene, mesh, env, *frame, nullptr, full);
+    if (!w) return w.error();
+    white = std::move(w).value();
+  } else {
+    white = shade_direct(*frame, nullptr);
+  }
+  r.exposure = o.exposure > 0.0f ? o.exposure : auto_exposure(*frame, white);
+  r.untextured_metric = to_metric_image(*frame, white, r.exposure);
+  r.untextured_render = to_display_image(*frame, white, r.exposure);
+  const std::vector<uint8_t> metric_mask = blurred_mask(r.untextured_metric, o.mask);
+  for (uint8_t m : metric_mask) r.metric_pixels += m;
+  if (r.metric_pixels == 0)
+    return Error::bad_input(ao_source + ": after the mask blur no object pixel is left to measure (the object covers " +
+                            std::to_string(r.object_pixels) + " pixels); render larger or blur less");
+  if (Result<ContrastScore> c = probe->score(r.untextured_metric, metric_mask); c) r.untextured_contrast = *c;
+  else return c.error();
+  r.seconds_frame = since(t0);
+
+  // Candidates: one bilinear lookup of Eq. 2 per pixel under direct lighting, a full render otherwise.
+  t0 = std::chrono::steady_clock::now();
+  std::vector<Taps> taps(frame->mask.size());
+  std::vector<uint32_t> pixels;
+  for (size_t p = 0; p < frame->mask.size(); ++p)
+    if (frame->mask[p]) {
+      taps[p] = taps_of(frame->uv[p], ao.width, ao.height);
+      pixels.push_back(uint32_t(p));
+    }
+  r.candidates.resize(o.grid.size());
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex m;
+  Status failure;
+  const int threads = o.render.bounces > 0 ? 1  // the path tracer is parallel inside
+                                           : (o.render.threads > 0 ? o.render.threads
+                                                                   : int(std::max(1u, std::thread::hardware_concurrency())));
+  auto work = [&]() {
+    Result<SubbandAnalyzer> an = SubbandAnalyzer::make(o.render.width, o.render.height, o.bank);
+    if (!an) return;
+    for (size_t i; (i = next.fetch_add(1)) < o.grid.size();) {
+      const Eq2Params& p = o.grid[i];
+      std::vector<glm::vec3> lin;
+      if (o.render.bounces > 0) {
+        const Image albedo = candidate_albedo(ao, p);
+        Result<std::vector<glm::vec3>> img = shade_path_traced(scene, mesh, env, *frame, &albedo, full);
+        if (!img) {
+          std::lock_guard<std::mutex> lock(m);
+          failure = img.error();
+          return;
+        }
+        lin = std::move(img).value();
+      } else {
+        lin.assign(frame->white.size(), glm::vec3(0));
+        for (uint32_t px : pixels) {
+          const Taps& t = taps[px];
+          float a = 0;
+          for (int k = 0; k < 4; ++k) a += t.weight[k] * albedo_of(ao.pixels[t.index[k]], p);
+          lin[px] = frame->white[px] * a;
+        }
+      }
+      Candidate& c = r.candidates[i];
+      c.params = p;
+      c.metric = to_metric_image(*frame, lin, r.exposure);
+      Result<ContrastScore> cs = an->score(c.metric, metric_mask);
+      Result<double> pi = shading_pattern_index(r.untextured_metric, c.metric);
+      if (!cs || !pi) {
+        std::lock_guard<std::mutex> lock(m);
+        failure = !cs ? cs.error() : pi.error();
+        return;
+      }
+      c.contrast = *cs;
+      c.pattern_index = *pi;
+      c.score = o.contrast == ContrastMetric::Michelson ? c.contrast.michelson_mean : c.contrast.rms_mean;
+      if (o.keep_renders) c.render = to_display_image(*frame, lin, r.exposure);
+      else c.metric = MetricImage{};
+      const size_t d = done.fetch_add(1) + 1;
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(m);
+        o.progress("candidates", double(d) / double(o.grid.size()));
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (!failure) return failure.error();
+  r.seconds_candidates = since(t0);
+  r.texture1 = pick_texture1(r.candidates);
+  r.texture2 = pick_texture2(r.candidates);
+  return r;
+}
+
+}  // namespace lucent::textures

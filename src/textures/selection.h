@@ -1,0 +1,73 @@
+// Texture selection (printing paper §3.3): Eq. 2 over a parameter grid, a render of each
+// candidate, metric 1 (sub-band Michelson contrast; texture 1 = lowest) and metric 2 (shading-
+// pattern index against the untextured render; texture 2 = largest).
+//
+// Ties: texture 1 among equal scores (within 1e-12) goes to the larger shading-pattern index,
+// texture 2 among equal indexes to the lower contrast score; then to the earlier candidate in
+// grid order (threshold ascending, then gamma ascending, for the default grid).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bake/ao_integrator.h"
+#include "core/image.h"
+#include "core/mesh.h"
+#include "core/result.h"
+#include "textures/eq2.h"
+#include "textures/metrics.h"
+#include "textures/selection_render.h"
+
+namespace lucent::textures {
+
+enum class ContrastMetric { Michelson, Rms };
+
+struct SelectionOptions {
+  std::vector<Eq2Params> grid = default_grid();
+  RenderOptions render;
+  FilterBank bank;
+  MaskOptions mask;
+  float exposure = 0.0f;  // 0: auto_exposure from the untextured render
+  ContrastMetric contrast = ContrastMetric::Michelson;  // which contrast picks texture 1
+  bool keep_renders = true;  // keep each candidate's display image (for files and the contact sheet)
+  std::function<void(const char* phase, double fraction)> progress{};
+};
+
+struct Candidate {
+  Eq2Params params;
+  ContrastScore contrast;
+  double pattern_index = 0;
+  double score = 0;          // the contrast that picks texture 1 (Michelson or RMS mean)
+  Image render;              // display RGB, when keep_renders
+  MetricImage metric;        // display values and mask, when keep_renders
+};
+
+struct SelectionResult {
+  std::vector<Candidate> candidates;
+  size_t texture1 = 0, texture2 = 0;
+  Image untextured_render;
+  MetricImage untextured_metric;
+  ContrastScore untextured_contrast;
+  float exposure = 1;
+  size_t object_pixels = 0, metric_pixels = 0;  // object mask, blurred mask
+  size_t rays = 0;
+  double seconds_frame = 0, seconds_candidates = 0;
+};
+
+// Refuses a NaN or infinite AO texel (naming `source` and the texel) and an AO texture with
+// more than one channel.
+Status check_ao(const Image& ao, const std::string& source);
+
+// The candidate's albedo texture in linear units: Eq. 2, quantised to 8 bits as printed, read as sRGB.
+Image candidate_albedo(const Image& ao, const Eq2Params& p);
+
+Result<SelectionResult> select_textures(const bake::RayScene& scene, const Mesh& mesh, const Image& ao,
+                                        const std::string& ao_source, const EnvironmentSampler& env,
+                                        const SelectionOptions& options);
+
+// Indices of the winners from scores alone (the tie rules above): used by select_textures.
+size_t pick_texture1(const std::vector<Candidate>& c);
+size_t pick_texture2(const std::vector<Candidate>& c);
+
+}  // namespace lucent::textures
