@@ -62,3 +62,4 @@ lucent_test(test_ao_integrator LABEL quick SOURCES test_ao_integrator.cpp LIBS l
 lucent_test(test_atlas LABEL quick SOURCES test_atlas.cpp LIBS lucent_bake)
 lucent_test(test_shared_bake LABEL full SOURCES test_shared_bake.cpp LIBS lucent_bake lucent_io)
 lucent_test(test_textures LABEL quick SOURCES test_textures.cpp LIBS lucent_textures lucent_bake lucent_render)
+lucent_test(test_shared_textures LABEL full SOURCES test_shared_textures.cpp LIBS lucent_textures lucent_bake lucent_io)

@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
+
+#include <cmath>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -162,6 +165,94 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   EXPECT_EQ(j["rays"].get<size_t>(), j["texels"].get<size_t>() * 32);
   EXPECT_GT(j["atlas"]["utilization"].get<double>(), 0.1);  // 0.18 at 128 texels: the 4-texel gutters dominate
   EXPECT_EQ(lucent("bake --out '" + dir.path().string() + "' --res 4").code, 2);
+}
+
+TEST(Cli, TexturesFromABakeFolderWriteTheWholePackage) {
+  TempDir dir;
+  const std::string bake = (dir / "bake").string(), out = (dir / "tex").string();
+  ASSERT_EQ(lucent("bake --out '" + bake + "' --res 128 --samples 16").code, 0);
+  const std::string small = " --width 128 --spp 8 --bands 6,12,18,24,30,36,42,48,54 --band-width 6";
+  CliRun r = lucent("textures '" + bake + "' --out '" + out + "'" + small);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "texture 1: threshold")) << r.output;
+  size_t pngs = 0, renders = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "tex" / "textures")) pngs += e.path().extension() == ".png";
+  for (const auto& e : std::filesystem::directory_iterator(dir / "tex" / "renders")) renders += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, 28u);
+  EXPECT_EQ(renders, 28u);
+  for (const char* f : {"texture1.png", "texture1.exr", "texture2.png", "texture2.exr", "untextured.png", "contact_sheet.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "tex" / f)) << f;
+  // scores.csv: 28 rows; texture 1 is the row with the lowest mean Michelson contrast.
+  std::istringstream csv(test::read_file(dir / "tex" / "scores.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("name,threshold,gamma,michelson_mean,rms_mean,shading_pattern_index,texture1,texture2", 0), 0u);
+  double best = 1e9, best_t = 0, best_g = 0;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 28u) << line;  // 8 columns + 10 Michelson + 10 RMS
+    if (std::stod(f[3]) < best) {
+      best = std::stod(f[3]);
+      best_t = std::stod(f[1]);
+      best_g = std::stod(f[2]);
+    }
+  }
+  EXPECT_EQ(rows, 28);
+  const auto j = nlohmann::json::parse(test::read_file(dir / "tex" / "selection.json"));
+  EXPECT_EQ(j["texture1"]["threshold"].get<double>(), best_t);
+  EXPECT_EQ(j["texture1"]["gamma"].get<double>(), best_g);
+  EXPECT_EQ(j["grid"]["candidates"], 28);
+  // texture1.png is Eq. 2 of the bake's ao.png with those parameters, to the byte.
+  Result<Image> ao = read_image(dir / "bake" / "ao.png");
+  Result<Image> t1 = read_image(dir / "tex" / "texture1.png");
+  ASSERT_TRUE(ao.ok() && t1.ok());
+  ASSERT_EQ(t1->width, ao->width);
+  for (size_t i = 0; i < ao->pixels.size(); i += 97) {
+    const double expect = std::round(std::min(255.0, (256 - best_t) * std::pow((255 - 255 * ao->pixels[i]) / 255, 1 / best_g) + best_t));
+    EXPECT_NEAR(t1->pixels[i * size_t(t1->channels)] * 255, expect, 0.51) << i;
+  }
+  // An existing package is not overwritten without --overwrite; with it, it is replaced.
+  CliRun again = lucent("textures '" + bake + "' --out '" + out + "'" + small);
+  EXPECT_EQ(again.code, 2);
+  EXPECT_TRUE(has(again, "already exists")) << again.output;
+  EXPECT_EQ(lucent("textures '" + bake + "' --out '" + out + "' --overwrite --thresholds 128 --gammas 1,2" + small).code, 0);
+  std::istringstream csv2(test::read_file(dir / "tex" / "scores.csv"));
+  int rows2 = -1;
+  while (std::getline(csv2, line)) ++rows2;
+  EXPECT_EQ(rows2, 2);
+}
+
+TEST(Cli, TexturesRefuseBadParametersBeforeWritingAnything) {
+  TempDir dir;
+  const std::string out = (dir / "tex").string();
+  CliRun r = lucent("textures --out '" + out + "' --thresholds 0,64");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "threshold 0")) << r.output;
+  r = lucent("textures --out '" + out + "' --gammas 1,-2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "gamma -2")) << r.output;
+  r = lucent("textures --out '" + out + "' --width 256");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "Nyquist")) << r.output;
+  r = lucent("textures --out '" + out + "' --gammas 1,x");
+  EXPECT_EQ(r.code, 2);
+  // A mesh without UVs with an AO texture: nothing to map it with.
+  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  test::write_file(dir / "ao.png", "not an image");
+  r = lucent("textures '" + (dir / "tri.obj").string() + "' --ao '" + (dir / "ao.png").string() + "' --out '" + out + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "no UVs")) << r.output;
+  r = lucent("textures '" + dir.path().string() + "' --out '" + out + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "not a bake folder")) << r.output;
+  // Nothing was left behind: no package, no hidden partial folder.
+  size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) entries += e.path().filename().string()[0] == '.' || e.path().filename() == "tex";
+  EXPECT_EQ(entries, 0u);
 }
 
 TEST(Cli, TablesFromASessionDatabase) {

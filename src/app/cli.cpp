@@ -168,20 +168,26 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
        0, 1000, run_render},
-      {"bench", "measure speed and accuracy (render, ao)",
-       "lucent bench render|ao [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
+      {"bench", "measure speed and accuracy (render, ao, textures)",
+       "lucent bench render|ao|textures [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"
        "1920 x 1080 offscreen (frames alternate between the two, so their ratio is fair on a busy\n"
        "machine), the C++ twin's time for the same pixels, and frames per second. One row per mesh\n"
        "(the default scene when none is given), e.g. lucent bench render ../shared/data/meshes/*/*.obj\n"
        "ao: per sample count 16..--max-samples, the RMSE of the AO bake against a converged reference\n"
        "on a fixed subset of texels, seconds and rays/s of the whole bake, and the ratio to Embree's raw\n"
-       "occlusion throughput on the same mesh in the same run; and where RMSE reaches 1/255.",
+       "occlusion throughput on the same mesh in the same run; and where RMSE reaches 1/255.\n"
+       "textures: per irradiance spp (4..256) the largest error of both selection scores against a\n"
+       "--reference-spp render and whether texture 1 and 2 change, the seconds of the irradiance pass\n"
+       "and per candidate; then the factorised render against full path tracing with 1-3 bounces at\n"
+       "--bounce-width (row 0: the factorised render reseeded, the noise floor). --environment FILE.hdr.",
        with_stimulus_options({{"frames", "N", "timed frames per variant (render)", "15"},
                               {"json", "FILE", "also write the table as JSON", ""},
                               {"res", "N", "texture resolution (ao)", "1024"},
                               {"reference-samples", "N", "samples of the reference (ao)", "8192"},
-                              {"max-samples", "N", "largest sample count (ao)", "4096"}}),
+                              {"max-samples", "N", "largest sample count (ao)", "4096"},
+                              {"reference-spp", "N", "irradiance spp of the reference (textures)", "512"},
+                              {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"}}),
        1, 1000, run_bench},
       {"session", "run a 7-level rating session (window, or headless)",
        "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",

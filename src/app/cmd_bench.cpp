@@ -16,6 +16,8 @@
 #include "core/default_scene.h"
 #include "io/mesh_import.h"
 #include "app/scene_input.h"
+#include "app/textures_run.h"
+#include "bake/baker.h"
 #include "core/atomic_file.h"
 #include "render/gl.h"
 #include "render/gl_context.h"
@@ -170,11 +172,122 @@ int bench_ao(const Args& args) {
   return kOk;
 }
 
+// Texture selection accuracy against time: the irradiance pass's samples per pixel against the
+// error of both scores (against a reference with many more samples) and whether the choice
+// changes; the factorised direct-light render against full renders with 1-3 bounces; the time
+// per candidate after the irradiance pass.
+int bench_textures(const Args& args) {
+  Result<long> ref = args.integer("reference-spp", 512, 16, 1 << 16), bw = args.integer("bounce-width", 192, 32, 2048);
+  if (!ref) return report(ref.error());
+  if (!bw) return report(bw.error());
+  Args setup_args;
+  if (auto env = args.value("environment")) setup_args.values_["env"] = *env;
+  Result<TextureSetup> setup = texture_setup_from_args(setup_args);
+  if (!setup) return report(setup.error());
+  std::vector<std::string> files = args.positional;
+  if (files.empty()) files.push_back("");
+  std::printf("lucent bench textures: 28 candidates, 512 x 512 renders, environment %s; reference %ld spp\n",
+              setup->info.env_source.c_str(), *ref);
+  nlohmann::json out = nlohmann::json::array();
+  for (const std::string& f : files) {
+    Mesh mesh;
+    if (f.empty()) {
+      mesh = make_default_scene();
+    } else {
+      Result<ImportedMesh> m = import_mesh(f, {.flip_inward = true});
+      if (!m) return report(m.error());
+      mesh = std::move(m->mesh);
+    }
+    const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
+    bake::BakeOptions bo;
+    bo.resolution = 512;
+    bo.samples = 64;
+    Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
+    if (!b) return report(b.error());
+    Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(b->mesh);
+    if (!scene) return report(scene.error());
+    auto run = [&](textures::SelectionOptions o) { return textures::select_textures(**scene, b->mesh, b->ao, name, setup->env, o); };
+    textures::SelectionOptions base = setup->options;
+    base.keep_renders = false;
+    textures::SelectionOptions ro = base;
+    ro.render.spp = int(*ref);
+    ro.render.seed = 12345;  // independent of the rows' seed
+    Result<textures::SelectionResult> reference = run(ro);
+    if (!reference) return report(reference.error());
+    auto compare = [](const textures::SelectionResult& a, const textures::SelectionResult& r, double& dc, double& ds) {
+      dc = ds = 0;
+      for (size_t i = 0; i < a.candidates.size(); ++i) {
+        dc = std::max(dc, std::abs(a.candidates[i].score - r.candidates[i].score));
+        ds = std::max(ds, std::abs(a.candidates[i].pattern_index - r.candidates[i].pattern_index));
+      }
+    };
+    const auto& rt1 = reference->candidates[reference->texture1].params;
+    const auto& rt2 = reference->candidates[reference->texture2].params;
+    std::printf("\n%s (%zu triangles, %zu object pixels): reference texture 1 t %g g %g, texture 2 t %g g %g\n",
+                name.c_str(), b->mesh.triangle_count(), reference->object_pixels, rt1.threshold, rt1.gamma,
+                rt2.threshold, rt2.gamma);
+    std::printf("%6s %12s %12s %9s %9s %12s %14s %12s\n", "spp", "max |dC|", "max |dSPI|", "tex1 ok", "tex2 ok",
+                "irradiance s", "candidates s", "ms/candidate");
+    for (int spp : {4, 8, 16, 32, 64, 128, 256}) {
+      textures::SelectionOptions o = base;
+      o.render.spp = spp;
+      Result<textures::SelectionResult> r = run(o);
+      if (!r) return report(r.error());
+      double dc, ds;
+      compare(*r, *reference, dc, ds);
+      const bool ok1 = r->texture1 == reference->texture1, ok2 = r->texture2 == reference->texture2;
+      const double per = 1000 * r->seconds_candidates / double(r->candidates.size());
+      std::printf("%6d %12.5f %12.5f %9s %9s %12.2f %14.3f %12.2f\n", spp, dc, ds, ok1 ? "same" : "CHANGED",
+                  ok2 ? "same" : "CHANGED", r->seconds_frame, r->seconds_candidates, per);
+      out.push_back({{"mesh", name}, {"table", "spp"}, {"spp", spp}, {"max_abs_contrast_error", dc},
+                     {"max_abs_pattern_index_error", ds}, {"texture1_same", ok1}, {"texture2_same", ok2},
+                     {"seconds_irradiance", r->seconds_frame}, {"seconds_candidates", r->seconds_candidates},
+                     {"ms_per_candidate", per}});
+    }
+    // Interreflections: the factorised render against full path tracing, at a smaller size (the
+    // filter bank scaled with it, so both sides measure the same frequencies per pixel).
+    textures::SelectionOptions small = base;
+    small.render.width = small.render.height = int(*bw);
+    small.render.spp = 64;
+    for (double& c : small.bank.centres) c *= double(*bw) / 512.0;
+    small.bank.fwhm *= double(*bw) / 512.0;
+    const auto t0 = Clock::now();
+    Result<textures::SelectionResult> fact = run(small);
+    if (!fact) return report(fact.error());
+    const double fact_s = ms_since(t0) / 1000;
+    std::printf("%s at %ld x %ld, 64 spp: factorised direct light %.2f s\n%8s %12s %12s %9s %9s %10s\n", name.c_str(), *bw,
+                *bw, fact_s, "bounces", "max |dC|", "max |dSPI|", "tex1", "tex2", "seconds");
+    for (int bounces = 0; bounces <= 3; ++bounces) {
+      // Row 0 is the factorised render again with other random numbers: the noise floor of the
+      // comparison. Rows 1-3 path-trace every candidate with that many interreflections.
+      textures::SelectionOptions o = small;
+      o.render.bounces = bounces;
+      if (bounces == 0) o.render.seed = 99;
+      const auto t1 = Clock::now();
+      Result<textures::SelectionResult> r = run(o);
+      if (!r) return report(r.error());
+      const double sec = ms_since(t1) / 1000;
+      double dc, ds;
+      compare(*r, *fact, dc, ds);
+      std::printf("%8d %12.5f %12.5f %9s %9s %10.2f\n", bounces, dc, ds, r->texture1 == fact->texture1 ? "same" : "CHANGED",
+                  r->texture2 == fact->texture2 ? "same" : "CHANGED", sec);
+      out.push_back({{"mesh", name}, {"table", "bounces"}, {"bounces", bounces}, {"width", *bw},
+                     {"max_abs_contrast_error", dc}, {"max_abs_pattern_index_error", ds},
+                     {"texture1_same", r->texture1 == fact->texture1}, {"texture2_same", r->texture2 == fact->texture2},
+                     {"seconds", sec}, {"seconds_factorised", fact_s}});
+    }
+  }
+  if (auto json = args.value("json")) {
+    if (Status s = write_text_file(*json, out.dump(2) + "\n"); !s) return report(s.error());
+  }
+  return kOk;
+}
+
 }  // namespace
 
 int run_bench(const Args& args) {
   if (args.positional.empty()) {
-    std::cerr << "lucent bench: name a benchmark: render or ao\n";
+    std::cerr << "lucent bench: name a benchmark: render, ao or textures\n";
     return kBadUsage;
   }
   const std::string what = args.positional[0];
@@ -182,7 +295,8 @@ int run_bench(const Args& args) {
   rest.positional.erase(rest.positional.begin());
   if (what == "render") return bench_render(rest);
   if (what == "ao") return bench_ao(rest);
-  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao\n";
+  if (what == "textures") return bench_textures(rest);
+  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures\n";
   return kBadUsage;
 }
 

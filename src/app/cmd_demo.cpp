@@ -4,6 +4,7 @@
 
 #include "app/cli.h"
 #include "app/scene_input.h"
+#include "app/textures_run.h"
 #include "core/atomic_file.h"
 #include "bake/baker.h"
 #include "core/default_scene.h"
@@ -40,7 +41,7 @@ int run_demo(const Args& args) {
   Result<long> h = args.integer("height", 480, 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
-  const int stages = 4;
+  const int stages = 5;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -63,6 +64,26 @@ int run_demo(const Args& args) {
     if (Status s = bake::write_bake(*b, bo, out / "bake", "default scene"); !s) return report(s.error());
     std::printf("  [2/%d] bake      %s/bake: ao.png, ao.exr, mesh.glb, bake.json (%d charts, %.0f %% used, %zu texels x %d) "
                 "(%.2f s)\n", stages, out.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels, bo.samples,
+                seconds_since(t0));
+  }
+
+  // Print textures: Eq. 2 over the paper's 28-candidate grid, texture 1 and texture 2.
+  t0 = std::chrono::steady_clock::now();
+  {
+    Args targs;  // the paper's defaults; the built-in procedural environment
+    Result<TextureSetup> setup = texture_setup_from_args(targs);
+    if (!setup) return report(setup.error());
+    Result<textures::SelectionInput> input = textures::load_selection_input(out / "bake", std::nullopt);
+    if (!input) return report(input.error());
+    input->mesh_source = "default scene";
+    Result<StagedFolder> staged = StagedFolder::begin(out / "textures", true);
+    if (!staged) return report(staged.error());
+    textures::SelectionResult r;
+    if (Status s = run_texture_selection(*setup, std::move(input).value(), staged->dir(), &r); !s) return report(s.error());
+    if (Status s = staged->commit(); !s) return report(s.error());
+    const textures::Eq2Params &p1 = r.candidates[r.texture1].params, &p2 = r.candidates[r.texture2].params;
+    std::printf("  [3/%d] textures  %s/textures: 28 candidates, texture 1 (t %g, gamma %g), texture 2 (t %g, gamma %g), "
+                "contact_sheet.png (%.2f s)\n", stages, out.c_str(), p1.threshold, p1.gamma, p2.threshold, p2.gamma,
                 seconds_since(t0));
   }
 
@@ -90,7 +111,7 @@ int run_demo(const Args& args) {
       tiles.push_back(std::move(img).value());
     }
   if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
-  std::printf("  [3/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
+  std::printf("  [4/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();
@@ -120,7 +141,7 @@ int run_demo(const Args& args) {
   }
   Result<int64_t> n = (*store)->count_responses();
   if (!n) return report(n.error());
-  std::printf("  [4/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
+  std::printf("  [5/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
               stages, observers, protocol->trials_per_participant(), protocol->name.c_str(), db.c_str(),
               static_cast<long long>(*n), seconds_since(t0));
   std::cout << "done.\n";
