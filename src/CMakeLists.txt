@@ -40,6 +40,14 @@ target_link_libraries(lucent_textures PUBLIC lucent_core lucent_bake
   lucent_sanitizers)
 target_link_libraries(lucent_textures INTERFACE lucent_sanitizers)
 
+add_library(lucent_print STATIC print/package.cpp print/preflight.cpp print/threemf.cpp)
+target_link_libraries(lucent_print PUBLIC lucent_core lucent_bake
+  PRIVATE lucent_io embree ${LIB3MF_LIBRARY} nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
+target_include_directories(lucent_print PRIVATE ${LIB3MF_INCLUDE_DIR})
+# lib3mf 1.8's headers do not pass Lucent's warning flags: only its own file sees them.
+set_source_files_properties(print/threemf.cpp PROPERTIES COMPILE_OPTIONS "-Wno-pedantic;-Wno-shadow;-Wno-unused-parameter")
+target_link_libraries(lucent_print INTERFACE lucent_sanitizers)
+
 add_library(lucent_experiment STATIC
   experiment/protocol.cpp experiment/responses_csv.cpp experiment/schedule.cpp experiment/session.cpp
   experiment/store.cpp)
@@ -54,7 +62,7 @@ target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/key_queue.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake lucent_textures nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/key_queue.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

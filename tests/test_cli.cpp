@@ -255,6 +255,34 @@ TEST(Cli, TexturesRefuseBadParametersBeforeWritingAnything) {
   EXPECT_EQ(entries, 0u);
 }
 
+TEST(Cli, ExportWritesOneFolderPerTextureAndRefusesBadInput) {
+  TempDir dir;
+  const std::string bake = (dir / "bake").string(), out = (dir / "prints").string();
+  ASSERT_EQ(lucent("bake --out '" + bake + "' --res 64 --samples 4").code, 0);
+  const std::string tex = bake + "/ao.png";
+  CliRun r = lucent("export '" + bake + "' --texture '" + tex + "' --out '" + out + "' --size-mm 60 --format obj,3mf");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "pre-flight passed")) << r.output;
+  const std::filesystem::path f = dir / "prints" / "default_scene_ao";
+  for (const char* name : {"default_scene_ao.obj", "default_scene_ao.mtl", "default_scene_ao.png", "default_scene_ao.3mf",
+                           "preflight.json", "preflight.txt", "README.txt"})
+    EXPECT_TRUE(std::filesystem::exists(f / name)) << name;
+  EXPECT_FALSE(std::filesystem::exists(f / "default_scene_ao.glb"));
+  const auto j = nlohmann::json::parse(test::read_file(f / "preflight.json"));
+  EXPECT_NEAR(std::max({j["size_mm"][0].get<double>(), j["size_mm"][1].get<double>(), j["size_mm"][2].get<double>()}), 60.0, 1e-3);
+  EXPECT_TRUE(has(lucent("export --help"), "--min-wall-mm"));
+  r = lucent("export '" + bake + "' --texture '" + tex + "' --out '" + out + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "already exists")) << r.output;
+  EXPECT_EQ(lucent("export '" + bake + "' --out '" + out + "'").code, 2);  // no --texture
+  r = lucent("export '" + bake + "' --texture '" + tex + "' --out '" + out + "' --format stl");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "'stl'")) << r.output;
+  r = lucent("export '" + bake + "' --texture '" + (dir / "missing.png").string() + "' --out '" + out + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "missing.png")) << r.output;
+}
+
 TEST(Cli, TablesFromASessionDatabase) {
   TempDir dir;
   const std::string protocol = std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml";
@@ -295,8 +323,12 @@ TEST(Cli, DemoWritesEveryOutput) {
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);
   EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[3/4] stimuli"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "bake/ao.png"));
+  EXPECT_TRUE(has(r, "[5/6] stimuli"));
+  for (const char* f : {"bake/ao.png", "textures/contact_sheet.png", "textures/texture1.png", "textures/texture2.png",
+                        "textures/scores.csv", "export/default_scene_texture1/default_scene_texture1.3mf",
+                        "export/default_scene_texture2/default_scene_texture2.obj",
+                        "export/default_scene_texture2/preflight.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   EXPECT_TRUE(has(r, "(960 responses)")) << r.output;  // 8 simulated observers x 120 trials
 }
 

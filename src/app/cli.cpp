@@ -157,6 +157,24 @@ const std::vector<Command>& commands() {
         {"threads", "N", "threads (0: all cores)", "0"},
         {"overwrite", "", "replace DIR if it exists", ""}},
        0, 1, run_textures},
+      {"export", "textured mesh packages for full-colour 3D printers (OBJ, WRL, 3MF, GLB)",
+       "lucent export MESH_OR_BAKE_DIR --texture PNG[,PNG...] --out DIR [--format obj|wrl|3mf|glb|all] [--size-mm L]",
+       "Scales the longest side to --size-mm millimetres, turns the model Z up and rests it on z = 0,\n"
+       "runs the pre-flight (holes, non-manifold edges, orientation, degenerate faces, walls thinner\n"
+       "than --min-wall-mm by ray casting) and writes DIR/GEOMETRY_TEXTURE/ with the files, the\n"
+       "texture as 8-bit sRGB PNG, preflight.json, preflight.txt and a README. A mesh that is not\n"
+       "printable is refused with the counts and places unless --force. The folder appears whole or\n"
+       "not at all and an existing one is kept unless --overwrite.",
+       {{"out", "DIR", "parent folder of the sample folders", ""},
+        {"texture", "PNG", "print texture(s), comma-separated: one sample each", ""},
+        {"format", "LIST", "obj, wrl, 3mf, glb or all (comma-separated)", "all"},
+        {"size-mm", "L", "longest side in millimetres", "100"},
+        {"min-wall-mm", "T", "thinnest wall the printer builds", "0.5"},
+        {"up", "y|z", "the input's up axis", "y"},
+        {"name", "NAME", "sample folder name (one texture)", "GEOMETRY_TEXTURE"},
+        {"force", "", "write even when the pre-flight fails", ""},
+        {"overwrite", "", "replace an existing sample folder", ""}},
+       1, 1, run_export},
       {"render", "render stimuli with the translucency shader, offscreen",
        "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
        "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"

@@ -63,5 +63,6 @@ int run_session(const Args&);
 int run_import(const Args&);
 int run_tables(const Args&);
 int run_textures(const Args&);
+int run_export(const Args&);
 
 }  // namespace lucent::cli

@@ -11,6 +11,7 @@
 #include "experiment/session.h"
 #include "io/image_io.h"
 #include "io/mesh_report.h"
+#include "print/package.h"
 #include "render/gl_context.h"
 
 namespace lucent::cli {
@@ -41,7 +42,7 @@ int run_demo(const Args& args) {
   Result<long> h = args.integer("height", 480, 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
-  const int stages = 5;
+  const int stages = 6;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -87,6 +88,23 @@ int run_demo(const Args& args) {
                 seconds_since(t0));
   }
 
+  // Export: the default scene with texture 1 and texture 2, for full-colour printers.
+  t0 = std::chrono::steady_clock::now();
+  {
+    print::ExportOptions eo;
+    eo.overwrite = true;  // the demo's own output, made anew each run
+    std::string names;
+    for (const char* t : {"texture1.png", "texture2.png"}) {
+      Result<print::ExportInput> in = print::load_export_input(out / "bake", out / "textures" / t);
+      if (!in) return report(in.error());
+      Result<print::ExportResult> r = print::export_package(*in, eo, out / "export");
+      if (!r) return report(r.error());
+      names += (names.empty() ? "" : ", ") + r->folder.filename().string();
+    }
+    std::printf("  [4/%d] export    %s/export: %s (OBJ, WRL, 3MF, GLB at 100 mm, pre-flight passed) (%.2f s)\n", stages,
+                out.c_str(), names.c_str(), seconds_since(t0));
+  }
+
   // Stimuli: opaque and reversed, under the diffused and the back booth.
   t0 = std::chrono::steady_clock::now();
   Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
@@ -111,7 +129,7 @@ int run_demo(const Args& args) {
       tiles.push_back(std::move(img).value());
     }
   if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
-  std::printf("  [4/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
+  std::printf("  [5/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();
@@ -141,7 +159,7 @@ int run_demo(const Args& args) {
   }
   Result<int64_t> n = (*store)->count_responses();
   if (!n) return report(n.error());
-  std::printf("  [5/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
+  std::printf("  [6/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
               stages, observers, protocol->trials_per_participant(), protocol->name.c_str(), db.c_str(),
               static_cast<long long>(*n), seconds_since(t0));
   std::cout << "done.\n";

@@ -67,7 +67,7 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   return out;
 }
 
-Status write_glb(const Mesh& mesh, const std::filesystem::path& path) {
+Status write_glb(const Mesh& mesh, const std::filesystem::path& path, const std::vector<unsigned char>* png) {
   tinygltf::Model model;
   tinygltf::Buffer buffer;
   auto append = [&](const void* data, size_t bytes) {
@@ -110,6 +110,34 @@ Status write_glb(const Mesh& mesh, const std::filesystem::path& path) {
                                                       TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, uv.size());
   prim.indices = view_and_accessor(mesh.indices.data(), mesh.indices.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
                                    TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, mesh.indices.size());
+  if (png) {  // the texture, embedded: base colour of an unlit-looking, fully rough dielectric
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = append(png->data(), png->size());
+    v.byteLength = png->size();
+    model.bufferViews.push_back(v);
+    tinygltf::Image image;
+    image.bufferView = int(model.bufferViews.size()) - 1;
+    image.mimeType = "image/png";
+    image.name = "texture";
+    model.images.push_back(image);
+    tinygltf::Sampler sampler;
+    sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+    sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    sampler.wrapS = sampler.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+    model.samplers.push_back(sampler);
+    tinygltf::Texture texture;
+    texture.source = 0;
+    texture.sampler = 0;
+    model.textures.push_back(texture);
+    tinygltf::Material material;
+    material.name = "print";
+    material.pbrMetallicRoughness.baseColorTexture.index = 0;
+    material.pbrMetallicRoughness.metallicFactor = 0.0;
+    material.pbrMetallicRoughness.roughnessFactor = 1.0;
+    model.materials.push_back(material);
+    prim.material = 0;
+  }
   model.buffers.push_back(std::move(buffer));
   tinygltf::Mesh m;
   m.name = "baked";

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "bake/ao_integrator.h"
 #include "bake/atlas.h"
@@ -39,7 +40,8 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& options);
 Status write_bake(const BakeResult& bake, const BakeOptions& options, const std::filesystem::path& dir,
                   const std::string& source);
 
-// glTF binary of a mesh (positions, normals, UV0, uint32 indices).
-Status write_glb(const Mesh& mesh, const std::filesystem::path& path);
+// glTF binary of a mesh (positions, normals, UV0, uint32 indices); with `png`, that image embedded
+// as the material's base-colour texture.
+Status write_glb(const Mesh& mesh, const std::filesystem::path& path, const std::vector<unsigned char>* png = nullptr);
 
 }  // namespace lucent::bake

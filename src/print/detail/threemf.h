@@ -1,0 +1,19 @@
+// The 3MF writer, in its own file: lib3mf's headers bring Windows-style types and macros.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/result.h"
+#include "print/preflight.h"
+
+namespace lucent::print {
+
+// The welded solid with per-corner UVs from `placed` (Materials and Properties extension:
+// texture2d + texture2dgroup), the PNG as a package part, unit millimetre. Atomic.
+Status write_3mf_file(const Solid& s, const Mesh& placed, const std::vector<unsigned char>& png, const std::string& name,
+                      const std::filesystem::path& path);
+
+}  // namespace lucent::print

@@ -1,0 +1,322 @@
+// Printer export: every format written is read back (Assimp for OBJ, tinygltf for GLB, lib3mf for
+// 3MF, the WRL's nodes by hand) and compared with what was meant: counts, UVs, the bounding box
+// in millimetres, the texture's pixels. And the pre-flight's known answers and refusals.
+#include <gtest/gtest.h>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "bake/baker.h"
+#include "core/default_scene.h"
+#include "io/image_io.h"
+#include "io/mesh_import.h"
+#include "print/package.h"
+#include "test_support.h"
+
+namespace lucent::print {
+namespace {
+
+using test::TempDir;
+
+// A texture with structure in both axes (so a flip or transpose would show).
+Image test_texture(int w, int h) {
+  Image t(w, h, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      t.at(x, y, 0) = float((x * 7) % 256) / 255.0f;
+      t.at(x, y, 1) = float((y * 5) % 256) / 255.0f;
+      t.at(x, y, 2) = float((x + 3 * y) % 256) / 255.0f;
+    }
+  return t;
+}
+
+// A cube with per-vertex UVs (not a valid atlas; export does not need one), optionally thin.
+Mesh uv_box(glm::vec3 size) {
+  Mesh m = test::make_cube();
+  for (glm::vec3& p : m.positions) p *= size;
+  for (const glm::vec3& p : m.positions) m.uvs.push_back({p.x / size.x * 0.9f + 0.05f, p.z / size.z * 0.5f + p.y / size.y * 0.4f + 0.05f});
+  compute_smooth_normals(m);
+  return m;
+}
+
+ExportInput input_of(Mesh m, const std::string& name) {
+  ExportInput in;
+  in.mesh = std::move(m);
+  in.texture = test_texture(64, 32);
+  in.geometry_name = name;
+  in.texture_name = "tex";
+  in.mesh_source = name + ".obj";
+  in.texture_source = "tex.png";
+  return in;
+}
+
+struct Expected {
+  Solid solid;
+  Mesh placed;
+};
+Expected expected_of(const ExportInput& in, const ExportOptions& o) {
+  Expected e;
+  e.placed = in.mesh;
+  place_for_print(e.placed, o.size_mm, o.up);
+  e.solid = weld(e.placed);
+  return e;
+}
+
+void expect_bounds_mm(const std::vector<glm::vec3>& pts, glm::vec3 size) {
+  Mesh m;
+  m.positions = pts;
+  const Bounds b = compute_bounds(m);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(b.lo[k], 0.0f, 1e-4f) << k;
+    EXPECT_NEAR(b.hi[k], size[k], 1e-3f) << k;
+  }
+}
+
+TEST(Export, EveryFormatReadsBackWithItsCountsUvsSizeAndTexture) {
+  TempDir dir;
+  // The default scene with its baked atlas: a real UV layout, seams and all.
+  bake::BakeOptions bo;
+  bo.resolution = 64;
+  bo.samples = 4;
+  Result<bake::BakeResult> b = bake::bake_ao(make_default_scene(), bo);
+  ASSERT_TRUE(b.ok());
+  ExportInput in = input_of(b->mesh, "scene");
+  ExportOptions o;
+  o.size_mm = 80;
+  Result<ExportResult> r = export_package(in, o, dir.path());
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->preflight.printable());
+  EXPECT_EQ(r->folder.filename(), "scene_tex");
+  const Expected e = expected_of(in, o);
+  const glm::vec3 size = compute_bounds(e.placed).extent();
+  EXPECT_NEAR(std::max({size.x, size.y, size.z}), 80.0f, 1e-3f);
+  // Z up: the default scene's up (y) became z.
+  const glm::vec3 src = compute_bounds(in.mesh).extent();
+  EXPECT_NEAR(size.z / size.x, src.y / src.x, 1e-4f);
+  const std::filesystem::path f = r->folder;
+  Result<Image> png = read_image(f / "scene_tex.png");
+  ASSERT_TRUE(png.ok());
+  ASSERT_EQ(png->width, 64);
+  ASSERT_EQ(png->channels, 3);
+  for (size_t i = 0; i < png->pixels.size(); ++i) ASSERT_NEAR(png->pixels[i], in.texture.pixels[i], 0.5f / 255) << i;
+
+  // OBJ through Assimp: one triangle per face, every corner's UV and position as exported.
+  {
+    Assimp::Importer imp;
+    const aiScene* s = imp.ReadFile((f / "scene_tex.obj").string(), 0);
+    ASSERT_TRUE(s && s->mNumMeshes == 1) << imp.GetErrorString();
+    const aiMesh* am = s->mMeshes[0];
+    ASSERT_EQ(am->mNumFaces, e.solid.indices.size() / 3);
+    ASSERT_TRUE(am->HasTextureCoords(0));
+    std::vector<glm::vec3> pts;
+    for (unsigned t = 0; t < am->mNumFaces; t += 37) {
+      for (unsigned k = 0; k < 3; ++k) {
+        const unsigned v = am->mFaces[t].mIndices[k];
+        const glm::vec2 uv = e.placed.uvs[e.solid.corner_source[3 * t + k]];
+        const glm::vec3 p = e.solid.positions[e.solid.indices[3 * t + k]];
+        EXPECT_NEAR(am->mTextureCoords[0][v].x, uv.x, 1e-6f);
+        EXPECT_NEAR(am->mTextureCoords[0][v].y, uv.y, 1e-6f);
+        EXPECT_NEAR(am->mVertices[v].z, p.z, 1e-4f);
+      }
+    }
+    for (unsigned v = 0; v < am->mNumVertices; ++v) pts.emplace_back(am->mVertices[v].x, am->mVertices[v].y, am->mVertices[v].z);
+    expect_bounds_mm(pts, size);
+    aiString tex;
+    ASSERT_EQ(s->mMaterials[am->mMaterialIndex]->GetTexture(aiTextureType_DIFFUSE, 0, &tex), aiReturn_SUCCESS);
+    EXPECT_EQ(std::string(tex.C_Str()), "scene_tex.png");
+  }
+  // GLB through tinygltf (Lucent's importer): the split vertices, their UVs, the size.
+  {
+    Result<ImportedMesh> g = import_mesh(f / "scene_tex.glb");
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    ASSERT_EQ(g->mesh.vertex_count(), e.placed.vertex_count());
+    ASSERT_EQ(g->mesh.triangle_count(), e.placed.triangle_count());
+    for (size_t v = 0; v < e.placed.vertex_count(); v += 53) {
+      EXPECT_NEAR(g->mesh.uvs[v].x, e.placed.uvs[v].x, 1e-6f);
+      EXPECT_NEAR(g->mesh.uvs[v].y, e.placed.uvs[v].y, 1e-6f);
+    }
+    expect_bounds_mm(g->mesh.positions, size);
+  }
+  // 3MF through lib3mf: millimetres, the welded solid, per-corner UVs, the PNG part's pixels.
+  {
+    Result<ThreeMfContent> c = read_3mf(f / "scene_tex.3mf");
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->unit, "millimeter");
+    ASSERT_EQ(c->positions.size(), e.solid.positions.size());
+    ASSERT_EQ(c->indices, e.solid.indices);
+    ASSERT_EQ(c->corner_uvs.size(), e.solid.indices.size());
+    for (size_t i = 0; i < c->corner_uvs.size(); i += 41) {
+      EXPECT_NEAR(c->corner_uvs[i].x, e.placed.uvs[e.solid.corner_source[i]].x, 1e-6f);
+      EXPECT_NEAR(c->corner_uvs[i].y, e.placed.uvs[e.solid.corner_source[i]].y, 1e-6f);
+    }
+    expect_bounds_mm(c->positions, size);
+    ASSERT_FALSE(c->png.empty());
+    test::write_file(dir / "from3mf.png", std::string(c->png.begin(), c->png.end()));
+    Result<Image> p3 = read_image(dir / "from3mf.png");
+    ASSERT_TRUE(p3.ok());
+    EXPECT_EQ(p3->pixels, png->pixels);
+  }
+  // WRL: the nodes and their counts, parsed from the text.
+  {
+    const std::string w = test::read_file(f / "scene_tex.wrl");
+    EXPECT_EQ(w.rfind("#VRML V2.0 utf8\n", 0), 0u);
+    for (const char* node : {"Shape {", "Appearance {", "ImageTexture { url \"scene_tex.png\"", "IndexedFaceSet {",
+                             "Coordinate {", "TextureCoordinate {", "coordIndex [", "texCoordIndex ["})
+      EXPECT_NE(w.find(node), std::string::npos) << node;
+    auto block = [&](const std::string& start) {
+      const size_t a = w.find('[', w.find(start)), z = w.find(']', a);
+      return w.substr(a + 1, z - a - 1);
+    };
+    std::istringstream pts(block("Coordinate {"));
+    std::vector<glm::vec3> p;
+    for (std::string line; std::getline(pts, line);) {
+      glm::vec3 v;
+      if (std::sscanf(line.c_str(), " %f %f %f,", &v.x, &v.y, &v.z) == 3) p.push_back(v);
+    }
+    EXPECT_EQ(p.size(), e.solid.positions.size());
+    expect_bounds_mm(p, size);
+    const std::string ci = block("coordIndex"), ti = block("texCoordIndex");
+    EXPECT_EQ(size_t(std::count(ci.begin(), ci.end(), '-')), e.solid.indices.size() / 3);  // one -1 per face
+    EXPECT_EQ(size_t(std::count(ti.begin(), ti.end(), '-')), e.solid.indices.size() / 3);
+  }
+  const auto pj = nlohmann::json::parse(test::read_file(f / "preflight.json"));
+  EXPECT_TRUE(pj["printable"].get<bool>());
+  EXPECT_NEAR(pj["size_mm"][0].get<double>(), size.x, 1e-3);
+  // 64 x 32 texels over the scene's area at 80 mm: a positive, finite density.
+  EXPECT_GT(r->texels_per_mm, 0.0);
+  EXPECT_TRUE(std::filesystem::exists(f / "README.txt"));
+}
+
+TEST(Export, PreflightFindsHolesThinWallsAndInwardWindingWithPlaces) {
+  TempDir dir;
+  ExportOptions o;
+  o.size_mm = 100;
+  o.up = 'z';
+  // A 100 x 100 x 0.2 mm plate: every sampled place is a 0.2 mm wall.
+  {
+    ExportInput in = input_of(uv_box({1.0f, 1.0f, 0.002f}), "plate");
+    Result<ExportResult> r = export_package(in, o, dir.path());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().exit_code(), 2);
+    EXPECT_NE(r.error().message.find("thinner than 0.50 mm"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("--force"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir / "plate_tex"));
+    o.force = true;
+    r = export_package(in, o, dir.path());
+    ASSERT_TRUE(r.ok());
+    EXPECT_GT(r->preflight.thin_walls, 0u);
+    EXPECT_NEAR(r->preflight.min_thickness_mm, 0.2, 0.01);
+    ASSERT_FALSE(r->preflight.thin_places.empty());
+    EXPECT_NEAR(r->preflight.thin_places[0].thickness_mm, 0.2, 0.01);
+    const auto pj = nlohmann::json::parse(test::read_file(dir / "plate_tex" / "preflight.json"));
+    EXPECT_FALSE(pj["printable"].get<bool>());
+    EXPECT_TRUE(pj["forced"].get<bool>());
+    o.force = false;
+  }
+  // A 1 mm-thick plate passes a 0.5 mm minimum.
+  {
+    ExportInput in = input_of(uv_box({1.0f, 1.0f, 0.01f}), "thick");
+    Result<ExportResult> r = export_package(in, o, dir.path());
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_NEAR(r->preflight.min_thickness_mm, 1.0, 0.01);
+  }
+  // An open box: the missing face's four edges, one hole, and where.
+  {
+    Mesh m = uv_box({1, 1, 1});
+    m.indices.erase(m.indices.begin() + 6, m.indices.begin() + 12);
+    Result<ExportResult> r = export_package(input_of(m, "open"), o, dir.path());
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("4 boundary edges in 1 holes"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("mm"), std::string::npos);
+  }
+  // Inward winding is turned outward: the 3MF read back encloses a positive volume.
+  {
+    Mesh m = uv_box({1, 1, 1});
+    flip_winding(m);
+    o.formats = {Format::ThreeMf};
+    Result<ExportResult> r = export_package(input_of(m, "inward"), o, dir.path());
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_TRUE(r->preflight.flipped_inward);
+    Result<ThreeMfContent> c = read_3mf(r->folder / "inward_tex.3mf");
+    ASSERT_TRUE(c.ok());
+    Mesh back;
+    back.positions = c->positions;
+    back.indices = c->indices;
+    EXPECT_NEAR(signed_volume(back), 1e6, 1.0);  // 100^3 mm^3
+    EXPECT_FALSE(std::filesystem::exists(r->folder / "inward_tex.obj"));
+  }
+  // A duplicated position joined by a zero-area sliver (as in the Buddha scan): welded away.
+  {
+    Mesh m = uv_box({1, 1, 1});
+    m.positions.push_back(m.positions[6]);
+    m.uvs.push_back(m.uvs[6]);
+    m.normals.push_back(m.normals[6]);
+    m.indices.insert(m.indices.end(), {6, 8, 2});  // 6 and 8 are one point: zero area
+    o.formats = {Format::Obj};
+    Result<ExportResult> r = export_package(input_of(m, "sliver"), o, dir.path());
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_EQ(r->preflight.degenerate_removed, 1u);
+    EXPECT_EQ(r->preflight.vertices, 8u);
+  }
+}
+
+TEST(Export, BadInputGetsClearErrorsAndLeavesNothingHalfWritten) {
+  TempDir dir;
+  bake::BakeOptions bo;
+  bo.resolution = 64;
+  bo.samples = 4;
+  Result<bake::BakeResult> b = bake::bake_ao(make_default_scene(), bo);
+  ASSERT_TRUE(b.ok());
+  ASSERT_TRUE(bake::write_bake(*b, bo, dir / "bake", "default scene").ok());
+  ASSERT_TRUE(write_image(dir / "t64.png", test_texture(64, 64)).ok());
+  ASSERT_TRUE(write_image(dir / "t32.png", test_texture(32, 32)).ok());
+  test::write_file(dir / "garbage.png", "not a png");
+  // The bake folder's geometry name comes from bake.json.
+  Result<ExportInput> ok = load_export_input(dir / "bake", dir / "t64.png");
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(ok->geometry_name, "default_scene");
+  Result<ExportInput> wrong = load_export_input(dir / "bake", dir / "t32.png");
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().message.find("the bake's atlas is 64 x 64"), std::string::npos) << wrong.error().message;
+  Result<ExportInput> bad = load_export_input(dir / "bake", dir / "garbage.png");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("garbage.png"), std::string::npos);
+  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  Result<ExportInput> nouv = load_export_input(dir / "tri.obj", dir / "t64.png");
+  ASSERT_FALSE(nouv.ok());
+  EXPECT_NE(nouv.error().message.find("no UVs"), std::string::npos);
+  EXPECT_NE(nouv.error().message.find("lucent bake"), std::string::npos);
+  EXPECT_FALSE(parse_formats("obj,stl").ok());
+
+  ExportOptions o;
+  ASSERT_TRUE(export_package(*ok, o, dir / "out").ok());
+  Result<ExportResult> again = export_package(*ok, o, dir / "out");
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.error().message.find("already exists"), std::string::npos);
+  o.overwrite = true;
+  o.formats = {Format::Glb};
+  ASSERT_TRUE(export_package(*ok, o, dir / "out").ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "default_scene_t64" / "default_scene_t64.obj"));  // replaced whole
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "default_scene_t64" / "default_scene_t64.glb"));
+  // A failure in the middle (a file name the file system refuses): no package, no partial folder.
+  o.overwrite = false;
+  o.formats = {Format::Obj};
+  // The staging folder ".NAME.partial-PID" just fits in 255 bytes; its first file ".NAME.partial-PID.png" does not.
+  o.name = std::string(245 - std::to_string(::getpid()).size(), 'n');
+  Result<ExportResult> mid = export_package(*ok, o, dir / "out2");
+  ASSERT_FALSE(mid.ok());
+  EXPECT_NE(mid.error().message.find(".png"), std::string::npos) << mid.error().message;  // it failed inside
+  std::vector<std::string> left;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "out2")) left.push_back(e.path().filename().string());
+  EXPECT_TRUE(left.empty()) << left.front();
+}
+
+}  // namespace
+}  // namespace lucent::print
