@@ -48,6 +48,200 @@ struct Chart {
   double cos_max = 0.0;            // the cone it was grown with
 };
 
+
+// As for_each_centre, over a w x h grid with no clipping to a square.
+template <class F>
+void for_each_centre_in(const glm::dvec2 v[3], int w, int h, F&& f) {
+  const double den = (v[1].y - v[2].y) * (v[0].x - v[2].x) + (v[2].x - v[1].x) * (v[0].y - v[2].y);
+  if (std::abs(den) < 1e-300) return;
+  const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+            x1 = std::min(w - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
+  const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+            y1 = std::min(h - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const double px = x + 0.5, py = y + 0.5;
+      const double a = ((v[1].y - v[2].y) * (px - v[2].x) + (v[2].x - v[1].x) * (py - v[2].y)) / den;
+      const double b = ((v[2].y - v[0].y) * (px - v[2].x) + (v[0].x - v[2].x) * (py - v[2].y)) / den;
+      if (a <= 0 || b <= 0 || a + b >= 1) continue;
+      f(size_t(y) * size_t(w) + size_t(x));
+    }
+}
+
+double chart_area(const Chart& c) {  // of the flattened chart, in world units squared
+  double a = 0;
+  for (size_t i = 0; i + 2 < c.corner.size(); i += 3) {
+    const glm::dvec2 e1 = c.corner[i + 1] - c.corner[i], e2 = c.corner[i + 2] - c.corner[i];
+    a += 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+  }
+  return a;
+}
+
+// Does the unit square [x, x+1] x [y, y+1] meet the triangle v? (Separating axes: the square's
+// two and the triangle's three edge normals.)
+bool square_meets_triangle(const glm::dvec2 v[3], double x, double y) {
+  const double lo_x = std::min({v[0].x, v[1].x, v[2].x}), hi_x = std::max({v[0].x, v[1].x, v[2].x});
+  const double lo_y = std::min({v[0].y, v[1].y, v[2].y}), hi_y = std::max({v[0].y, v[1].y, v[2].y});
+  if (hi_x < x || lo_x > x + 1 || hi_y < y || lo_y > y + 1) return false;
+  const glm::dvec2 c(x + 0.5, y + 0.5);
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec2 e = v[(k + 1) % 3] - v[k], n(-e.y, e.x);
+    double t0 = glm::dot(n, v[0]), t1 = t0;
+    for (int j = 1; j < 3; ++j) {
+      const double t = glm::dot(n, v[j]);
+      t0 = std::min(t0, t);
+      t1 = std::max(t1, t);
+    }
+    const double sc = glm::dot(n, c), r = 0.5 * (std::abs(n.x) + std::abs(n.y));
+    if (sc + r < t0 || sc - r > t1) return false;
+  }
+  return true;
+}
+
+// A chart's texels at a scale: every texel its triangles touch (conservative), as row spans, and
+// the same grown by the gutter (what the chart reserves around itself).
+struct Footprint {
+  int w = 0, h = 0, cells = 0, reserved_cells = 0;
+  struct Span {
+    int row, x0, x1;  // inclusive
+  };
+  std::vector<Span> spans, reserved;  // reserved: relative to (-gutter, -gutter)
+};
+
+Footprint make_footprint(const Chart& c, double s, int g) {
+  Footprint f;
+  f.w = int(std::ceil((c.hi.x - c.lo.x) * s)) + 1;
+  f.h = int(std::ceil((c.hi.y - c.lo.y) * s)) + 1;
+  std::vector<uint8_t> m(size_t(f.w) * size_t(f.h), 0);
+  for (size_t i = 0; i + 2 < c.corner.size(); i += 3) {
+    glm::dvec2 v[3];
+    for (int k = 0; k < 3; ++k) v[k] = (c.corner[i + size_t(k)] - c.lo) * s;
+    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+              x1 = std::min(f.w - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
+    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+              y1 = std::min(f.h - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        if (!m[size_t(y) * size_t(f.w) + size_t(x)] && square_meets_triangle(v, x, y)) m[size_t(y) * size_t(f.w) + size_t(x)] = 1;
+  }
+  auto spans_of = [](const std::vector<uint8_t>& grid, int w, int h, std::vector<Footprint::Span>& out) {
+    int cells = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w;) {
+        if (!grid[size_t(y) * size_t(w) + size_t(x)]) {
+          ++x;
+          continue;
+        }
+        const int a = x;
+        while (x < w && grid[size_t(y) * size_t(w) + size_t(x)]) ++x;
+        out.push_back({y, a, x - 1});
+        cells += x - a;
+      }
+    return cells;
+  };
+  f.cells = spans_of(m, f.w, f.h, f.spans);
+  // Grown by g in x, then in y (a square neighbourhood).
+  const int W = f.w + 2 * g, H = f.h + 2 * g;
+  std::vector<uint8_t> gx(size_t(W) * size_t(f.h), 0), gr(size_t(W) * size_t(H), 0);
+  for (const Footprint::Span& sp : f.spans)
+    for (int x = sp.x0; x <= sp.x1 + 2 * g; ++x) gx[size_t(sp.row) * size_t(W) + size_t(x)] = 1;
+  for (int y = 0; y < f.h; ++y)
+    for (int x = 0; x < W; ++x)
+      if (gx[size_t(y) * size_t(W) + size_t(x)])
+        for (int yy = y; yy <= y + 2 * g; ++yy) gr[size_t(yy) * size_t(W) + size_t(x)] = 1;
+  f.reserved_cells = spans_of(gr, W, H, f.reserved);
+  return f;
+}
+
+// First-fit raster packing: charts largest first, each at the lowest row, then the leftmost
+// column, where its texels meet no texel another chart reserved. A table of free runs (free cells
+// to the right of each cell) makes each span's test O(1) and lets the search jump past obstacles.
+bool raster_pack(std::vector<Chart>& charts, double s, int res, int g) {
+  std::vector<Footprint> fp(charts.size());
+  for (size_t i = 0; i < charts.size(); ++i) {
+    fp[i] = make_footprint(charts[i], s, g);
+    if (fp[i].w > res || fp[i].h > res) return false;
+  }
+  std::vector<size_t> order(charts.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return fp[a].h != fp[b].h ? fp[a].h > fp[b].h : fp[a].cells > fp[b].cells;
+  });
+  const size_t n = size_t(res);
+  std::vector<uint8_t> occ(n * n, 0);
+  std::vector<int32_t> run(n * n);
+  std::vector<int32_t> row_max(n, res);
+  for (size_t y = 0; y < n; ++y)
+    for (size_t x = 0; x < n; ++x) run[y * n + x] = int32_t(n - x);
+  auto refresh_row = [&](size_t y) {
+    int32_t r = 0, best = 0;
+    for (size_t x = n; x-- > 0;) {
+      r = occ[y * n + x] ? 0 : r + 1;
+      run[y * n + x] = r;
+      best = std::max(best, r);
+    }
+    row_max[y] = best;
+  };
+  int cursor_y = 0, cursor_h = res + 1;
+  for (size_t idx : order) {
+    const Footprint& f = fp[idx];
+    // The widest span decides quickly which rows cannot take the chart.
+    size_t widest = 0;
+    for (size_t k = 1; k < f.spans.size(); ++k)
+      if (f.spans[k].x1 - f.spans[k].x0 > f.spans[widest].x1 - f.spans[widest].x0) widest = k;
+    bool placed = false;
+    int px = 0, py = 0;
+    // A cursor: charts of about the same height go on from where the last one was placed (the
+    // rows above are full for them); it returns to the top whenever the height has halved.
+    if (f.h * 2 < cursor_h) {
+      cursor_y = 0;
+      cursor_h = f.h;
+    }
+    auto try_row = [&](int oy) {
+      if (!f.spans.empty()) {
+        const Footprint::Span& w = f.spans[widest];
+        if (row_max[size_t(oy + w.row)] < w.x1 - w.x0 + 1) return false;
+        for (const Footprint::Span& sp : f.spans)  // every row it needs has a run long enough somewhere
+          if (row_max[size_t(oy + sp.row)] < sp.x1 - sp.x0 + 1) return false;
+      }
+      for (int ox = 0; ox + f.w <= res;) {
+        bool ok = true;
+        for (const Footprint::Span& sp : f.spans) {
+          const int32_t r = run[size_t(oy + sp.row) * n + size_t(ox + sp.x0)];
+          if (r < sp.x1 - sp.x0 + 1) {
+            ok = false;
+            const int blocked = ox + sp.x0 + r;  // the first taken cell under this span
+            ox = blocked - sp.x0 + 1;
+            break;
+          }
+        }
+        if (ok) {
+          px = ox;
+          py = oy;
+          return true;
+        }
+      }
+      return false;
+    };
+    const int start = std::min(cursor_y, std::max(0, res - f.h));
+    for (int oy = start; oy + f.h <= res && !placed; ++oy) placed = try_row(oy);
+    for (int oy = 0; oy < start && !placed; ++oy) placed = try_row(oy);
+    if (placed) cursor_y = py;
+    if (!placed) return false;
+    charts[idx].offset = {double(px), double(py)};
+    std::vector<uint8_t> touched(n, 0);
+    for (const Footprint::Span& sp : f.reserved) {
+      const int y = py - g + sp.row;
+      if (y < 0 || y >= res) continue;
+      const int x0 = std::max(0, px - g + sp.x0), x1 = std::min(res - 1, px - g + sp.x1);
+      for (int x = x0; x <= x1; ++x) occ[size_t(y) * n + size_t(x)] = 1;
+      touched[size_t(y)] = 1;
+    }
+    for (size_t y = 0; y < n; ++y)
+      if (touched[y]) refresh_row(y);
+  }
+  return true;
+}
 }  // namespace
 
 Status check_uvs(const Mesh& mesh, int res) {
@@ -157,7 +351,7 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
     std::iota(all.begin(), all.end(), 0u);
     grow(all, std::cos(double(o.max_angle_deg) * 3.14159265358979 / 180.0), charts);
   }
-  double s = 0;
+  double s = 0, fold_scale = 0, pack_from = 0;
   const double res = o.resolution;
   for (int round = 0;; ++round) {
   // Flatten: project onto the plane of the chart's mean normal, then turn to the principal axes
@@ -203,78 +397,90 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
       }
     }
   }
-  // Pack by shelves (tallest first) at the largest scale that fits, found by bisection.
-  std::vector<size_t> order(charts.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return charts[a].hi.y - charts[a].lo.y > charts[b].hi.y - charts[b].lo.y;
-  });
-  const double gutter = o.gutter;
-  auto pack = [&](double scale, bool commit) {
-    double x = 0, y = 0, shelf = 0;
-    for (size_t idx : order) {
-      Chart& c = charts[idx];
-      const double w = (c.hi.x - c.lo.x) * scale + gutter, h = (c.hi.y - c.lo.y) * scale + gutter;
-      if (w > res) return false;
-      if (x + w > res) {
-        x = 0;
-        y += shelf;
-        shelf = 0;
+  // Folds: a projected chart covering a texel centre twice. Tested at the first scale to try
+  // (packing only shrinks it) and again at the packed one. Such charts are grown again with a
+  // narrower cone (twice), then split into single triangles.
+  std::vector<int32_t> owner;
+  auto find_folds = [&](double at, std::vector<uint8_t>& folded) {
+    folded.assign(charts.size(), 0);
+    size_t n_folded = 0;
+    for (size_t ci = 0; ci < charts.size(); ++ci) {
+      const Chart& c = charts[ci];
+      // The chart alone at the origin, on a grid of its own size.
+      const int w = int(std::ceil((c.hi.x - c.lo.x) * at)) + 1, h = int(std::ceil((c.hi.y - c.lo.y) * at)) + 1;
+      if (owner.size() < size_t(w) * size_t(h)) owner.resize(size_t(w) * size_t(h));
+      std::fill(owner.begin(), owner.begin() + std::ptrdiff_t(size_t(w) * size_t(h)), -1);
+      for (size_t i = 0; i < c.faces.size() && !folded[ci]; ++i) {
+        glm::dvec2 v[3];
+        for (int k = 0; k < 3; ++k) v[k] = (c.corner[3 * i + size_t(k)] - c.lo) * at;
+        for_each_centre_in(v, w, h, [&](size_t id) {
+          if (owner[id] == int32_t(ci) && !folded[ci]) {
+            folded[ci] = 1;
+            ++n_folded;
+          }
+          owner[id] = int32_t(ci);
+        });
       }
-      if (y + h > res) return false;
-      if (commit) c.offset = {x + gutter / 2, y + gutter / 2};
-      x += w;
-      shelf = std::max(shelf, h);
     }
-    return true;
+    return n_folded;
   };
-  double total = 0;
-  for (size_t t = 0; t < nt; ++t) total += area[t];
-  double lo_s = 0, hi_s = res / std::sqrt(std::max(total, 1e-30));  // never more than the area allows
-  for (int it = 0; it < 50; ++it) {
-    const double mid = 0.5 * (lo_s + hi_s);
-    (pack(mid, false) ? lo_s : hi_s) = mid;
+  auto regrow = [&](const std::vector<uint8_t>& folded) {
+    std::vector<Chart> next;
+    for (size_t ci = 0; ci < charts.size(); ++ci) {
+      if (!folded[ci]) {
+        next.push_back(std::move(charts[ci]));
+        continue;
+      }
+      if (round < 10) {  // a narrower cone each time: smaller charts, still whole patches
+        const double angle = std::acos(std::clamp(charts[ci].cos_max, -1.0, 1.0)) * 0.7;
+        grow(charts[ci].faces, std::cos(angle), next);
+      } else {
+        for (uint32_t f : charts[ci].faces) grow({f}, 2.0, next);  // one chart per triangle cannot fold
+      }
+    }
+    charts = std::move(next);
+  };
+  std::vector<uint8_t> folded;
+  double scale = pack_from;
+  if (pack_from == 0) {
+    // The scale to try first: the area bound at 90 % fill, shrunk until the footprints with half
+    // their gutter ring (neighbours share gutters) would fill 95 % (cheap: no placement yet).
+    double total = 0;
+    for (const Chart& c : charts) total += chart_area(c);
+    scale = res * std::sqrt(0.90 / std::max(total, 1e-300));
+    // Measured once at that scale: texels grow with the square of the scale, gutter rings with it.
+    double cells = 0, ring = 0;
+    for (const Chart& c : charts) {
+      const Footprint f = make_footprint(c, scale, o.gutter);
+      cells += f.cells;
+      ring += 0.5 * double(f.reserved_cells - f.cells);
+    }
+    const double room = 0.95 * res * res;
+    if (cells + ring > room && cells > 0) {  // solve cells x^2 + ring x = room for the factor x
+      const double x = (-ring + std::sqrt(ring * ring + 4 * cells * room)) / (2 * cells);
+      scale *= std::clamp(x, 0.05, 1.0);
+    }
+    if (round == 0) fold_scale = scale;  // the largest: splitting charts only lowers the scale
+    if (find_folds(fold_scale, folded) > 0 && round < 15) {
+      regrow(folded);
+      continue;
+    }
   }
-  if (!(lo_s > 0) || !pack(lo_s, true))
+  // Pack the charts' texel footprints into the square (raster first-fit), shrinking by 3 % until
+  // they fit.
+  bool packed = false;
+  for (int attempt = 0; attempt < 80 && !packed; ++attempt)
+    if (!(packed = raster_pack(charts, scale, o.resolution, o.gutter))) scale *= 0.97;
+  if (!packed)
     return Error::runtime("atlas: " + std::to_string(charts.size()) + " charts do not fit a " +
                           std::to_string(o.resolution) + " square with a gutter of " + std::to_string(o.gutter) +
                           " texels; raise the resolution");
-  s = lo_s;
-  // Folds: a projected chart covering a texel centre twice. Such charts are grown again with a
-  // narrower cone (twice), then split into single triangles, and everything is packed anew.
-  std::vector<int32_t> owner(size_t(o.resolution) * size_t(o.resolution), -1);
-  std::vector<uint8_t> folded(charts.size(), 0);
-  size_t n_folded = 0;
-  for (size_t ci = 0; ci < charts.size(); ++ci) {
-    const Chart& c = charts[ci];
-    for (size_t i = 0; i < c.faces.size(); ++i) {
-      glm::dvec2 v[3];
-      for (int k = 0; k < 3; ++k) v[k] = (c.corner[3 * i + size_t(k)] - c.lo) * s + c.offset;
-      for_each_centre(v, o.resolution, [&](size_t id) {
-        if (owner[id] == int32_t(ci) && !folded[ci]) {
-          folded[ci] = 1;
-          ++n_folded;
-        }
-        owner[id] = int32_t(ci);
-      });
-    }
-  }
-  if (n_folded == 0 || round == 15) break;
-  std::vector<Chart> next;
-  for (size_t ci = 0; ci < charts.size(); ++ci) {
-    if (!folded[ci]) {
-      next.push_back(std::move(charts[ci]));
-      continue;
-    }
-    if (round < 2) {
-      const double angle = std::acos(std::clamp(charts[ci].cos_max, -1.0, 1.0)) * 0.6;
-      grow(charts[ci].faces, std::cos(angle), next);
-    } else {
-      // Still folded: one chart per triangle, which cannot fold.
-      for (uint32_t f : charts[ci].faces) grow({f}, 2.0, next);
-    }
-  }
-  charts = std::move(next);
+  s = scale;
+  // Folds that show at the packed scale (texel centres fall differently): split those charts and
+  // pack again from the same scale, so that the others keep their sampling.
+  if (find_folds(s, folded) == 0 || round == 15) break;
+  regrow(folded);
+  pack_from = s;
   }  // rounds
   // Write the UVs, splitting vertices where charts meet.
   Mesh out;

@@ -1,13 +1,16 @@
 // A UV atlas for meshes without usable UVs: charts grown over faces of similar normal, each
-// flattened by projection onto its mean normal's plane, packed by shelves into the unit square
-// with a gutter of texels between charts. A mesh's own UVs are kept when they are valid (inside
-// [0, 1], no flipped and no overlapping triangles).
+// flattened by projection onto its mean normal's plane and turned to its principal axes, then
+// packed into the unit square by raster first-fit: each chart's texel footprint (every texel its
+// triangles touch) goes to the lowest, then leftmost, place where it meets no texel that another
+// chart reserved around itself (its footprint grown by the gutter), at the largest scale tried
+// that fits. A mesh's own UVs are kept when they are valid (inside [0, 1], no flipped and no
+// overlapping triangles).
 //
-// A projected chart can fold over itself on the scans: charts that cover a texel twice are grown
-// again with a narrower cone, then split into single triangles, over up to sixteen rounds of
-// packing. A first version, measured on the Stanford meshes at 2048: 28-37 % utilisation (the goal
-// is 60 %) and no overlaps (test_shared_bake). Open work of the baking issue: flattening that does
-// not fold in the first place (LSCM or ABF) and a packer that fills the holes between charts.
+// A projected chart can fold over itself on the scans: charts that cover a texel centre twice are
+// grown again with a narrower cone (0.7 of the angle, up to ten times), then split into single
+// triangles. Measured on the Stanford meshes at 2048 (test_shared_bake): 52-61 % of the texture
+// used (the shelf packer before: 28-37 %; the goal is 60 %, reached on the armadillo), no
+// overlaps, every chart 4 texels or more from the next.
 #pragma once
 
 #include "core/mesh.h"
