@@ -117,3 +117,102 @@ TEST(AoIntegrator, HardCasesStayFinite) {
 
 }  // namespace
 }  // namespace lucent::bake
+
+// The whole bake (atlas, texels, Eq. 1, dilation) against known answers, texel by texel.
+#include <glm/geometric.hpp>
+
+#include "bake/baker.h"
+
+namespace lucent::bake {
+namespace {
+
+TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
+  // Every point of a convex closed surface sees only sky: AO = 1 in every covered texel, also in
+  // texels that a triangle covers only partly (the seams), and after dilation into the gutters.
+  // Flat normals (vertices split per face): smooth corner normals would tilt the hemispheres
+  // near the edges into the neighbouring faces, as any baker's would.
+  const Mesh shared = test::make_cube();
+  Mesh cube;
+  for (size_t t = 0; t < shared.triangle_count(); ++t) {
+    const glm::vec3 a = shared.positions[shared.indices[3 * t]], b = shared.positions[shared.indices[3 * t + 1]],
+                    c = shared.positions[shared.indices[3 * t + 2]];
+    const glm::vec3 fn = glm::normalize(glm::cross(b - a, c - a));
+    for (const glm::vec3& p : {a, b, c}) {
+      cube.indices.push_back(uint32_t(cube.positions.size()));
+      cube.positions.push_back(p);
+      cube.normals.push_back(fn);
+    }
+  }
+  BakeOptions o;
+  o.resolution = 64;
+  o.samples = 64;
+  Result<BakeResult> b = bake_ao(cube, o);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  size_t ones = 0;
+  for (float v : b->ao.pixels) {
+    ASSERT_TRUE(std::isfinite(v));
+    ones += v == 1.0f;
+  }
+  EXPECT_GE(ones, b->texels);  // the covered texels and the dilated ones
+  EXPECT_GT(b->texels, 0u);
+  EXPECT_EQ(b->rays, b->texels * 64);
+}
+
+TEST(Bake, OneTriangleSliversAndDegenerateFacesStayFinite) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {2.5f, 1e-6f, 0}, {5, 0, 0}};
+  m.indices = {0, 1, 2, 3, 4, 5, 6, 6, 6};  // a triangle, a sliver, a point
+  for (const Mesh& mesh : {m, [] {
+                             Mesh one;
+                             one.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+                             one.indices = {0, 1, 2};
+                             return one;
+                           }()}) {
+    Mesh copy = mesh;
+    Result<SanitizeReport> clean = sanitize_mesh(copy, "test");
+    ASSERT_TRUE(clean.ok());
+    BakeOptions o;
+    o.resolution = 32;
+    o.samples = 16;
+    Result<BakeResult> b = bake_ao(copy, o);
+    ASSERT_TRUE(b.ok()) << b.error().message;
+    for (float v : b->ao.pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
+    // A lone flat surface: fully open wherever it is covered.
+    size_t ones = 0;
+    for (float v : b->ao.pixels) ones += v == 1.0f;
+    EXPECT_GE(ones, b->texels);
+  }
+}
+
+TEST(Bake, AdaptiveSamplingStopsOpenTexelsEarlyAndStaysDeterministic) {
+  Mesh sphere = make_default_scene({.subdivisions = 3});
+  auto scene = RayScene::build(sphere);
+  ASSERT_TRUE(scene.ok());
+  std::vector<glm::vec3> p, n;
+  for (size_t i = 0; i < sphere.positions.size(); i += 7) {
+    p.push_back(sphere.positions[i]);
+    n.push_back(glm::normalize(sphere.positions[i]));
+  }
+  size_t fixed_rays = 0, adaptive_rays = 0, adaptive_rays_1 = 0;
+  AoOptions o{.samples = 1024, .seed = 3};
+  o.rays_cast = &fixed_rays;
+  auto fixed = ambient_occlusion(**scene, p, n, o);
+  o.adaptive_tolerance = 0.5f / 255;
+  o.adaptive_min = 128;
+  o.rays_cast = &adaptive_rays;
+  auto adaptive = ambient_occlusion(**scene, p, n, o);
+  o.threads = 1;
+  o.rays_cast = &adaptive_rays_1;
+  auto adaptive_1 = ambient_occlusion(**scene, p, n, o);
+  ASSERT_TRUE(fixed.ok() && adaptive.ok() && adaptive_1.ok());
+  EXPECT_EQ(fixed_rays, p.size() * 1024);
+  EXPECT_LT(adaptive_rays, fixed_rays / 2);  // the open points of the body stop at 128 or 256
+  EXPECT_EQ(*adaptive, *adaptive_1);         // the same for any thread count
+  EXPECT_EQ(adaptive_rays, adaptive_rays_1);
+  double se = 0;
+  for (size_t i = 0; i < p.size(); ++i) se += std::pow(double((*adaptive)[i]) - double((*fixed)[i]), 2);
+  EXPECT_LT(std::sqrt(se / double(p.size())), 2.0 / 255);
+}
+
+}  // namespace
+}  // namespace lucent::bake

@@ -22,6 +22,9 @@ int run_bake(const Args& args) {
     if (!*r) return report(r->error());
   Result<double> maxd = args.number("max-distance", 0.0, 0.0, 1e6);
   if (!maxd) return report(maxd.error());
+  Result<double> adaptive = args.number("adaptive", 0.0, 0.0, 255.0);
+  if (!adaptive) return report(adaptive.error());
+  o.adaptive_tolerance = float(*adaptive / 255.0);
   o.resolution = int(*res);
   o.samples = int(*samples);
   o.seed = uint64_t(*seed);
@@ -46,8 +49,9 @@ int run_bake(const Args& args) {
   Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), o);
   if (!b) return report(b.error());
   if (Status s = bake::write_bake(*b, o, *out, source); !s) return report(s.error());
-  std::printf("baked %s: %d charts, %.1f %% of the texture used, %zu texels x %d samples in %.2f s (%.1f Mrays/s) -> %s\n",
-              source.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels, o.samples, b->seconds_ao,
+  std::printf("baked %s: %d charts, %.1f %% of the texture used, %zu texels x %.0f samples in %.2f s (%.1f Mrays/s) -> %s\n",
+              source.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels,
+              double(b->rays) / double(std::max<size_t>(1, b->texels)), b->seconds_ao,
               double(b->rays) / std::max(b->seconds_ao, 1e-9) / 1e6, out->c_str());
   return kOk;
 }

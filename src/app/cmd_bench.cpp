@@ -165,6 +165,38 @@ int bench_ao(const Args& args) {
     std::printf("raw Embree occlusion: %.1f Mrays/s; RMSE 1/255 %s\n", raw / 1e6,
                 reach > 0 ? ("reached at " + std::to_string(reach) + " samples in " + std::to_string(reach_s) + " s").c_str()
                           : "not reached");
+    // Adaptive sampling: each texel stops at the first doubling (from 128) that moves it by half a
+    // gray level or less; the cap is the column's sample count.
+    const float tol = float(args.number("adaptive", 0.5, 0.0, 255.0).value() / 255.0);
+    std::printf("adaptive (tolerance %.2f/255):\n%8s %10s %10s %10s %12s\n", double(tol) * 255, "cap", "mean spp", "RMSE",
+                "seconds", "Mrays/s");
+    long areach = -1;
+    double areach_s = 0;
+    for (long n = 256; n <= *top; n *= 2) {
+      size_t cast = 0;
+      const auto t0 = Clock::now();
+      Result<std::vector<float>> ao = bake::ambient_occlusion(
+          **scene, ts.position, ts.normal, {.samples = int(n), .seed = 1, .adaptive_tolerance = tol, .rays_cast = &cast});
+      const double sec = ms_since(t0) / 1000.0;
+      if (!ao) return report(ao.error());
+      double se = 0;
+      for (size_t k = 0, i = 0; i < ts.texel.size(); i += stride, ++k) {
+        const double d = double((*ao)[i]) - double((*reference)[k]);
+        se += d * d;
+      }
+      const double rmse = std::sqrt(se / double(sp.size()));
+      const double mean = double(cast) / double(ts.texel.size());
+      std::printf("%8ld %10.1f %10.5f %10.3f %12.1f\n", n, mean, rmse, sec, double(cast) / std::max(sec, 1e-9) / 1e6);
+      if (areach < 0 && rmse <= 1.0 / 255.0) {
+        areach = n;
+        areach_s = sec;
+      }
+      out.push_back({{"mesh", name}, {"adaptive_tolerance", tol}, {"cap", n}, {"mean_samples", mean}, {"rmse", rmse},
+                     {"seconds", sec}, {"rays_per_second", double(cast) / std::max(sec, 1e-9)}});
+    }
+    std::printf("adaptive: RMSE 1/255 %s\n",
+                areach > 0 ? ("reached with a cap of " + std::to_string(areach) + " in " + std::to_string(areach_s) + " s").c_str()
+                           : "not reached");
   }
   if (auto json = args.value("json")) {
     if (Status s = write_text_file(*json, out.dump(2) + "\n"); !s) return report(s.error());

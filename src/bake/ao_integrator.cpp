@@ -116,11 +116,13 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
   std::atomic<size_t> next{0}, done{0};
   std::mutex progress_mutex;
   constexpr size_t kChunk = 256;
+  std::atomic<size_t> total_rays{0};
   auto work = [&]() {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRay16 rays;
     int valid[16];
+    size_t local_rays = 0;
     for (size_t begin; (begin = next.fetch_add(kChunk)) < points.size();) {
       const size_t end = std::min(points.size(), begin + kChunk);
       for (size_t i = begin; i < end; ++i) {
@@ -134,7 +136,11 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         // and the point's index: low discrepancy along a point's samples, decorrelated across points.
         const uint64_t h = mix64(o.seed * 0x9e3779b97f4a7c15ull + i);
         const double r1 = double(h >> 11) * 0x1.0p-53, r2 = double(mix64(h) >> 11) * 0x1.0p-53;
-        int open = 0;
+        int open = 0, taken = 0;
+        int check = o.samples + 1;  // the sample count of the next convergence test
+        if (o.adaptive_tolerance > 0.0f)
+          for (check = 32; check < o.adaptive_min;) check *= 2;  // a power of two: tests fall on packet ends
+        int open_at_half = 0, half = 0;
         for (int s0 = 0; s0 < o.samples; s0 += 16) {
           const int count = std::min(16, o.samples - s0);
           for (int k = 0; k < 16; ++k) {
@@ -147,8 +153,20 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
           }
           rtcOccluded16(valid, scene, &ctx, &rays);
           for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
+          taken += count;
+          if (half == 0 && taken == check / 2) {
+            open_at_half = open;
+            half = taken;
+          }
+          if (taken == check) {  // a doubling: compare with the estimate at half the samples
+            if (std::abs(double(open) / taken - double(open_at_half) / half) <= o.adaptive_tolerance) break;
+            open_at_half = open;
+            half = taken;
+            check *= 2;
+          }
         }
-        ao[i] = float(open) / float(o.samples);
+        ao[i] = float(open) / float(taken);
+        local_rays += size_t(taken);
       }
       const size_t d = done.fetch_add(end - begin) + (end - begin);
       if (o.progress) {
@@ -156,11 +174,13 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         o.progress(d, points.size());
       }
     }
+    total_rays += local_rays;
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+  if (o.rays_cast) *o.rays_cast = total_rays;
   return ao;
 }
 

@@ -42,7 +42,13 @@ struct AoOptions {
   float max_distance = 0.0f;     // relative to the bounding-box diagonal; 0: unlimited (the paper)
   bool ignore_backfaces = false; // rays pass through faces they meet from behind
   int threads = 0;               // 0: all cores
+  // Adaptive sampling: a point stops at the first doubling of its sample count from
+  // `adaptive_min` on where its estimate moved by no more than `adaptive_tolerance` (0: off, every
+  // point takes `samples`). Decided from the point's own samples only, so still deterministic.
+  float adaptive_tolerance = 0.0f;
+  int adaptive_min = 128;
   std::function<void(size_t done, size_t total)> progress{};  // called from one thread at a time
+  size_t* rays_cast = nullptr;   // when set, receives the number of rays cast
 };
 
 // AO at points with unit normals. Offsets each ray origin along the normal by a bound that scales

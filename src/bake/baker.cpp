@@ -47,10 +47,11 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   ao.max_distance = o.max_distance;
   ao.ignore_backfaces = o.ignore_backfaces;
   ao.threads = o.threads;
+  ao.adaptive_tolerance = o.adaptive_tolerance;
+  ao.rays_cast = &out.rays;
   ao.progress = [&](size_t done, size_t total) { phase("ao", total ? double(done) / double(total) : 1.0); };
   Result<std::vector<float>> values = ambient_occlusion(**scene, ts.position, ts.normal, ao);
   if (!values) return values.error();
-  out.rays = ts.texel.size() * size_t(o.samples);
   out.seconds_ao = since(t);
   t = Clock::now();
   phase("dilate", 0);
@@ -169,7 +170,7 @@ Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesyst
   const nlohmann::json j = {
       {"source", source},
       {"lucent_version", kVersion},
-      {"options", {{"resolution", o.resolution}, {"samples", o.samples}, {"seed", o.seed}, {"max_distance", o.max_distance},
+      {"options", {{"resolution", o.resolution}, {"samples", o.samples}, {"adaptive_tolerance", o.adaptive_tolerance}, {"seed", o.seed}, {"max_distance", o.max_distance},
                    {"ignore_backfaces", o.ignore_backfaces}, {"dilation", o.dilation}, {"threads", o.threads}}},
       {"atlas", {{"kept_own_uvs", b.atlas.kept_own_uvs}, {"charts", b.atlas.charts}, {"utilization", b.atlas.utilization},
                  {"mean_stretch", b.atlas.mean_stretch}, {"max_stretch", b.atlas.max_stretch}}},

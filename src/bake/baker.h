@@ -21,6 +21,7 @@ struct BakeOptions {
   uint64_t seed = 1;
   float max_distance = 0.0f;  // relative to the bounding-box diagonal; 0: unlimited
   bool ignore_backfaces = false;
+  float adaptive_tolerance = 0.0f;  // see AoOptions; 0: every texel takes `samples`
   int dilation = 16;          // texels
   int threads = 0;
   std::function<void(const char* phase, double fraction)> progress{};
