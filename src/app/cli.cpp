@@ -176,6 +176,16 @@ const std::vector<Command>& commands() {
         {"force", "", "write even when the pre-flight fails", ""},
         {"overwrite", "", "replace an existing sample folder", ""}},
        1, 1, run_export},
+      {"stimuli", "build a stimulus set: bake, textures, export, renders, rebuilt only where inputs changed",
+       "lucent stimuli build|status SET.toml [--mesh-root DIR] [--out DIR]",
+       "build: per geometry of the set, bake -> textures -> export packages -> screen renders (lighting\n"
+       "presets x areas x textures), each stage skipped when the hash of its inputs and parameters\n"
+       "matches its last build; writes stimuli/build/<set>/ (or --out) with manifest.json, overview.png\n"
+       "and index.html. A geometry that fails does not stop the others (exit 1 or 2 names it).\n"
+       "status: which stages are stale and why, without building. See stimuli/README.md.",
+       {{"mesh-root", "DIR", "folder that relative mesh paths start from", "the set file's folder"},
+        {"out", "DIR", "build folder", "stimuli/build/<set>"}},
+       2, 2, run_stimuli},
       {"render", "render stimuli with the translucency shader, offscreen",
        "lucent render [MESH | STIMULUS.toml ...] --out IMAGE|DIR [options]",
        "Renders with Ward's model and the reversed diffuse term (contrast-reversing rendering,\n"

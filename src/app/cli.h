@@ -64,5 +64,6 @@ int run_import(const Args&);
 int run_tables(const Args&);
 int run_textures(const Args&);
 int run_export(const Args&);
+int run_stimuli(const Args&);
 
 }  // namespace lucent::cli

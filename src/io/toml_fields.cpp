@@ -80,8 +80,9 @@ Result<std::vector<double>> Reader::numbers(const std::string& key, std::vector<
   const toml::node* n = node(key);
   if (!n) return fallback;
   const toml::array* arr = n->as_array();
-  if (!arr || arr->size() != count)
-    return Error::bad_input(where(n, key) + ": expected an array of " + std::to_string(count) + " numbers");
+  if (!arr || (count > 0 && arr->size() != count) || (count == 0 && arr->empty()))
+    return Error::bad_input(where(n, key) + ": expected an array of " +
+                            (count > 0 ? std::to_string(count) : std::string("one or more")) + " numbers");
   std::vector<double> out;
   for (const toml::node& e : *arr) {
     std::optional<double> v = e.value<double>();

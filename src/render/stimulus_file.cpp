@@ -28,7 +28,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
            {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
            {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
            {"lighting", {"preset", "direction", "environment"}},
-           {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin"}},
+           {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target"}},
            {"image", {"width", "height", "exposure", "background"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
   }
@@ -79,7 +79,9 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   LUCENT_TRY(az, r.number("camera.azimuth_deg", s.azimuth_deg, -360.0, 360.0));
   LUCENT_TRY(el, r.number("camera.elevation_deg", s.elevation_deg, -89.0, 89.0));
   LUCENT_TRY(fov, r.number("camera.fov_deg", s.fov_deg, 1.0, 120.0));
-  LUCENT_TRY(margin, r.number("camera.margin", s.margin, 0.5, 10.0));
+  LUCENT_TRY(margin, r.number("camera.margin", s.margin, 0.1, 10.0));
+  LUCENT_TRY(target, r.numbers("camera.target", {0.5, 0.5, 0.5}, 3, -1.0, 2.0));
+  s.target = {float(target[0]), float(target[1]), float(target[2])};
   s.azimuth_deg = float(az);
   s.elevation_deg = float(el);
   s.fov_deg = float(fov);
@@ -105,8 +107,12 @@ StimulusScene LoadedStimulus::scene() const {
   sc.lighting.direction = spec.light_direction;
   sc.lighting.environment = environment;
   const float aspect = float(spec.width) / float(spec.height);
-  sc.camera = frame_bounds(compute_bounds(*mesh), aspect, view_direction(spec.azimuth_deg, spec.elevation_deg),
-                           spec.margin, spec.fov_deg);
+  const Bounds b = compute_bounds(*mesh);
+  sc.camera = frame_bounds(b, aspect, view_direction(spec.azimuth_deg, spec.elevation_deg), spec.margin, spec.fov_deg);
+  // A local view looks at a point of the bounding box instead of its centre (same distance).
+  const glm::vec3 shift = b.lo + spec.target * b.extent() - b.centre();
+  sc.camera.eye += shift;
+  sc.camera.target += shift;
   sc.background = spec.background;
   return sc;
 }

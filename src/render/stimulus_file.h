@@ -25,6 +25,7 @@ struct StimulusSpec {
   glm::vec3 light_direction{0.3f, 1.0f, 0.4f};
   std::optional<std::filesystem::path> environment;  // empty: procedural
   float azimuth_deg = 20.0f, elevation_deg = 15.0f, fov_deg = 30.0f, margin = 1.1f;
+  glm::vec3 target{0.5f};  // where the camera looks, as a fraction of the bounding box (local views)
   int width = 800, height = 600;
   float exposure = 0.0f;
   glm::vec3 background{0.0f};

@@ -33,6 +33,7 @@ class Reader {
   Result<std::string> string(const std::string& key, const std::string& fallback) const;
   Result<std::string> choice(const std::string& key, const std::string& fallback,
                              const std::vector<std::string>& allowed) const;
+  // `count` numbers, or any non-empty list for count 0.
   Result<std::vector<double>> numbers(const std::string& key, std::vector<double> fallback, size_t count, double lo,
                                       double hi) const;
 

@@ -1,0 +1,556 @@
+#include "app/stimulus_set.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "app/cli.h"
+#include "app/progress.h"
+#include "app/scene_input.h"
+#include "core/atomic_file.h"
+#include "core/default_scene.h"
+#include "core/version.h"
+#include "io/detail/toml_fields.h"
+#include "io/image_io.h"
+#include "io/mesh_import.h"
+#include "render/environment.h"
+#include "render/gl_context.h"
+#include "textures/package.h"
+
+namespace lucent::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// FNV-1a, 64 bits: change detection, not security.
+struct Hasher {
+  uint64_t h = 1469598103934665603ull;
+  Hasher& add(const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return *this;
+  }
+  Hasher& add(const std::string& s) { return add(s.data(), s.size()).add("\x1f", 1); }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+  }
+};
+
+Result<std::string> hash_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return Error::bad_input(p.string() + ": cannot read");
+  Hasher h;
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    h.add(buf.data(), size_t(in.gcount()));
+  }
+  return h.hex();
+}
+
+std::string join(const std::vector<double>& v) {
+  std::ostringstream o;
+  for (double x : v) o << x << ",";
+  return o.str();
+}
+
+Result<std::vector<std::string>> string_list(const toml_fields::Reader& r, const std::string& key,
+                                             std::vector<std::string> fallback, const std::vector<std::string>& allowed) {
+  const toml::node* n = r.node(key);
+  if (!n) return fallback;
+  const toml::array* a = n->as_array();
+  if (!a || a->empty()) return Error::bad_input(r.where(n, key) + ": expected a list of strings");
+  std::vector<std::string> out;
+  for (const toml::node& e : *a) {
+    const auto* s = e.as_string();
+    if (!s) return Error::bad_input(r.where(&e, key) + ": expected a string");
+    const std::string v = s->get();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      std::string list;
+      for (const std::string& x : allowed) list += (list.empty() ? "" : ", ") + x;
+      return Error::bad_input(r.where(&e, key) + ": '" + v + "' is not one of " + list);
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+// The keys of the four stages: each hashes its parameters and the key of the stage it reads.
+struct Keys {
+  std::string mesh_hash, bake, textures, exports, renders;
+};
+
+Result<Keys> stage_keys(const SetSpec& s, const SetGeometry& g) {
+  Keys k;
+  if (g.mesh) {
+    Result<std::string> h = hash_file(*g.mesh);
+    if (!h) return h.error();
+    k.mesh_hash = *h;
+  } else {
+    k.mesh_hash = Hasher().add(std::string("built-in default scene ") + kVersion).hex();
+  }
+  std::string env_hash = "procedural";
+  if (s.environment) {
+    Result<std::string> h = hash_file(*s.environment);
+    if (!h) return h.error();
+    env_hash = *h;
+  }
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.9g", v);
+    return std::string(b);
+  };
+  k.bake = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
+               .add(num(double(s.seed))).hex();
+  k.textures = Hasher().add("textures").add(k.bake).add(join(s.thresholds)).add(join(s.gammas)).add(env_hash)
+                   .add(num(s.selection_size)).add(num(s.selection_spp)).hex();
+  std::string fmts;
+  for (print::Format f : s.formats) fmts += std::to_string(int(f));
+  std::string make;
+  for (const std::string& m : s.make) make += m + ",";
+  k.exports = Hasher().add("export").add(k.textures).add(make).add(fmts).add(num(g.size_mm)).add(num(s.min_wall_mm))
+                  .add(s.force_export ? "force" : "").hex();
+  std::string lights, areas;
+  for (LightingPreset p : s.lightings) lights += std::string(preset_name(p)) + ",";
+  for (const std::string& a : s.areas) areas += a + ",";
+  k.renders = Hasher().add("renders").add(k.textures).add(make).add(lights).add(areas).add(num(s.width))
+                  .add(num(s.height)).add(s.mode).add(env_hash).add(num(g.local_azimuth)).add(num(g.local_elevation))
+                  .add(num(g.local_margin)).add(num(g.local_target.x)).add(num(g.local_target.y)).add(num(g.local_target.z))
+                  .hex();
+  return k;
+}
+
+// A stage is up to date when its folder holds a stage.json with the same key.
+bool up_to_date(const std::filesystem::path& dir, const std::string& key, std::string& why) {
+  std::ifstream in(dir / "stage.json");
+  if (!in) {
+    why = "not built yet";
+    return false;
+  }
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.contains("key")) {
+    why = "stage.json unreadable";
+    return false;
+  }
+  if (j["key"].get<std::string>() != key) {
+    why = "inputs or parameters changed";
+    return false;
+  }
+  return true;
+}
+
+Status write_stage_json(const std::filesystem::path& dir, const std::string& stage, const std::string& key, double seconds) {
+  nlohmann::json j = {{"stage", stage}, {"key", key}, {"seconds", seconds}, {"lucent", kVersion}};
+  nlohmann::json files = nlohmann::json::object();
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) {
+      Result<std::string> h = hash_file(e.path());
+      if (h) files[std::filesystem::relative(e.path(), dir).generic_string()] = *h;
+    }
+  j["outputs"] = files;
+  return write_text_file(dir / "stage.json", j.dump(2) + "\n");
+}
+
+nlohmann::json stage_outputs(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "stage.json");
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  return !j.is_discarded() && j.contains("outputs") ? j["outputs"] : nlohmann::json::object();
+}
+
+Image thumbnail(const Image& im, int w) {
+  const int h = std::max(1, int(std::lround(double(im.height) * w / im.width)));
+  Image out(w, h, 3, 0.0f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int sx = std::min(im.width - 1, x * im.width / w), sy = std::min(im.height - 1, y * im.height / h);
+      for (int c = 0; c < 3; ++c) out.at(x, y, c) = im.at(sx, sy, std::min(c, im.channels - 1));
+    }
+  return out;
+}
+
+void paste(Image& dst, const Image& src, int ox, int oy) {
+  for (int y = 0; y < src.height && oy + y < dst.height; ++y)
+    for (int x = 0; x < src.width && ox + x < dst.width; ++x)
+      for (int c = 0; c < 3; ++c) dst.at(ox + x, oy + y, c) = src.at(x, y, c);
+}
+
+}  // namespace
+
+std::filesystem::path default_build_dir(const SetSpec& set) { return set.file.parent_path() / "build" / set.name; }
+
+Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root) {
+  Result<toml::table> parsed = toml_fields::parse_file(file.string());
+  if (!parsed) return parsed.error();
+  const toml_fields::Reader r(file.string(), *parsed);
+  for (auto [table, keys] : std::initializer_list<std::pair<const char*, std::set<std::string>>>{
+           {"", {"set", "bake", "textures", "export", "renders", "geometry"}},
+           {"set", {"name"}},
+           {"bake", {"resolution", "samples", "seed"}},
+           {"textures", {"thresholds", "gammas", "environment", "size", "spp", "make"}},
+           {"export", {"formats", "min_wall_mm", "force"}},
+           {"renders", {"lighting", "areas", "width", "height", "mode"}}})
+    if (Status s = r.only_keys(table, keys); !s) return s.error();
+  SetSpec s;
+  s.file = file;
+  const std::filesystem::path base = file.parent_path();
+#define SET_TRY(var, expr)      \
+  auto var##_r = (expr);        \
+  if (!var##_r) return var##_r.error(); \
+  auto var = std::move(var##_r).value()
+  SET_TRY(name, r.string("set.name", file.stem().string()));
+  s.name = name;
+  SET_TRY(res, r.integer("bake.resolution", s.bake_resolution, 16, 16384));
+  SET_TRY(samples, r.integer("bake.samples", s.bake_samples, 1, 1 << 20));
+  SET_TRY(seed, r.integer("bake.seed", 1, 0, 1L << 62));
+  s.bake_resolution = int(res);
+  s.bake_samples = int(samples);
+  s.seed = uint64_t(seed);
+  SET_TRY(th, r.numbers("textures.thresholds", s.thresholds, 0, 1, 255));
+  SET_TRY(ga, r.numbers("textures.gammas", s.gammas, 0, 1e-3, 1e3));
+  s.thresholds = th;
+  s.gammas = ga;
+  SET_TRY(env, r.string("textures.environment", ""));
+  if (!env.empty()) s.environment = std::filesystem::path(env).is_absolute() ? std::filesystem::path(env) : base / env;
+  SET_TRY(size, r.integer("textures.size", s.selection_size, 64, 8192));
+  SET_TRY(spp, r.integer("textures.spp", s.selection_spp, 1, 65536));
+  s.selection_size = int(size);
+  s.selection_spp = int(spp);
+  SET_TRY(make, string_list(r, "textures.make", s.make, {"none", "texture1", "texture2"}));
+  s.make = make;
+  SET_TRY(formats, string_list(r, "export.formats", {"obj", "wrl", "3mf", "glb"}, {"obj", "wrl", "3mf", "glb", "all"}));
+  std::string flist;
+  for (const std::string& f : formats) flist += (flist.empty() ? "" : ",") + f;
+  s.formats = print::parse_formats(flist).value();
+  SET_TRY(wall, r.number("export.min_wall_mm", s.min_wall_mm, 0.0, 100.0));
+  s.min_wall_mm = wall;
+  SET_TRY(force, r.boolean("export.force", false));
+  s.force_export = force;
+  SET_TRY(lights, string_list(r, "renders.lighting", {"diffused", "top", "front", "back"}, {"diffused", "top", "front", "back"}));
+  s.lightings.clear();
+  for (const std::string& l : lights) s.lightings.push_back(parse_preset(l).value());
+  SET_TRY(areas, string_list(r, "renders.areas", s.areas, {"whole", "local"}));
+  s.areas = areas;
+  SET_TRY(w, r.integer("renders.width", s.width, 16, 8192));
+  SET_TRY(h, r.integer("renders.height", s.height, 16, 8192));
+  s.width = int(w);
+  s.height = int(h);
+  SET_TRY(mode, r.choice("renders.mode", s.mode, {"opaque", "reversed"}));
+  s.mode = mode;
+  // Geometries: [[geometry]] tables.
+  const toml::node* gn = r.node("geometry");
+  if (!gn || !gn->as_array() || gn->as_array()->empty())
+    return Error::bad_input(file.string() + ": the set names no [[geometry]]");
+  for (size_t i = 0; i < gn->as_array()->size(); ++i) {
+    const std::string p = "geometry[" + std::to_string(i) + "]";
+    if (Status st = r.only_keys(p, {"name", "mesh", "size_mm", "local"}); !st) return st.error();
+    if (Status st = r.only_keys(p + ".local", {"azimuth_deg", "elevation_deg", "margin", "target"}); !st) return st.error();
+    SetGeometry g;
+    SET_TRY(gname, r.string(p + ".name", ""));
+    if (gname.empty()) return Error::bad_input(r.where(r.node(p), p) + ": every geometry needs a name");
+    for (const SetGeometry& other : s.geometries)
+      if (other.name == gname) return Error::bad_input(r.where(r.node(p + ".name"), p + ".name") + ": '" + gname + "' is used twice");
+    g.name = gname;
+    SET_TRY(mesh, r.string(p + ".mesh", ""));
+    if (!mesh.empty()) {
+      const std::filesystem::path m(mesh);
+      g.mesh = m.is_absolute() ? m : (mesh_root ? *mesh_root / m : base / m);
+    }
+    SET_TRY(mm, r.number(p + ".size_mm", g.size_mm, 1.0, 1e4));
+    g.size_mm = mm;
+    SET_TRY(az, r.number(p + ".local.azimuth_deg", g.local_azimuth, -360, 360));
+    SET_TRY(el, r.number(p + ".local.elevation_deg", g.local_elevation, -89, 89));
+    SET_TRY(margin, r.number(p + ".local.margin", g.local_margin, 0.1, 10));
+    SET_TRY(target, r.numbers(p + ".local.target", {0.5, 0.5, 0.5}, 3, -1, 2));
+    g.local_azimuth = float(az);
+    g.local_elevation = float(el);
+    g.local_margin = float(margin);
+    g.local_target = {float(target[0]), float(target[1]), float(target[2])};
+    s.geometries.push_back(g);
+  }
+#undef SET_TRY
+  return s;
+}
+
+std::vector<GeometryStatus> set_status(const SetSpec& set, const std::filesystem::path& build_dir) {
+  std::vector<GeometryStatus> out;
+  for (const SetGeometry& g : set.geometries) {
+    GeometryStatus gs;
+    gs.name = g.name;
+    Result<Keys> k = stage_keys(set, g);
+    if (!k) {
+      gs.error = k.error().message;
+      out.push_back(gs);
+      continue;
+    }
+    bool upstream_stale = false;
+    for (auto [stage, key] : {std::pair<std::string, std::string>{"bake", k->bake}, {"textures", k->textures},
+                              {"export", k->exports}, {"renders", k->renders}}) {
+      StageStatus st{stage, key, false, ""};
+      st.up_to_date = up_to_date(build_dir / g.name / stage, key, st.why);
+      if (!st.up_to_date && upstream_stale && st.why == "inputs or parameters changed") st.why = "an earlier stage changed";
+      upstream_stale = upstream_stale || !st.up_to_date;
+      gs.stages.push_back(st);
+    }
+    out.push_back(gs);
+  }
+  return out;
+}
+
+BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir) {
+  BuildSummary sum;
+  const auto t_start = Clock::now();
+  rusage ru0{};
+  getrusage(RUSAGE_SELF, &ru0);
+  if (Status s = ensure_directory(build_dir); !s) {
+    sum.failures.push_back(s.error().message);
+    sum.exit_code = s.error().exit_code();
+    return sum;
+  }
+  std::unique_ptr<GlContext> gl;  // made on the first render stage that runs
+  std::unique_ptr<StimulusRenderer> renderer;
+  nlohmann::json manifest = {{"set", set.name}, {"set_file", set.file.filename().string()}, {"lucent", kVersion}};
+  if (Result<std::string> h = hash_file(set.file); h) manifest["set_hash"] = *h;
+  manifest["geometries"] = nlohmann::json::array();
+  const size_t ng = set.geometries.size();
+  for (size_t gi = 0; gi < ng; ++gi) {
+    const SetGeometry& g = set.geometries[gi];
+    nlohmann::json gj = {{"name", g.name}, {"mesh", g.mesh ? g.mesh->filename().string() : "built-in default scene"}};
+    const std::filesystem::path gdir = build_dir / g.name;
+    auto fail = [&](const std::string& stage, const Error& e) {
+      std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), stage.c_str(), e.message.c_str());
+      sum.failures.push_back(g.name + ": " + stage + ": " + e.message);
+      if (sum.exit_code == 0) sum.exit_code = e.exit_code();
+      gj["error"] = stage + ": " + e.message;
+    };
+    Result<Keys> keys = stage_keys(set, g);
+    if (!keys) {
+      fail("input", keys.error());
+      manifest["geometries"].push_back(gj);
+      continue;
+    }
+    gj["mesh_hash"] = keys->mesh_hash;
+    if (set.environment) gj["environment"] = set.environment->filename().string();
+    gj["stages"] = nlohmann::json::object();
+    // Runs one stage unless its output is up to date; writes it whole or not at all.
+    auto stage = [&](const std::string& name, const std::string& key, const std::function<Status(const std::filesystem::path&)>& run) {
+      const std::filesystem::path dir = gdir / name;
+      std::string why;
+      if (up_to_date(dir, key, why)) {
+        std::printf("  [%zu/%zu %s] %-8s up to date\n", gi + 1, ng, g.name.c_str(), name.c_str());
+        ++sum.cached;
+        gj["stages"][name] = {{"key", key}, {"status", "up to date"}, {"outputs", stage_outputs(dir)}};
+        return true;
+      }
+      std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
+      std::fflush(stdout);
+      const auto t0 = Clock::now();
+      Result<StagedFolder> staged = StagedFolder::begin(dir, true);
+      if (!staged) {
+        fail(name, staged.error());
+        return false;
+      }
+      Status st = run(staged->dir());
+      if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
+      if (st) st = staged->commit();
+      if (!st) {
+        fail(name, st.error());
+        return false;
+      }
+      ++sum.built;
+      std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
+      gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir)}};
+      return true;
+    };
+    ProgressBar bar;
+    const bool baked = stage("bake", keys->bake, [&](const std::filesystem::path& dir) -> Status {
+      Mesh mesh;
+      if (g.mesh) {
+        Result<ImportedMesh> m = import_mesh(*g.mesh, {.flip_inward = true});
+        if (!m) return m.error();
+        mesh = std::move(m->mesh);
+      } else {
+        mesh = make_default_scene();
+      }
+      bake::BakeOptions bo;
+      bo.resolution = set.bake_resolution;
+      bo.samples = set.bake_samples;
+      bo.seed = set.seed;
+      bo.progress = [&](const char* phase, double f) { bar(phase, f); };
+      Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
+      bar("done", 1);
+      if (!b) return b.error();
+      return bake::write_bake(*b, bo, dir, g.mesh ? g.mesh->string() : "default scene");
+    });
+    if (!baked) {
+      manifest["geometries"].push_back(gj);
+      continue;
+    }
+    const bool textured = stage("textures", keys->textures, [&](const std::filesystem::path& dir) -> Status {
+      Result<textures::SelectionInput> in = textures::load_selection_input(gdir / "bake", std::nullopt);
+      if (!in) return in.error();
+      Image env_image;
+      std::string env_source = "procedural (built-in)";
+      if (set.environment) {
+        Result<Image> e = read_image(*set.environment);
+        if (!e) return e.error();
+        env_image = std::move(e).value();
+        env_source = set.environment->filename().string();
+      } else {
+        env_image = procedural_environment_image();
+      }
+      Result<textures::EnvironmentSampler> env = textures::EnvironmentSampler::make(env_image, env_source);
+      if (!env) return env.error();
+      Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(in->mesh);
+      if (!scene) return scene.error();
+      textures::SelectionOptions o;
+      o.grid = textures::make_grid(set.thresholds, set.gammas);
+      o.render.width = o.render.height = set.selection_size;
+      o.render.spp = set.selection_spp;
+      o.render.seed = set.seed;
+      o.progress = [&](const char* phase, double f) { bar(phase, f); };
+      Result<textures::SelectionResult> r = textures::select_textures(**scene, in->mesh, in->ao, in->ao_source, *env, o);
+      bar("done", 1);
+      if (!r) return r.error();
+      textures::PackageInfo info{g.name, in->ao_source, env_source, set.thresholds, set.gammas};
+      return textures::write_selection(*r, in->ao, o, info, dir);
+    });
+    if (!textured) {
+      manifest["geometries"].push_back(gj);
+      continue;
+    }
+    // The texture file of each kind of sample; "none" prints white (the printer's body).
+    auto texture_of = [&](const std::string& kind) -> std::optional<std::filesystem::path> {
+      if (kind == "none") return std::nullopt;
+      return gdir / "textures" / (kind + ".png");
+    };
+    stage("export", keys->exports, [&](const std::filesystem::path& dir) -> Status {
+      print::ExportOptions eo;
+      eo.formats = set.formats;
+      eo.size_mm = g.size_mm;
+      eo.preflight.min_wall_mm = set.min_wall_mm;
+      eo.force = set.force_export;
+      for (const std::string& kind : set.make) {
+        std::filesystem::path tex;
+        if (auto t = texture_of(kind)) {
+          tex = *t;
+        } else {
+          Result<Image> ao = read_image(gdir / "bake" / "ao.png");
+          if (!ao) return ao.error();
+          tex = dir / ".white.png";
+          if (Status st = write_image(tex, Image(ao->width, ao->height, 3, 1.0f)); !st) return st;
+        }
+        Result<print::ExportInput> in = print::load_export_input(gdir / "bake", tex);
+        if (!in) return in.error();
+        eo.name = g.name + "_" + kind;
+        Result<print::ExportResult> r = print::export_package(*in, eo, dir);
+        if (!r) return r.error();
+      }
+      std::error_code ec;
+      std::filesystem::remove(dir / ".white.png", ec);
+      return {};
+    });
+    stage("renders", keys->renders, [&](const std::filesystem::path& dir) -> Status {
+      if (!gl) {
+        Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
+        if (!ctx) return ctx.error();
+        gl = std::move(ctx).value();
+        renderer = std::make_unique<StimulusRenderer>();
+      }
+      for (const std::string& kind : set.make)
+        for (LightingPreset light : set.lightings)
+          for (const std::string& area : set.areas) {
+            StimulusSpec spec;
+            spec.name = kind + "_" + preset_name(light) + "_" + area;
+            spec.mesh = gdir / "bake" / "mesh.glb";
+            spec.texture = texture_of(kind);
+            spec.lighting = light;
+            spec.environment = set.environment;
+            spec.material.mode = set.mode == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+            spec.width = set.width;
+            spec.height = set.height;
+            if (area == "local") {
+              spec.azimuth_deg = g.local_azimuth;
+              spec.elevation_deg = g.local_elevation;
+              spec.margin = g.local_margin;
+              spec.target = g.local_target;
+            }
+            Result<LoadedStimulus> stim = load_stimulus_files(spec);
+            if (!stim) return stim.error();
+            if (Status st = render_stimulus_to_file(*renderer, *stim, dir / (spec.name + ".png")); !st) return st;
+          }
+      return {};
+    });
+    manifest["geometries"].push_back(gj);
+  }
+
+  // The overview: a row per geometry (AO, texture 1, texture 2, and the diffused whole renders).
+  const int tw = 200, label = 22;
+  std::vector<std::vector<std::pair<std::string, std::filesystem::path>>> rows;
+  for (const SetGeometry& g : set.geometries) {
+    std::vector<std::pair<std::string, std::filesystem::path>> row{{g.name + ": AO", build_dir / g.name / "bake/ao.png"},
+                                                                    {"texture 1", build_dir / g.name / "textures/texture1.png"},
+                                                                    {"texture 2", build_dir / g.name / "textures/texture2.png"}};
+    for (const std::string& kind : set.make)
+      row.push_back({kind + ", diffused", build_dir / g.name / "renders" / (kind + "_diffused_whole.png")});
+    rows.push_back(row);
+  }
+  size_t cols = 0;
+  for (const auto& r : rows) cols = std::max(cols, r.size());
+  Image overview(int(cols) * (tw + 8) + 8, int(rows.size()) * (tw + label + 8) + 8, 3, 0.1f);
+  std::ostringstream html;
+  html << "<!doctype html><meta charset=utf-8><title>" << set.name << "</title><style>body{font-family:sans-serif;"
+       << "background:#222;color:#eee}img{max-width:240px;margin:4px;background:#000}figure{display:inline-block;margin:4px}"
+       << "</style><h1>Stimulus set " << set.name << "</h1><p>Lucent " << kVersion << ". <img src=overview.png style="
+       << "max-width:100%></p>";
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const SetGeometry& g = set.geometries[r];
+    html << "<h2>" << g.name << "</h2>";
+    for (size_t c = 0; c < rows[r].size(); ++c) {
+      Result<Image> im = read_image(rows[r][c].second);
+      const int ox = 8 + int(c) * (tw + 8), oy = 8 + int(r) * (tw + label + 8);
+      if (im) paste(overview, thumbnail(*im, tw), ox, oy + label);
+      (void)draw_text(overview, ox, oy + 16, rows[r][c].first, 13, 1, 1, 1);
+    }
+    const std::filesystem::path gdir = build_dir / g.name;
+    html << "<figure><img src='" << g.name << "/textures/contact_sheet.png' style='max-width:900px'><figcaption>"
+         << "candidates</figcaption></figure><br>";
+    std::error_code ec;
+    if (std::filesystem::is_directory(gdir / "renders", ec))
+      for (const auto& e : std::filesystem::directory_iterator(gdir / "renders"))
+        if (e.path().extension() == ".png")
+          html << "<figure><img src='" << g.name << "/renders/" << e.path().filename().string() << "'><figcaption>"
+               << e.path().stem().string() << "</figcaption></figure>";
+  }
+  (void)write_image(build_dir / "overview.png", overview);
+  (void)write_text_file(build_dir / "index.html", html.str());
+
+  rusage ru1{};
+  getrusage(RUSAGE_SELF, &ru1);
+  auto secs = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  const double cpu = secs(ru1.ru_utime) - secs(ru0.ru_utime) + secs(ru1.ru_stime) - secs(ru0.ru_stime);
+  sum.seconds = since(t_start);
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  sum.cpu_utilisation = sum.seconds > 0 ? cpu / (sum.seconds * cores) : 0;
+  manifest["seconds"] = sum.seconds;
+  manifest["cpu_seconds"] = cpu;
+  manifest["cores"] = cores;
+  manifest["cpu_utilisation"] = sum.cpu_utilisation;
+  manifest["built_stages"] = sum.built;
+  manifest["up_to_date_stages"] = sum.cached;
+  manifest["failures"] = sum.failures;
+  (void)write_text_file(build_dir / "manifest.json", manifest.dump(2) + "\n");
+  return sum;
+}
+
+}  // namespace lucent::cli

@@ -1,0 +1,77 @@
+// Stimulus sets (`lucent stimuli`): a study's stimuli from one TOML file. Per geometry: bake ->
+// textures -> export packages -> screen renders, each stage keyed by a hash of its inputs and
+// parameters so that only what changed is rebuilt. See stimuli/README.md for the keys.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "bake/baker.h"
+#include "core/result.h"
+#include "print/package.h"
+#include "render/shading.h"
+
+namespace lucent::cli {
+
+struct SetGeometry {
+  std::string name;
+  std::optional<std::filesystem::path> mesh;  // empty: the built-in default scene
+  double size_mm = 100;
+  // The local view: the thin or detailed area participants are asked to look at.
+  float local_azimuth = 20, local_elevation = 15, local_margin = 0.45f;
+  glm::vec3 local_target{0.5f};
+};
+
+struct SetSpec {
+  std::string name;
+  std::filesystem::path file;
+  int bake_resolution = 1024, bake_samples = 128;
+  uint64_t seed = 1;
+  std::vector<double> thresholds{1, 64, 128, 192}, gammas{0.5, 0.7, 1.0, 1.5, 2.0, 2.5, 3.0};
+  std::optional<std::filesystem::path> environment;  // empty: procedural
+  int selection_size = 512, selection_spp = 64;
+  std::vector<std::string> make{"none", "texture1", "texture2"};
+  std::vector<print::Format> formats{print::Format::Obj, print::Format::Wrl, print::Format::ThreeMf, print::Format::Glb};
+  double min_wall_mm = 0.5;
+  bool force_export = false;
+  std::vector<LightingPreset> lightings{LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
+                                        LightingPreset::Back};
+  std::vector<std::string> areas{"whole", "local"};
+  int width = 640, height = 480;
+  std::string mode = "opaque";  // the printed samples are opaque; "reversed" for the shader's look
+  std::vector<SetGeometry> geometries;
+};
+
+// Reads and validates a set file; paths are relative to the file, or to `mesh_root` for meshes
+// when given. Mistakes name the file, line and key.
+Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root);
+
+// The stages of one geometry and whether each is up to date in `build_dir`.
+struct StageStatus {
+  std::string stage, key;
+  bool up_to_date = false;
+  std::string why;  // when stale
+};
+struct GeometryStatus {
+  std::string name;
+  std::vector<StageStatus> stages;
+  std::string error;  // an input that cannot be read
+};
+std::vector<GeometryStatus> set_status(const SetSpec& set, const std::filesystem::path& build_dir);
+
+struct BuildSummary {
+  size_t built = 0, cached = 0;
+  std::vector<std::string> failures;  // "bunny: bake: ..."
+  double seconds = 0, cpu_utilisation = 0;
+  int exit_code = 0;
+};
+BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir);
+
+// The default build folder: stimuli/build/<set> beside the set file.
+std::filesystem::path default_build_dir(const SetSpec& set);
+
+}  // namespace lucent::cli
