@@ -311,7 +311,8 @@ TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
 TEST(Cli, DemoWritesEveryOutput) {
   TempDir dir;
   CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120 --protocol '" +
-                    std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml'");
+                    std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml' --set '" +
+                    std::string(LUCENT_SOURCE_DIR) + "/stimuli/default.toml'");
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f : {"info.json", "info.txt", "stimuli.png", "stimulus_back_reversed.png", "stimulus_back_opaque.png",
                         "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png"})
@@ -323,7 +324,9 @@ TEST(Cli, DemoWritesEveryOutput) {
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);
   EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[5/6] stimuli"));
+  EXPECT_TRUE(has(r, "[5/7] stimuli"));
+  EXPECT_TRUE(has(r, "[7/7] set       4 stages built")) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "set/overview.png"));
   for (const char* f : {"bake/ao.png", "textures/contact_sheet.png", "textures/texture1.png", "textures/texture2.png",
                         "textures/scores.csv", "export/default_scene_texture1/default_scene_texture1.3mf",
                         "export/default_scene_texture2/default_scene_texture2.obj",

@@ -100,6 +100,7 @@ const std::vector<Command>& commands() {
        "answered by simulated observers (sessions.db, remade on every run).",
        {{"out", "DIR", "output folder", "results/demo"},
         {"protocol", "FILE", "protocol for the simulated sessions", "protocols/printed-texture-study.toml"},
+        {"set", "FILE", "stimulus set built at the end", "stimuli/default.toml"},
         {"width", "W", "stimulus width in pixels", "640"},
         {"height", "H", "stimulus height in pixels", "480"}},
        0, 0, run_demo},
@@ -177,13 +178,14 @@ const std::vector<Command>& commands() {
         {"overwrite", "", "replace an existing sample folder", ""}},
        1, 1, run_export},
       {"stimuli", "build a stimulus set: bake, textures, export, renders, rebuilt only where inputs changed",
-       "lucent stimuli build|status SET.toml [--mesh-root DIR] [--out DIR]",
+       "lucent stimuli build|status SET.toml [--mesh-root DIR] [--env-root DIR] [--out DIR]",
        "build: per geometry of the set, bake -> textures -> export packages -> screen renders (lighting\n"
        "presets x areas x textures), each stage skipped when the hash of its inputs and parameters\n"
        "matches its last build; writes stimuli/build/<set>/ (or --out) with manifest.json, overview.png\n"
        "and index.html. A geometry that fails does not stop the others (exit 1 or 2 names it).\n"
        "status: which stages are stale and why, without building. See stimuli/README.md.",
        {{"mesh-root", "DIR", "folder that relative mesh paths start from", "the set file's folder"},
+        {"env-root", "DIR", "folder that a relative environment path starts from", "the set file's folder"},
         {"out", "DIR", "build folder", "stimuli/build/<set>"}},
        2, 2, run_stimuli},
       {"render", "render stimuli with the translucency shader, offscreen",

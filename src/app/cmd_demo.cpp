@@ -4,6 +4,7 @@
 
 #include "app/cli.h"
 #include "app/scene_input.h"
+#include "app/stimulus_set.h"
 #include "app/textures_run.h"
 #include "core/atomic_file.h"
 #include "bake/baker.h"
@@ -42,7 +43,7 @@ int run_demo(const Args& args) {
   Result<long> h = args.integer("height", 480, 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
-  const int stages = 6;
+  const int stages = 7;
 
   std::cout << "lucent demo: built-in default scene -> " << out.string() << "\n";
   auto t0 = std::chrono::steady_clock::now();
@@ -162,6 +163,18 @@ int run_demo(const Args& args) {
   std::printf("  [6/%d] sessions  %d simulated observers x %zu trials of %s -> %s (%lld responses) (%.2f s)\n",
               stages, observers, protocol->trials_per_participant(), protocol->name.c_str(), db.c_str(),
               static_cast<long long>(*n), seconds_since(t0));
+  // The same stages as a stimulus set (stimuli/default.toml): hashed, rebuilt only where changed.
+  t0 = std::chrono::steady_clock::now();
+  {
+    const std::filesystem::path set_file = args.value_or("set", "stimuli/default.toml");
+    Result<SetSpec> set = load_set(set_file, std::nullopt);
+    if (!set) return report(set.error());
+    std::printf("  [7/%d] set       %s -> %s/set:\n", stages, set_file.c_str(), out.c_str());
+    const BuildSummary b = build_set(*set, out / "set");
+    if (!b.failures.empty()) return report(Error::runtime("stimulus set: " + b.failures.front()));
+    std::printf("  [7/%d] set       %zu stages built, %zu up to date: overview.png, index.html, manifest.json (%.2f s)\n",
+                stages, b.built, b.cached, seconds_since(t0));
+  }
   std::cout << "done.\n";
   return kOk;
 }

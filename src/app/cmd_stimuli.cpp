@@ -15,7 +15,9 @@ int run_stimuli(const Args& args) {
   }
   std::optional<std::filesystem::path> root;
   if (auto r = args.value("mesh-root")) root = *r;
-  Result<SetSpec> set = load_set(args.positional[1], root);
+  std::optional<std::filesystem::path> env_root;
+  if (auto r = args.value("env-root")) env_root = *r;
+  Result<SetSpec> set = load_set(args.positional[1], root, env_root);
   if (!set) return report(set.error());
   const std::filesystem::path dir = args.value("out") ? std::filesystem::path(*args.value("out")) : default_build_dir(*set);
   if (args.positional[0] == "status") {

@@ -112,7 +112,7 @@ Result<Keys> stage_keys(const SetSpec& s, const SetGeometry& g) {
     return std::string(b);
   };
   k.bake = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
-               .add(num(double(s.seed))).hex();
+               .add(num(double(s.seed))).add(std::string(1, g.up)).hex();
   k.textures = Hasher().add("textures").add(k.bake).add(join(s.thresholds)).add(join(s.gammas)).add(env_hash)
                    .add(num(s.selection_size)).add(num(s.selection_spp)).hex();
   std::string fmts;
@@ -189,7 +189,8 @@ void paste(Image& dst, const Image& src, int ox, int oy) {
 
 std::filesystem::path default_build_dir(const SetSpec& set) { return set.file.parent_path() / "build" / set.name; }
 
-Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root) {
+Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root,
+                         const std::optional<std::filesystem::path>& env_root) {
   Result<toml::table> parsed = toml_fields::parse_file(file.string());
   if (!parsed) return parsed.error();
   const toml_fields::Reader r(file.string(), *parsed);
@@ -221,11 +222,15 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   s.thresholds = th;
   s.gammas = ga;
   SET_TRY(env, r.string("textures.environment", ""));
-  if (!env.empty()) s.environment = std::filesystem::path(env).is_absolute() ? std::filesystem::path(env) : base / env;
+  if (!env.empty())
+    s.environment = std::filesystem::path(env).is_absolute() ? std::filesystem::path(env) : (env_root ? *env_root : base) / env;
   SET_TRY(size, r.integer("textures.size", s.selection_size, 64, 8192));
   SET_TRY(spp, r.integer("textures.spp", s.selection_spp, 1, 65536));
   s.selection_size = int(size);
   s.selection_spp = int(spp);
+  // The paper's filter bank must fit the selection render: refused here, before anything is built.
+  if (Result<textures::SubbandAnalyzer> a = textures::SubbandAnalyzer::make(s.selection_size, s.selection_size, {}); !a)
+    return Error::bad_input(r.where(r.node("textures.size"), "textures.size") + ": " + a.error().message);
   SET_TRY(make, string_list(r, "textures.make", s.make, {"none", "texture1", "texture2"}));
   s.make = make;
   SET_TRY(formats, string_list(r, "export.formats", {"obj", "wrl", "3mf", "glb"}, {"obj", "wrl", "3mf", "glb", "all"}));
@@ -253,7 +258,7 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
     return Error::bad_input(file.string() + ": the set names no [[geometry]]");
   for (size_t i = 0; i < gn->as_array()->size(); ++i) {
     const std::string p = "geometry[" + std::to_string(i) + "]";
-    if (Status st = r.only_keys(p, {"name", "mesh", "size_mm", "local"}); !st) return st.error();
+    if (Status st = r.only_keys(p, {"name", "mesh", "size_mm", "up", "local"}); !st) return st.error();
     if (Status st = r.only_keys(p + ".local", {"azimuth_deg", "elevation_deg", "margin", "target"}); !st) return st.error();
     SetGeometry g;
     SET_TRY(gname, r.string(p + ".name", ""));
@@ -268,6 +273,8 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
     }
     SET_TRY(mm, r.number(p + ".size_mm", g.size_mm, 1.0, 1e4));
     g.size_mm = mm;
+    SET_TRY(up, r.choice(p + ".up", "y", {"y", "z"}));
+    g.up = up[0];
     SET_TRY(az, r.number(p + ".local.azimuth_deg", g.local_azimuth, -360, 360));
     SET_TRY(el, r.number(p + ".local.elevation_deg", g.local_elevation, -89, 89));
     SET_TRY(margin, r.number(p + ".local.margin", g.local_margin, 0.1, 10));
@@ -381,6 +388,10 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
         mesh = std::move(m->mesh);
       } else {
         mesh = make_default_scene();
+      }
+      if (g.up == 'z') {  // Z-up file: turned Y-up (a quarter turn about x), so every later stage sees Y up
+        for (glm::vec3& p : mesh.positions) p = glm::vec3(p.x, p.z, -p.y);
+        for (glm::vec3& n : mesh.normals) n = glm::vec3(n.x, n.z, -n.y);
       }
       bake::BakeOptions bo;
       bo.resolution = set.bake_resolution;

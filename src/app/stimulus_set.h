@@ -21,6 +21,7 @@ struct SetGeometry {
   std::string name;
   std::optional<std::filesystem::path> mesh;  // empty: the built-in default scene
   double size_mm = 100;
+  char up = 'y';  // the mesh file's up axis; a Z-up file is turned Y-up before baking
   // The local view: the thin or detailed area participants are asked to look at.
   float local_azimuth = 20, local_elevation = 15, local_margin = 0.45f;
   glm::vec3 local_target{0.5f};
@@ -47,8 +48,9 @@ struct SetSpec {
 };
 
 // Reads and validates a set file; paths are relative to the file, or to `mesh_root` for meshes
-// when given. Mistakes name the file, line and key.
-Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root);
+// and `env_root` for the environment map when given. Mistakes name the file, line and key.
+Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<std::filesystem::path>& mesh_root,
+                         const std::optional<std::filesystem::path>& env_root = std::nullopt);
 
 // The stages of one geometry and whether each is up to date in `build_dir`.
 struct StageStatus {
