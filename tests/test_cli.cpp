@@ -38,11 +38,11 @@ TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: demo, info, bake, textures, export, render, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: demo, info, bake, textures, export, stimuli, render, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* c : {"demo", "info", "bake", "textures", "export", "render", "bench", "session", "import", "tables", "view"}) {
+  for (const char* c : {"demo", "info", "bake", "textures", "export", "stimuli", "render", "bench", "session", "import", "tables", "view"}) {
     CliRun r = lucent(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_TRUE(has(r, std::string("usage: lucent ") + c)) << r.output;
