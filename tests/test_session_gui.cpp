@@ -164,5 +164,39 @@ TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
   EXPECT_NE(r.output.find("needs stimuli.screen.bunny.none"), std::string::npos) << r.output;
 }
 
+TEST(SessionGui, OnScreenTrialsShowTheRendersOfABuiltStimulusSet) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  // A stimulus set's layout (GEOMETRY/renders/TEXTURE_LIGHTING_AREA.png), filled with one render.
+  const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
+  std::filesystem::create_directories(renders);
+  ASSERT_EQ(test::run_command(std::string("'") + LUCENT_BINARY + "' render --out '" + (dir / "one.png").string() +
+                              "' --width 96 --height 72").code, 0);
+  for (const char* f : {"none_top_whole.png", "none_back_whole.png", "texture1_top_whole.png", "texture1_back_whole.png"})
+    std::filesystem::copy_file(dir / "one.png", renders / f);
+  std::string protocol = kFourTrials;
+  const std::string line = "textures = [\"none\", \"texture1\"]";
+  protocol.replace(protocol.find(line), line.size(), line + "\nset = \"set\"");
+  test::write_file(dir / "p.toml", protocol);
+  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 1 2 Return 3");
+  keys("0");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const Stored s = stored(dir / "s.db", "s1");
+  EXPECT_EQ(s.ratings, (std::vector<int>{1, 2, 3, 0}));
+  EXPECT_EQ(s.status, "finished");
+  // A set that lacks a render some trial needs is refused before the first trial, naming it.
+  std::filesystem::remove(renders / "texture1_back_whole.png");
+  test::ProcessRun r = test::run_command(std::string("'") + LUCENT_BINARY + "' session '" + (dir / "p.toml").string() +
+                                         "' --participant s3 --db '" + (dir / "t.db").string() + "' --present screen");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("lacks 1 render(s)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("texture1_back_whole.png"), std::string::npos) << r.output;
+}
+
 }  // namespace
 }  // namespace lucent

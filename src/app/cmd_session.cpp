@@ -7,6 +7,8 @@
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -16,6 +18,7 @@
 #include "app/scene_input.h"
 #include "experiment/responses_csv.h"
 #include "experiment/session.h"
+#include "io/image_io.h"
 #include "render/gl_context.h"
 
 namespace lucent::cli {
@@ -114,7 +117,10 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   const Presentation present = mode == "screen" ? Presentation::Screen : Presentation::Physical;
   // On-screen trials need a stimulus file per geometry and texture; check them all now.
   std::map<std::string, LoadedStimulus> stimuli;
-  if (present == Presentation::Screen) {
+  const bool from_set = present == Presentation::Screen && o.protocol.screen_set.has_value();
+  if (from_set) {  // a built stimulus set: every render a trial needs must be there
+    if (Status s = check_screen_set(o.protocol); !s) return report(s.error());
+  } else if (present == Presentation::Screen) {
     for (const std::string& g : o.protocol.geometries)
       for (const std::string& t : o.protocol.textures) {
         auto it = o.protocol.screen_files.find(g + "/" + t);
@@ -131,6 +137,9 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   Result<SessionRecord> rec = o.store->open_session(o.protocol, participant, "gui", args.flag("rerun"));
   if (!rec) return report(rec.error());
   SessionRunner runner(o.protocol, *o.store, std::move(rec).value(), present);
+  GLuint shown_texture = 0;  // the stimulus set's render now on screen
+  int shown_w = 0, shown_h = 0;
+  std::filesystem::path shown_file;
 
   Result<std::unique_ptr<GlWindow>> win = create_window(1024, 720, "Lucent session - " + o.protocol.name);
   if (!win) return report(win.error());
@@ -202,7 +211,38 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
     glClearColor(0.12f, 0.12f, 0.13f, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     const Screen sc = runner.screen();
-    if (present == Presentation::Screen && runner.current()) {
+    if (from_set && runner.current()) {
+      // The set's render of this condition, aspect-fitted behind the panels.
+      const Condition& c = runner.current()->condition;
+      const std::filesystem::path file = screen_set_image(o.protocol, c.geometry, c.texture, c.lighting, c.area);
+      if (file != shown_file) {
+        Result<Image> img = read_image(file);
+        if (!img) {
+          error = img.error().message;
+        } else {
+          std::vector<unsigned char> rgba(size_t(img->width) * size_t(img->height) * 4, 255);
+          for (int y = 0; y < img->height; ++y)
+            for (int x = 0; x < img->width; ++x)
+              for (int k = 0; k < 3; ++k)
+                rgba[(size_t(y) * size_t(img->width) + size_t(x)) * 4 + size_t(k)] =
+                    static_cast<unsigned char>(std::lround(std::clamp(img->at(x, y, std::min(k, img->channels - 1)), 0.0f, 1.0f) * 255.0f));
+          if (!shown_texture) glGenTextures(1, &shown_texture);
+          glBindTexture(GL_TEXTURE_2D, shown_texture);
+          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+          glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img->width, img->height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+          shown_w = img->width;
+          shown_h = img->height;
+          shown_file = file;
+        }
+      }
+      if (shown_texture && shown_w > 0) {
+        const float scale = std::min(float(fw) / float(shown_w), float(fh) / float(shown_h));
+        const float w = float(shown_w) * scale, h = float(shown_h) * scale, x0 = 0.5f * (float(fw) - w), y0 = 0.5f * (float(fh) - h);
+        ImGui::GetBackgroundDrawList()->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(shown_texture)),
+                                                 ImVec2(x0, y0), ImVec2(x0 + w, y0 + h));
+      }
+    } else if (present == Presentation::Screen && runner.current()) {
       const Condition& c = runner.current()->condition;
       LoadedStimulus& stim = stimuli[c.geometry + "/" + c.texture];
       const Result<LightingPreset> preset = parse_preset(c.lighting);  // a booth name that is a preset

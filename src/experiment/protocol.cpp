@@ -90,7 +90,7 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
            {"", {"study", "scale", "stimuli", "factors", "parts", "design"}},
            {"study", {"name", "version", "instructions"}},
            {"scale", {"values", "labels", "references"}},
-           {"stimuli", {"geometries", "textures", "screen"}},
+           {"stimuli", {"geometries", "textures", "screen", "set"}},
            {"factors", {"lighting", "area", "view"}},
            {"design", {"repetitions", "shuffle_within_block", "break_every"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
@@ -178,6 +178,13 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
     }
   }
 
+  if (const toml::node* set = r.node("stimuli.set")) {
+    std::optional<std::string> f = set->value<std::string>();
+    if (!f || f->empty()) return Error::bad_input(r.where(set, "stimuli.set") + ": expected the folder of a built stimulus set");
+    const std::filesystem::path fp(*f);
+    p.screen_set = fp.is_absolute() ? fp : base_dir / fp;
+  }
+
   const toml::node* parts = r.node("parts");
   if (!parts || !parts->as_array() || parts->as_array()->empty())
     return Error::bad_input(source + ": parts: missing (at least one [[parts]] with view, lighting and area)");
@@ -223,6 +230,33 @@ Result<Protocol> load_protocol(const std::filesystem::path& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return parse_protocol(s.str(), path.string(), path.parent_path());
+}
+
+std::filesystem::path screen_set_image(const Protocol& p, const std::string& geometry, const std::string& texture,
+                                       const std::string& lighting, const std::string& area) {
+  return *p.screen_set / geometry / "renders" / (texture + "_" + lighting + "_" + area + ".png");
+}
+
+Status check_screen_set(const Protocol& p) {
+  if (!p.screen_set) return Error::bad_input(p.name + ": the protocol names no stimuli.set");
+  std::error_code ec;
+  size_t missing = 0;
+  std::string first;
+  for (const ConditionGroup& g : p.parts)
+    for (const std::string& geo : p.geometries)
+      for (const std::string& tex : p.textures)
+        for (const std::string& light : g.lightings)
+          for (const std::string& area : g.areas) {
+            const std::filesystem::path f = screen_set_image(p, geo, tex, light, area);
+            if (!std::filesystem::is_regular_file(f, ec)) {
+              if (missing++ == 0) first = f.string();
+            }
+          }
+  if (missing)
+    return Error::bad_input(p.screen_set->string() + ": the stimulus set lacks " + std::to_string(missing) +
+                            " render(s) the protocol's trials need, first " + first +
+                            " (build it with lucent stimuli build)");
+  return {};
 }
 
 }  // namespace lucent::experiment

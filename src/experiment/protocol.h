@@ -36,8 +36,11 @@ struct Protocol {
   int repetitions = 1;
   bool shuffle_within_block = true;
   int break_every = 0;  // trials between breaks; 0: none
-  // On-screen presentation: a stimulus file per "geometry/texture" (relative to the protocol).
+  // On-screen presentation: a stimulus file per "geometry/texture" (relative to the protocol),
+  // or a built stimulus set (`stimuli.set`, a folder made by `lucent stimuli build`) whose
+  // renders GEOMETRY/renders/TEXTURE_LIGHTING_AREA.png are shown as they are.
   std::map<std::string, std::filesystem::path> screen_files;
+  std::optional<std::filesystem::path> screen_set;
 
   std::string text;  // the file as read, stored with every session
   std::string hash;  // of the text (FNV-1a 64, hex): a response row names the protocol it ran
@@ -47,6 +50,12 @@ struct Protocol {
   bool valid_rating(int r) const;
   size_t trials_per_participant() const;
 };
+
+// The pre-rendered image of a condition in the protocol's stimulus set (screen_set must be set).
+std::filesystem::path screen_set_image(const Protocol& p, const std::string& geometry, const std::string& texture,
+                                       const std::string& lighting, const std::string& area);
+// Refuses a stimulus set that lacks a render some trial of the protocol needs, naming it.
+Status check_screen_set(const Protocol& p);
 
 Result<Protocol> load_protocol(const std::filesystem::path& path);
 // The same from text (`source` names it in messages).
