@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
 
 #include "bake/baker.h"
 #include "core/default_scene.h"
@@ -143,6 +144,20 @@ TEST(Export, EveryFormatReadsBackWithItsCountsUvsSizeAndTexture) {
       EXPECT_NEAR(g->mesh.uvs[v].y, e.placed.uvs[v].y, 1e-6f);
     }
     expect_bounds_mm(g->mesh.positions, size);
+    // The embedded base-colour texture decodes to the same pixels.
+    tinygltf::Model model;
+    tinygltf::TinyGLTF loader;
+    std::string err, warn;
+    ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, (f / "scene_tex.glb").string())) << err;
+    ASSERT_EQ(model.materials.size(), 1u);
+    ASSERT_EQ(model.materials[0].pbrMetallicRoughness.baseColorTexture.index, 0);
+    ASSERT_EQ(model.images.size(), 1u);
+    const tinygltf::Image& img = model.images[0];
+    ASSERT_EQ(img.width, 64);
+    ASSERT_EQ(img.height, 32);
+    ASSERT_EQ(img.component, 4);  // tinygltf decodes to RGBA
+    for (int i = 0; i < 64 * 32; ++i)
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(img.image[size_t(4 * i + c)] / 255.0f, png->pixels[size_t(3 * i + c)], 1e-6f) << i;
   }
   // 3MF through lib3mf: millimetres, the welded solid, per-corner UVs, the PNG part's pixels.
   {

@@ -328,11 +328,28 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   std::unique_ptr<StimulusRenderer> renderer;
   nlohmann::json manifest = {{"set", set.name}, {"set_file", set.file.filename().string()}, {"lucent", kVersion}};
   if (Result<std::string> h = hash_file(set.file); h) manifest["set_hash"] = *h;
+  {
+    std::vector<std::string> lights, formats;
+    for (LightingPreset p : set.lightings) lights.push_back(preset_name(p));
+    for (print::Format f : set.formats)
+      formats.push_back(f == print::Format::Obj ? "obj" : f == print::Format::Wrl ? "wrl" : f == print::Format::ThreeMf ? "3mf" : "glb");
+    manifest["parameters"] = {
+        {"bake", {{"resolution", set.bake_resolution}, {"samples", set.bake_samples}, {"seed", set.seed}}},
+        {"textures", {{"thresholds", set.thresholds}, {"gammas", set.gammas}, {"size", set.selection_size},
+                      {"spp", set.selection_spp}, {"make", set.make},
+                      {"environment", set.environment ? set.environment->filename().string() : "procedural"}}},
+        {"export", {{"formats", formats}, {"min_wall_mm", set.min_wall_mm}, {"force", set.force_export}}},
+        {"renders", {{"lighting", lights}, {"areas", set.areas}, {"width", set.width}, {"height", set.height},
+                     {"mode", set.mode}}}};
+  }
   manifest["geometries"] = nlohmann::json::array();
   const size_t ng = set.geometries.size();
   for (size_t gi = 0; gi < ng; ++gi) {
     const SetGeometry& g = set.geometries[gi];
-    nlohmann::json gj = {{"name", g.name}, {"mesh", g.mesh ? g.mesh->filename().string() : "built-in default scene"}};
+    nlohmann::json gj = {{"name", g.name}, {"mesh", g.mesh ? g.mesh->filename().string() : "built-in default scene"},
+                         {"size_mm", g.size_mm}, {"up", std::string(1, g.up)},
+                         {"local", {{"azimuth_deg", g.local_azimuth}, {"elevation_deg", g.local_elevation},
+                                    {"margin", g.local_margin}, {"target", {g.local_target.x, g.local_target.y, g.local_target.z}}}}};
     const std::filesystem::path gdir = build_dir / g.name;
     auto fail = [&](const std::string& stage, const Error& e) {
       std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), stage.c_str(), e.message.c_str());

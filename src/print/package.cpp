@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
@@ -228,29 +229,33 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   r.files.push_back(png_name);
   Result<std::vector<unsigned char>> png = read_bytes(dir / png_name);
   if (!png) return png.error();
-  for (Format f : o.formats) {
-    Status s;
-    switch (f) {
+  // The formats are independent files: written side by side on all cores.
+  std::vector<Status> written(o.formats.size());
+  std::vector<std::thread> writers;
+  for (size_t i = 0; i < o.formats.size(); ++i) {
+    switch (o.formats[i]) {
       case Format::Obj:
-        s = write_obj(solid, placed, name, dir);
         r.files.push_back(name + ".obj");
         r.files.push_back(name + ".mtl");
+        writers.emplace_back([&, i] { written[i] = write_obj(solid, placed, name, dir); });
         break;
       case Format::Wrl:
-        s = write_wrl(solid, placed, name, dir);
         r.files.push_back(name + ".wrl");
+        writers.emplace_back([&, i] { written[i] = write_wrl(solid, placed, name, dir); });
         break;
       case Format::ThreeMf:
-        s = write_3mf_file(solid, placed, *png, name, dir / (name + ".3mf"));
         r.files.push_back(name + ".3mf");
+        writers.emplace_back([&, i] { written[i] = write_3mf_file(solid, placed, *png, name, dir / (name + ".3mf")); });
         break;
       case Format::Glb:
-        s = bake::write_glb(placed, dir / (name + ".glb"), &*png);
         r.files.push_back(name + ".glb");
+        writers.emplace_back([&, i] { written[i] = bake::write_glb(placed, dir / (name + ".glb"), &*png); });
         break;
     }
-    if (!s) return s.error();
   }
+  for (std::thread& t : writers) t.join();
+  for (const Status& st : written)
+    if (!st) return st.error();
   bool only_glb = o.formats.size() == 1 && o.formats[0] == Format::Glb;
   if (only_glb) {  // the texture is inside the GLB
     std::error_code ec;

@@ -1,6 +1,8 @@
 #include "textures/package.h"
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -113,16 +115,30 @@ Status write_selection(const SelectionResult& r, const Image& ao, const Selectio
   for (const char* sub : {"textures", "renders"})
     if (Status s = ensure_directory(dir / sub); !s) return s;
   auto texture_of = [&](const Eq2Params& p) -> Result<Image> { return apply_eq2(ao, p, info.ao_source); };
-  for (size_t i = 0; i < r.candidates.size(); ++i) {
-    const Candidate& c = r.candidates[i];
-    Result<Image> t = texture_of(c.params);
-    if (!t) return t.error();
-    for (float& v : t->pixels) v = quantize_8bit(v);
-    const std::string name = candidate_name(c.params);
-    if (Status s = write_image(dir / "textures" / (name + ".png"), *t, PixelFormat::UInt8); !s) return s;
-    if (!c.render.empty())
-      if (Status s = write_image(dir / "renders" / (name + ".png"), c.render, PixelFormat::UInt8); !s) return s;
-  }
+  // The candidates' files, written on all cores (each file is independent).
+  std::vector<Status> written(r.candidates.size());
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    for (size_t i; (i = next.fetch_add(1)) < r.candidates.size();) {
+      const Candidate& c = r.candidates[i];
+      Result<Image> t = texture_of(c.params);
+      if (!t) {
+        written[i] = t.error();
+        continue;
+      }
+      for (float& v : t->pixels) v = quantize_8bit(v);
+      const std::string name = candidate_name(c.params);
+      written[i] = write_image(dir / "textures" / (name + ".png"), *t, PixelFormat::UInt8);
+      if (written[i] && !c.render.empty())
+        written[i] = write_image(dir / "renders" / (name + ".png"), c.render, PixelFormat::UInt8);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned k = 1; k < std::max(1u, std::thread::hardware_concurrency()); ++k) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (const Status& st : written)
+    if (!st) return st;
   for (int k = 1; k <= 2; ++k) {
     const Candidate& c = r.candidates[k == 1 ? r.texture1 : r.texture2];
     Result<Image> t = texture_of(c.params);
