@@ -91,6 +91,23 @@ std::string valid_names() {
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
+      {"app", "the application: one window for stimulus, bake and textures, export, sessions, results",
+       "lucent app [--out DIR] [--mesh MESH] [--protocol P] [--db DB] [--participant ID]",
+       "One window with five workspaces (F1-F5): Stimulus (the translucency shader on the current bake,\n"
+       "M mode, L lighting, N texture), Bake & textures (B bake, T the 28 candidates and texture 1/2, C\n"
+       "cancel; the AO texture and the contact sheet), Export (E pre-flight and packages of texture 1\n"
+       "and 2), Sessions (S starts the participant's window), Results (R Tables 1-4 and a box plot).\n"
+       "Long work runs off the UI thread; outputs go to --out whole or not at all. P saves a screenshot\n"
+       "of the window to DIR/screenshots. `lucent` with no arguments opens it when a display is there.",
+       {{"out", "DIR", "working folder", "results/app"},
+        {"mesh", "FILE", "mesh to bake (empty: the default scene)", ""},
+        {"bake-res", "N", "AO resolution", "1024"},
+        {"bake-samples", "N", "AO samples", "128"},
+        {"protocol", "FILE", "session protocol", "protocols/printed-texture-study.toml"},
+        {"db", "DB", "session database", "DIR/sessions.db"},
+        {"participant", "ID", "participant of the next session", "p01"},
+        {"frames", "N", "quit after N frames (0: run until closed)", "0"}},
+       0, 0, run_app},
       {"demo", "run the whole pipeline on the built-in default scene",
        "lucent demo [--out DIR] [--width W] [--height H]",
        "Runs every stage Lucent has on the built-in default scene (a finned object with thin parts\n"
@@ -277,7 +294,11 @@ const std::vector<Command>& commands() {
 int main(int argc, char** argv) {
   std::vector<std::string> argv_s(argv + 1, argv + argc);
   if (argv_s.empty()) {
+    // The application where there is a display; the overview of the commands otherwise.
+    const char* display = std::getenv("DISPLAY");
+    if (display && *display) return run_app(Args{});
     print_overview(std::cerr);
+    std::cerr << "(with a display, `lucent` alone opens the application: lucent app --help)\n";
     return kBadUsage;
   }
   const std::string& first = argv_s[0];

@@ -65,5 +65,6 @@ int run_tables(const Args&);
 int run_textures(const Args&);
 int run_export(const Args&);
 int run_stimuli(const Args&);
+int run_app(const Args&);
 
 }  // namespace lucent::cli

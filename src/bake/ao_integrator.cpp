@@ -124,6 +124,7 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
     int valid[16];
     size_t local_rays = 0;
     for (size_t begin; (begin = next.fetch_add(kChunk)) < points.size();) {
+      if (o.cancel && o.cancel->load()) break;
       const size_t end = std::min(points.size(), begin + kChunk);
       for (size_t i = begin; i < end; ++i) {
         glm::vec3 n = normals[i];
@@ -181,6 +182,7 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
   work();
   for (std::thread& t : pool) t.join();
   if (o.rays_cast) *o.rays_cast = total_rays;
+  if (o.cancel && o.cancel->load()) return Error::runtime("cancelled");
   return ao;
 }
 

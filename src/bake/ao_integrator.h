@@ -7,6 +7,7 @@
 // and `lucent bake` build on it.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -49,6 +50,7 @@ struct AoOptions {
   int adaptive_min = 128;
   std::function<void(size_t done, size_t total)> progress{};  // called from one thread at a time
   size_t* rays_cast = nullptr;   // when set, receives the number of rays cast
+  const std::atomic<bool>* cancel = nullptr;  // when it turns true the call stops and fails ("cancelled")
 };
 
 // AO at points with unit normals. Offsets each ray origin along the normal by a bound that scales

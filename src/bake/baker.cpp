@@ -49,6 +49,7 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   ao.threads = o.threads;
   ao.adaptive_tolerance = o.adaptive_tolerance;
   ao.rays_cast = &out.rays;
+  ao.cancel = o.cancel;
   ao.progress = [&](size_t done, size_t total) { phase("ao", total ? double(done) / double(total) : 1.0); };
   Result<std::vector<float>> values = ambient_occlusion(**scene, ts.position, ts.normal, ao);
   if (!values) return values.error();

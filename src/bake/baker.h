@@ -25,6 +25,7 @@ struct BakeOptions {
   int dilation = 16;          // texels
   int threads = 0;
   std::function<void(const char* phase, double fraction)> progress{};
+  const std::atomic<bool>* cancel = nullptr;  // stops the AO phase; the bake then fails with "cancelled"
 };
 
 struct BakeResult {

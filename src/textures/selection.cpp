@@ -145,6 +145,11 @@ Result<SelectionResult> select_textures(const bake::RayScene& scene, const Mesh&
     Result<SubbandAnalyzer> an = SubbandAnalyzer::make(o.render.width, o.render.height, o.bank);
     if (!an) return;
     for (size_t i; (i = next.fetch_add(1)) < o.grid.size();) {
+      if (o.cancel && o.cancel->load()) {
+        std::lock_guard<std::mutex> lock(m);
+        failure = Error::runtime("cancelled");
+        return;
+      }
       const Eq2Params& p = o.grid[i];
       std::vector<glm::vec3> lin;
       if (o.render.bounces > 0) {

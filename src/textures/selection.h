@@ -7,6 +7,7 @@
 // grid order (threshold ascending, then gamma ascending, for the default grid).
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -32,6 +33,7 @@ struct SelectionOptions {
   ContrastMetric contrast = ContrastMetric::Michelson;  // which contrast picks texture 1
   bool keep_renders = true;  // keep each candidate's display image (for files and the contact sheet)
   std::function<void(const char* phase, double fraction)> progress{};
+  const std::atomic<bool>* cancel = nullptr;  // checked between candidates; the call then fails ("cancelled")
 };
 
 struct Candidate {
