@@ -69,3 +69,12 @@ lucent_test(test_shared_export LABEL full SOURCES test_shared_export.cpp LIBS lu
 lucent_test(test_stimulus_set LABEL full SOURCES test_stimulus_set.cpp LIBS lucent_core nlohmann_json::nlohmann_json)
 add_dependencies(test_stimulus_set lucent)
 target_compile_definitions(test_stimulus_set PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The application end to end under Xvfb, driven by xdotool.
+add_executable(test_app_e2e test_app_e2e.cpp)
+target_link_libraries(test_app_e2e PRIVATE lucent_core SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main
+  lucent_warnings lucent_sanitizers)
+target_compile_definitions(test_app_e2e PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
+add_dependencies(test_app_e2e lucent)
+add_test(NAME AppE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_app_e2e>)
+set_tests_properties(AppE2E PROPERTIES LABELS needs_display TIMEOUT 300)

@@ -1,0 +1,122 @@
+// The application end to end under Xvfb, driven by xdotool: a bake of the default scene, the
+// candidates and texture 1/2, the export, a short session in the participant's window, the
+// tables; then the files and the database are checked. A screenshot of each workspace is left
+// in the test's output folder (LUCENT_APP_SCREENSHOTS, when set, keeps them) for a person.
+#include <gtest/gtest.h>
+
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace lucent {
+namespace {
+
+using namespace std::chrono_literals;
+
+const char* kTwoTrials = R"(
+[study]
+name = "app-test"
+instructions = "Rate each one."
+[scale]
+values = [0, 1, 2, 3, 4, 5, 6]
+[stimuli]
+geometries = ["bunny"]
+textures = ["none", "texture1"]
+[factors]
+lighting = ["top"]
+area = ["whole"]
+view = ["fixed"]
+[[parts]]
+view = "fixed"
+lighting = ["top"]
+area = ["whole"]
+)";
+
+int sh(const std::string& c) { return std::system(c.c_str()); }
+void keys(const std::string& k) { ASSERT_EQ(sh("xdotool key --delay 150 " + k), 0) << k; }
+
+bool wait_for(const std::filesystem::path& f, int seconds) {
+  for (int i = 0; i < seconds * 10; ++i) {
+    if (std::filesystem::exists(f)) return true;
+    std::this_thread::sleep_for(100ms);
+  }
+  return false;
+}
+
+int count_responses(const std::filesystem::path& db) {
+  sqlite3* h = nullptr;
+  if (sqlite3_open(db.c_str(), &h) != SQLITE_OK) return -1;
+  sqlite3_stmt* s = nullptr;
+  int n = -1;
+  if (sqlite3_prepare_v2(h, "SELECT count(*) FROM response", -1, &s, nullptr) == SQLITE_OK && sqlite3_step(s) == SQLITE_ROW)
+    n = sqlite3_column_int(s, 0);
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return n;
+}
+
+TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const char* keep = std::getenv("LUCENT_APP_SCREENSHOTS");
+  const std::filesystem::path out = keep && *keep ? std::filesystem::path(keep) : dir / "app";
+  std::filesystem::remove_all(out);
+  test::write_file(dir / "p.toml", kTwoTrials);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl(LUCENT_BINARY, LUCENT_BINARY, "app", "--out", out.c_str(), "--bake-res", "256", "--bake-samples", "16",
+          "--protocol", (dir / "p.toml").c_str(), "--db", (dir / "s.db").c_str(), "--participant", "e2e",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("F2 b");
+  ASSERT_TRUE(wait_for(out / "bake" / "ao.png", 90)) << "no bake";
+  std::this_thread::sleep_for(500ms);
+  keys("t");
+  ASSERT_TRUE(wait_for(out / "textures" / "contact_sheet.png", 90)) << "no textures";
+  std::this_thread::sleep_for(1500ms);
+  keys("p F3 e");
+  ASSERT_TRUE(wait_for(out / "export" / "default_scene_texture2" / "preflight.txt", 90)) << "no export";
+  std::this_thread::sleep_for(1500ms);
+  keys("p F1 n p F4 s");
+  // The participant's window: instructions, the rating of two trials, done.
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(800ms);
+  keys("Return Return Return 4 5");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  for (int i = 0; i < 100 && count_responses(dir / "s.db") < 2; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(count_responses(dir / "s.db"), 2);
+  std::this_thread::sleep_for(1500ms);  // the app notices the session window closed
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
+  keys("p F5 r");
+  ASSERT_TRUE(wait_for(out / "tables" / "tables.md", 60)) << "no tables";
+  std::this_thread::sleep_for(1500ms);
+  keys("p Escape");
+  int status = -1;
+  for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) != pid; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(WIFEXITED(status)) << "the app did not close";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+
+  for (const char* f : {"bake/mesh.glb", "textures/texture1.png", "textures/scores.csv", "export/default_scene_texture1/default_scene_texture1.3mf",
+                        "app-frames.json"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  size_t shots = 0;
+  for (const auto& e : std::filesystem::directory_iterator(out / "screenshots")) shots += e.path().extension() == ".png";
+  EXPECT_EQ(shots, 5u);  // Bake & textures, Export, Stimulus, Sessions, Results
+  const auto frames = nlohmann::json::parse(test::read_file(out / "app-frames.json"));
+  EXPECT_GT(frames["frames_during_jobs"].get<long>(), 10);  // the window kept drawing while the work ran
+  std::printf("worst frame while a job ran: %.1f ms\n", frames["worst_frame_ms_during_jobs"].get<double>());
+}
+
+}  // namespace
+}  // namespace lucent
