@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <mutex>
@@ -157,7 +158,11 @@ int run_app(const Args& args) {
   Job job;
   Picture ao_pic, sheet_pic, plot_pic;
   std::string preflight_text, tables_text, session_status;
-  int preview = 0;  // 0 none, 1 texture1, 2 texture2
+  int preview = 0;  // 0 none, 1 texture1, 2 texture2, 3 the AO texture itself
+  bool fullscreen = false;
+  int override_pick[2] = {-1, -1};
+  std::vector<std::string> candidates;  // names from scores.csv
+  std::filesystem::file_time_type scores_stamp{};
   StimulusRenderer renderer;
   std::optional<LoadedStimulus> stim;
   std::string stim_key;
@@ -260,8 +265,12 @@ int run_app(const Args& args) {
     if (ec) return;
     const pid_t pid = fork();
     if (pid == 0) {
-      execl(self.c_str(), self.c_str(), "session", protocol_path, "--participant", participant, "--db", db_path,
-            static_cast<char*>(nullptr));
+      if (fullscreen)
+        execl(self.c_str(), self.c_str(), "session", protocol_path, "--participant", participant, "--db", db_path,
+              "--fullscreen", static_cast<char*>(nullptr));
+      else
+        execl(self.c_str(), self.c_str(), "session", protocol_path, "--participant", participant, "--db", db_path,
+              static_cast<char*>(nullptr));
       _exit(127);
     }
     session_pid = pid;
@@ -287,7 +296,7 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_R && workspace == 4) start_tables();
       else if (key == GLFW_KEY_M && workspace == 0) material.mode = material.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
       else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 4;
-      else if (key == GLFW_KEY_N && workspace == 0) preview = (preview + 1) % 3;
+      else if (key == GLFW_KEY_N && workspace == 0) preview = (preview + 1) % 4;
       else if (key == GLFW_KEY_P) screenshot = true;
       else if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
     }
@@ -312,7 +321,8 @@ int run_app(const Args& args) {
       if (!stim || key != stim_key) {
         StimulusSpec spec;
         if (baked) spec.mesh = out / "bake" / "mesh.glb";
-        if (baked && preview > 0 && std::filesystem::exists(out / "textures" / ("texture" + std::to_string(preview) + ".png"), ec))
+        if (baked && preview == 3) spec.texture = out / "bake" / "ao.png";
+        else if (baked && preview > 0 && std::filesystem::exists(out / "textures" / ("texture" + std::to_string(preview) + ".png"), ec))
           spec.texture = out / "textures" / ("texture" + std::to_string(preview) + ".png");
         Result<LoadedStimulus> l = load_stimulus_files(spec);
         if (l) stim = std::move(l).value();
@@ -359,7 +369,7 @@ int run_app(const Args& args) {
     ImGui::Separator();
     switch (workspace) {
       case 0:
-        ImGui::TextUnformatted("The translucency shader on the current bake (M mode, L lighting, N texture: none/1/2)");
+        ImGui::TextUnformatted("The translucency shader on the current bake (M mode, L lighting, N texture: none/1/2/AO)");
         {
           int mode = material.mode == ward::Mode::Reversed ? 1 : 0;
           ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
@@ -368,8 +378,8 @@ int run_app(const Args& args) {
           material.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
           const char* names[] = {"diffused", "top", "front", "back"};
           ImGui::Combo("lighting", &lighting, names, 4);
-          const char* tex[] = {"none", "texture 1", "texture 2"};
-          ImGui::Combo("texture", &preview, tex, 3);
+          const char* tex[] = {"none", "texture 1", "texture 2", "the AO texture"};
+          ImGui::Combo("texture", &preview, tex, 4);
           ImGui::SliderFloat("rho_d", &material.rho_d, 0.0f, 1.0f);
           ImGui::SliderFloat("rho_s", &material.rho_s, 0.0f, 1.0f);
           ImGui::SliderFloat("alpha", &material.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
@@ -392,6 +402,55 @@ int run_app(const Args& args) {
         ImGui::TextUnformatted("Candidates (orange: texture 1, cyan: texture 2)");
         sheet_pic.show(out / "textures" / "contact_sheet.png", float(fw) * 0.55f);
         ImGui::Columns(1);
+        {  // Overriding the choice: the picked candidate becomes textureK.png, and override.json records it.
+          std::error_code ec;
+          const std::filesystem::path scores = out / "textures" / "scores.csv";
+          if (std::filesystem::exists(scores, ec) && std::filesystem::last_write_time(scores, ec) != scores_stamp) {
+            scores_stamp = std::filesystem::last_write_time(scores, ec);
+            candidates.clear();
+            std::istringstream in(read_text(scores));
+            std::string line;
+            std::getline(in, line);
+            while (std::getline(in, line)) candidates.push_back(line.substr(0, line.find(',')));
+          }
+          for (int k = 0; k < 2 && !candidates.empty(); ++k) {
+            ImGui::PushID(k);
+            std::vector<const char*> names;
+            for (const std::string& c : candidates) names.push_back(c.c_str());
+            ImGui::SetNextItemWidth(160);
+            ImGui::Combo("", &override_pick[k], names.data(), int(names.size()));
+            ImGui::SameLine();
+            char label[64];
+            std::snprintf(label, sizeof label, "use as texture %d (recorded)", k + 1);
+            if (ImGui::Button(label) && override_pick[k] >= 0) {
+              const std::string name = candidates[size_t(override_pick[k])];
+              const std::filesystem::path dir = out / "textures";
+              const std::string target = "texture" + std::to_string(k + 1) + ".png";
+              Status st = write_atomically(dir / target, [&](const std::filesystem::path& tmp) -> Status {
+                std::error_code e2;
+                std::filesystem::copy_file(dir / "textures" / (name + ".png"), tmp, std::filesystem::copy_options::overwrite_existing, e2);
+                return e2 ? Status(Error::runtime(target + ": " + e2.message())) : Status{};
+              });
+              nlohmann::json o = nlohmann::json::object();
+              if (std::filesystem::exists(dir / "override.json", ec)) {
+                nlohmann::json old = nlohmann::json::parse(read_text(dir / "override.json"), nullptr, false);
+                if (!old.is_discarded()) o = old;
+              }
+              const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+              char when[32];
+              std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+              std::string chosen = "?";
+              nlohmann::json sel = nlohmann::json::parse(read_text(dir / "selection.json"), nullptr, false);
+              const std::string key = "texture" + std::to_string(k + 1);
+              if (!sel.is_discarded() && sel.contains(key)) chosen = sel[key].value("name", "?");
+              o[key] = {{"candidate", name}, {"at", when}, {"chosen_by_the_metric", chosen}};
+              if (st) st = write_text_file(dir / "override.json", o.dump(2) + "\n");
+              std::lock_guard<std::mutex> lock(job.m);
+              job.result = st ? target + " is now " + name + " (recorded in override.json)" : st.error().message;
+            }
+            ImGui::PopID();
+          }
+        }
         break;
       case 2:
         ImGui::InputFloat("longest side (mm)", &size_mm);
@@ -406,6 +465,7 @@ int run_app(const Args& args) {
         ImGui::InputText("protocol", protocol_path, sizeof protocol_path);
         ImGui::InputText("database", db_path, sizeof db_path);
         ImGui::InputText("participant", participant, sizeof participant);
+        ImGui::Checkbox("participant's view full screen on the last monitor", &fullscreen);
         if (session_pid < 0 && ImGui::Button("Start the session (S)")) start_session();
         ImGui::TextWrapped("%s", session_status.c_str());
         ImGui::TextWrapped("The participant's window shows one thing at a time; keys 0-6 rate, Space pauses, Esc asks "
