@@ -495,15 +495,20 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
         gl = std::move(ctx).value();
         renderer = std::make_unique<StimulusRenderer>();
       }
-      for (const std::string& kind : set.make)
+      for (const std::string& kind : set.make) {
+        // Mesh, texture and environment loaded once per texture kind; lighting and camera vary.
+        StimulusSpec base;
+        base.mesh = gdir / "bake" / "mesh.glb";
+        base.texture = texture_of(kind);
+        base.environment = set.environment;
+        Result<LoadedStimulus> loaded = load_stimulus_files(base);
+        if (!loaded) return loaded.error();
+        LoadedStimulus stim = std::move(loaded).value();
         for (LightingPreset light : set.lightings)
           for (const std::string& area : set.areas) {
-            StimulusSpec spec;
+            StimulusSpec spec = base;
             spec.name = kind + "_" + preset_name(light) + "_" + area;
-            spec.mesh = gdir / "bake" / "mesh.glb";
-            spec.texture = texture_of(kind);
             spec.lighting = light;
-            spec.environment = set.environment;
             spec.material.mode = set.mode == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
             spec.width = set.width;
             spec.height = set.height;
@@ -513,10 +518,10 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
               spec.margin = g.local_margin;
               spec.target = g.local_target;
             }
-            Result<LoadedStimulus> stim = load_stimulus_files(spec);
-            if (!stim) return stim.error();
-            if (Status st = render_stimulus_to_file(*renderer, *stim, dir / (spec.name + ".png")); !st) return st;
+            stim.spec = spec;
+            if (Status st = render_stimulus_to_file(*renderer, stim, dir / (spec.name + ".png")); !st) return st;
           }
+      }
       return {};
     });
     manifest["geometries"].push_back(gj);
