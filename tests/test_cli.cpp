@@ -31,18 +31,19 @@ TEST(Cli, VersionAndOverview) {
   CliRun h = lucent("--help");
   EXPECT_EQ(h.code, 0);
   for (const char* c : {"demo", "info", "render"}) EXPECT_TRUE(has(h, c)) << c;
-  EXPECT_EQ(lucent("").code, 2);  // no command: usage on stderr
+  // No command and no display: the overview on stderr (with a display, the application opens).
+  EXPECT_EQ(test::run_command(std::string("env -u DISPLAY '") + LUCENT_BINARY + "'").code, 2);
 }
 
 TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: demo, info, bake, textures, export, stimuli, render, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: app, demo, info, bake, textures, export, stimuli, render, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* c : {"demo", "info", "bake", "textures", "export", "stimuli", "render", "bench", "session", "import", "tables", "view"}) {
+  for (const char* c : {"app", "demo", "info", "bake", "textures", "export", "stimuli", "render", "bench", "session", "import", "tables", "view"}) {
     CliRun r = lucent(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_TRUE(has(r, std::string("usage: lucent ") + c)) << r.output;
