@@ -7,6 +7,8 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <future>
+#include <mutex>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -344,14 +346,27 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   }
   manifest["geometries"] = nlohmann::json::array();
   const size_t ng = set.geometries.size();
-  for (size_t gi = 0; gi < ng; ++gi) {
+  // Two lanes: a worker thread runs each geometry's CPU stages (bake, textures, export) in order,
+  // while this thread, which holds the GL context, renders the geometry before it: the serial
+  // phases of one overlap the other's.
+  std::mutex sum_mutex;
+  struct GeoRun {
+    nlohmann::json gj;
+    bool render = false;  // the CPU stages succeeded
+    std::string renders_key;
+  };
+  std::vector<GeoRun> runs(ng);
+  std::vector<std::promise<void>> cpu_done(ng);
+  auto geometry_cpu = [&](size_t gi) {
     const SetGeometry& g = set.geometries[gi];
-    nlohmann::json gj = {{"name", g.name}, {"mesh", g.mesh ? g.mesh->filename().string() : "built-in default scene"},
+    nlohmann::json& gj = runs[gi].gj;
+    gj = {{"name", g.name}, {"mesh", g.mesh ? g.mesh->filename().string() : "built-in default scene"},
                          {"size_mm", g.size_mm}, {"up", std::string(1, g.up)},
                          {"local", {{"azimuth_deg", g.local_azimuth}, {"elevation_deg", g.local_elevation},
                                     {"margin", g.local_margin}, {"target", {g.local_target.x, g.local_target.y, g.local_target.z}}}}};
     const std::filesystem::path gdir = build_dir / g.name;
     auto fail = [&](const std::string& stage, const Error& e) {
+      std::lock_guard<std::mutex> lock(sum_mutex);
       std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), stage.c_str(), e.message.c_str());
       sum.failures.push_back(g.name + ": " + stage + ": " + e.message);
       if (sum.exit_code == 0) sum.exit_code = e.exit_code();
@@ -360,9 +375,9 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     Result<Keys> keys = stage_keys(set, g);
     if (!keys) {
       fail("input", keys.error());
-      manifest["geometries"].push_back(gj);
-      continue;
+      return;
     }
+    runs[gi].renders_key = keys->renders;
     gj["mesh_hash"] = keys->mesh_hash;
     if (set.environment) gj["environment"] = set.environment->filename().string();
     gj["stages"] = nlohmann::json::object();
@@ -371,13 +386,17 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       const std::filesystem::path dir = gdir / name;
       std::string why;
       if (up_to_date(dir, key, why)) {
+        std::lock_guard<std::mutex> lock(sum_mutex);
         std::printf("  [%zu/%zu %s] %-8s up to date\n", gi + 1, ng, g.name.c_str(), name.c_str());
         ++sum.cached;
         gj["stages"][name] = {{"key", key}, {"status", "up to date"}, {"outputs", stage_outputs(dir)}};
         return true;
       }
-      std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
-      std::fflush(stdout);
+      {
+        std::lock_guard<std::mutex> lock(sum_mutex);
+        std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
+        std::fflush(stdout);
+      }
       const auto t0 = Clock::now();
       Result<StagedFolder> staged = StagedFolder::begin(dir, true);
       if (!staged) {
@@ -391,8 +410,10 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
         fail(name, st.error());
         return false;
       }
+      std::lock_guard<std::mutex> lock(sum_mutex);
       ++sum.built;
       std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
+      std::fflush(stdout);
       gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir)}};
       return true;
     };
@@ -420,10 +441,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       if (!b) return b.error();
       return bake::write_bake(*b, bo, dir, g.mesh ? g.mesh->string() : "default scene");
     });
-    if (!baked) {
-      manifest["geometries"].push_back(gj);
-      continue;
-    }
+    if (!baked) return;
     const bool textured = stage("textures", keys->textures, [&](const std::filesystem::path& dir) -> Status {
       Result<textures::SelectionInput> in = textures::load_selection_input(gdir / "bake", std::nullopt);
       if (!in) return in.error();
@@ -453,16 +471,13 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       textures::PackageInfo info{g.name, in->ao_source, env_source, set.thresholds, set.gammas};
       return textures::write_selection(*r, in->ao, o, info, dir);
     });
-    if (!textured) {
-      manifest["geometries"].push_back(gj);
-      continue;
-    }
+    if (!textured) return;
     // The texture file of each kind of sample; "none" prints white (the printer's body).
     auto texture_of = [&](const std::string& kind) -> std::optional<std::filesystem::path> {
       if (kind == "none") return std::nullopt;
       return gdir / "textures" / (kind + ".png");
     };
-    stage("export", keys->exports, [&](const std::filesystem::path& dir) -> Status {
+    runs[gi].render = stage("export", keys->exports, [&](const std::filesystem::path& dir) -> Status {
       print::ExportOptions eo;
       eo.formats = set.formats;
       eo.size_mm = g.size_mm;
@@ -488,7 +503,34 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       std::filesystem::remove(dir / ".white.png", ec);
       return {};
     });
-    stage("renders", keys->renders, [&](const std::filesystem::path& dir) -> Status {
+  };
+  // The renders of geometry gi, on this thread (the GL context's).
+  auto geometry_renders = [&](size_t gi) {
+    if (!runs[gi].render) return;
+    const SetGeometry& g = set.geometries[gi];
+    nlohmann::json& gj = runs[gi].gj;
+    const std::filesystem::path gdir = build_dir / g.name;
+    auto texture_of = [&](const std::string& kind) -> std::optional<std::filesystem::path> {
+      if (kind == "none") return std::nullopt;
+      return gdir / "textures" / (kind + ".png");
+    };
+    const std::string name = "renders", key = runs[gi].renders_key;
+    const std::filesystem::path dir0 = gdir / name;
+    std::string why;
+    if (up_to_date(dir0, key, why)) {
+      std::lock_guard<std::mutex> lock(sum_mutex);
+      std::printf("  [%zu/%zu %s] %-8s up to date\n", gi + 1, ng, g.name.c_str(), name.c_str());
+      ++sum.cached;
+      gj["stages"][name] = {{"key", key}, {"status", "up to date"}, {"outputs", stage_outputs(dir0)}};
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(sum_mutex);
+      std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
+      std::fflush(stdout);
+    }
+    const auto t0 = Clock::now();
+    auto render_all = [&](const std::filesystem::path& dir) -> Status {
       if (!gl) {
         Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
         if (!ctx) return ctx.error();
@@ -523,9 +565,36 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
           }
       }
       return {};
-    });
-    manifest["geometries"].push_back(gj);
+    };
+    Result<StagedFolder> staged = StagedFolder::begin(dir0, true);
+    Status st = staged ? render_all(staged->dir()) : Status(staged.error());
+    if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
+    if (st) st = staged->commit();
+    std::lock_guard<std::mutex> lock(sum_mutex);
+    if (!st) {
+      std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), name.c_str(), st.error().message.c_str());
+      sum.failures.push_back(g.name + ": " + name + ": " + st.error().message);
+      if (sum.exit_code == 0) sum.exit_code = st.error().exit_code();
+      gj["error"] = name + ": " + st.error().message;
+      return;
+    }
+    ++sum.built;
+    std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
+    std::fflush(stdout);
+    gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir0)}};
+  };
+  std::thread cpu_lane([&] {
+    for (size_t gi = 0; gi < ng; ++gi) {
+      geometry_cpu(gi);
+      cpu_done[gi].set_value();
+    }
+  });
+  for (size_t gi = 0; gi < ng; ++gi) {
+    cpu_done[gi].get_future().wait();
+    geometry_renders(gi);
   }
+  cpu_lane.join();
+  for (GeoRun& r : runs) manifest["geometries"].push_back(r.gj);
 
   // The overview: a row per geometry (AO, texture 1, texture 2, and the diffused whole renders).
   const int tw = 200, label = 22;
