@@ -77,4 +77,4 @@ target_link_libraries(test_app_e2e PRIVATE lucent_core SQLite::SQLite3 nlohmann_
 target_compile_definitions(test_app_e2e PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
 add_dependencies(test_app_e2e lucent)
 add_test(NAME AppE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_app_e2e>)
-set_tests_properties(AppE2E PROPERTIES LABELS needs_display TIMEOUT 300)
+set_tests_properties(AppE2E PROPERTIES LABELS needs_display TIMEOUT 600)

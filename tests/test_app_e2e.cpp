@@ -50,6 +50,16 @@ bool wait_for(const std::filesystem::path& f, int seconds) {
   return false;
 }
 
+// Presses `k` and waits for `f`; on a loaded machine a key can reach the window before its first
+// frame, so the keys are sent again every 30 s (a job that is already running ignores them).
+bool press_until(const std::string& k, const std::filesystem::path& f, int seconds) {
+  for (int waited = 0; waited < seconds; waited += 30) {
+    if (sh("xdotool key --delay 150 " + k) != 0) return false;
+    if (wait_for(f, 30)) return true;
+  }
+  return false;
+}
+
 int count_responses(const std::filesystem::path& db) {
   sqlite3* h = nullptr;
   if (sqlite3_open(db.c_str(), &h) != SQLITE_OK) return -1;
@@ -77,15 +87,13 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
     _exit(127);
   }
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
-  std::this_thread::sleep_for(500ms);
-  keys("F2 b");
-  ASSERT_TRUE(wait_for(out / "bake" / "ao.png", 90)) << "no bake";
-  std::this_thread::sleep_for(500ms);
-  keys("t");
-  ASSERT_TRUE(wait_for(out / "textures" / "contact_sheet.png", 90)) << "no textures";
   std::this_thread::sleep_for(1500ms);
-  keys("p F3 e");
-  ASSERT_TRUE(wait_for(out / "export" / "default_scene_texture2" / "preflight.txt", 90)) << "no export";
+  ASSERT_TRUE(press_until("F2 b", out / "bake" / "ao.png", 120)) << "no bake";
+  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(press_until("t", out / "textures" / "contact_sheet.png", 120)) << "no textures";
+  std::this_thread::sleep_for(1500ms);
+  keys("p");
+  ASSERT_TRUE(press_until("F3 e", out / "export" / "default_scene_texture2" / "preflight.txt", 120)) << "no export";
   std::this_thread::sleep_for(1500ms);
   keys("p F1 n p F4 s");
   // The participant's window: instructions, the rating of two trials, done.
@@ -98,8 +106,8 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   EXPECT_EQ(count_responses(dir / "s.db"), 2);
   std::this_thread::sleep_for(1500ms);  // the app notices the session window closed
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
-  keys("p F5 r");
-  ASSERT_TRUE(wait_for(out / "tables" / "tables.md", 60)) << "no tables";
+  keys("p");
+  ASSERT_TRUE(press_until("F5 r", out / "tables" / "tables.md", 90)) << "no tables";
   std::this_thread::sleep_for(1500ms);
   keys("p Escape");
   int status = -1;

@@ -26,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "app/gl_image.h"
 #include "app/key_queue.h"
 #include "app/scene_input.h"
 #include "app/textures_run.h"
@@ -98,17 +99,7 @@ struct Picture {
     if (f != file || t != stamp) {
       Result<Image> img = read_image(f);
       if (!img) return;
-      std::vector<unsigned char> rgba(size_t(img->width) * size_t(img->height) * 4, 255);
-      for (int y = 0; y < img->height; ++y)
-        for (int x = 0; x < img->width; ++x)
-          for (int k = 0; k < 3; ++k)
-            rgba[(size_t(y) * size_t(img->width) + size_t(x)) * 4 + size_t(k)] = static_cast<unsigned char>(
-                std::lround(std::clamp(img->at(x, y, std::min(k, img->channels - 1)), 0.0f, 1.0f) * 255.0f));
-      if (!texture) glGenTextures(1, &texture);
-      glBindTexture(GL_TEXTURE_2D, texture);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img->width, img->height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+      texture = upload_image(*img, texture);
       w = img->width;
       h = img->height;
       file = f;

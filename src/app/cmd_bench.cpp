@@ -140,6 +140,15 @@ int bench_ao(const Args& args) {
                 atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw");
     const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
                                                            std::min<size_t>(ts.texel.size() * 256, 20000000), 0);
+    // RMSE of a bake against the reference, over the reference's texels.
+    auto rmse_of = [&](const std::vector<float>& ao) {
+      double se = 0;
+      for (size_t k = 0, i = 0; i < ts.texel.size(); i += stride, ++k) {
+        const double d = double(ao[i]) - double((*reference)[k]);
+        se += d * d;
+      }
+      return std::sqrt(se / double(sp.size()));
+    };
     long reach = -1;
     double reach_s = 0;
     for (long n = 16; n <= *top; n *= 2) {
@@ -147,12 +156,7 @@ int bench_ao(const Args& args) {
       Result<std::vector<float>> ao = bake::ambient_occlusion(**scene, ts.position, ts.normal, {.samples = int(n), .seed = 1});
       const double sec = ms_since(t0) / 1000.0;
       if (!ao) return report(ao.error());
-      double se = 0;
-      for (size_t k = 0, i = 0; i < ts.texel.size(); i += stride, ++k) {
-        const double d = double((*ao)[i]) - double((*reference)[k]);
-        se += d * d;
-      }
-      const double rmse = std::sqrt(se / double(sp.size()));
+      const double rmse = rmse_of(*ao);
       const double rps = double(ts.texel.size()) * double(n) / std::max(sec, 1e-9);
       std::printf("%8ld %10.5f %10.3f %12.1f %10.2f\n", n, rmse, sec, rps / 1e6, rps / raw);
       if (reach < 0 && rmse <= 1.0 / 255.0) {
@@ -179,12 +183,7 @@ int bench_ao(const Args& args) {
           **scene, ts.position, ts.normal, {.samples = int(n), .seed = 1, .adaptive_tolerance = tol, .rays_cast = &cast});
       const double sec = ms_since(t0) / 1000.0;
       if (!ao) return report(ao.error());
-      double se = 0;
-      for (size_t k = 0, i = 0; i < ts.texel.size(); i += stride, ++k) {
-        const double d = double((*ao)[i]) - double((*reference)[k]);
-        se += d * d;
-      }
-      const double rmse = std::sqrt(se / double(sp.size()));
+      const double rmse = rmse_of(*ao);
       const double mean = double(cast) / double(ts.texel.size());
       std::printf("%8ld %10.1f %10.5f %10.3f %12.1f\n", n, mean, rmse, sec, double(cast) / std::max(sec, 1e-9) / 1e6);
       if (areach < 0 && rmse <= 1.0 / 255.0) {

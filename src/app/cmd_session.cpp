@@ -14,6 +14,7 @@
 #include <map>
 
 #include "app/cli.h"
+#include "app/gl_image.h"
 #include "app/key_queue.h"
 #include "app/scene_input.h"
 #include "experiment/responses_csv.h"
@@ -220,17 +221,7 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
         if (!img) {
           error = img.error().message;
         } else {
-          std::vector<unsigned char> rgba(size_t(img->width) * size_t(img->height) * 4, 255);
-          for (int y = 0; y < img->height; ++y)
-            for (int x = 0; x < img->width; ++x)
-              for (int k = 0; k < 3; ++k)
-                rgba[(size_t(y) * size_t(img->width) + size_t(x)) * 4 + size_t(k)] =
-                    static_cast<unsigned char>(std::lround(std::clamp(img->at(x, y, std::min(k, img->channels - 1)), 0.0f, 1.0f) * 255.0f));
-          if (!shown_texture) glGenTextures(1, &shown_texture);
-          glBindTexture(GL_TEXTURE_2D, shown_texture);
-          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-          glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img->width, img->height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+          shown_texture = upload_image(*img, shown_texture);
           shown_w = img->width;
           shown_h = img->height;
           shown_file = file;

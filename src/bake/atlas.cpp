@@ -19,37 +19,8 @@ double uv_area2(const Mesh& m, size_t t) {  // twice the signed UV area
   return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
 }
 
-// Calls f(texel index) for every texel centre inside the triangle v (pixel space, rows from the top).
-template <class F>
-void for_each_centre(const glm::dvec2 v[3], int res, F&& f) {
-  const double den = (v[1].y - v[2].y) * (v[0].x - v[2].x) + (v[2].x - v[1].x) * (v[0].y - v[2].y);
-  if (std::abs(den) < 1e-300) return;
-  const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
-            x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
-  const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
-            y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
-      const double px = x + 0.5, py = y + 0.5;
-      const double a = ((v[1].y - v[2].y) * (px - v[2].x) + (v[2].x - v[1].x) * (py - v[2].y)) / den;
-      const double b = ((v[2].y - v[0].y) * (px - v[2].x) + (v[0].x - v[2].x) * (py - v[2].y)) / den;
-      // Strictly inside: a centre on an edge shared by two triangles is no overlap.
-      if (a <= 0 || b <= 0 || a + b >= 1) continue;
-      f(size_t(y) * size_t(res) + size_t(x));
-    }
-}
-
-struct Chart {
-  std::vector<uint32_t> faces;
-  glm::dvec3 axis{0.0};
-  std::vector<glm::dvec2> corner;  // per face corner, in world units, rotated to the tightest box
-  glm::dvec2 lo{0.0}, hi{0.0};
-  glm::dvec2 offset{0.0};          // where packing put it, in texels
-  double cos_max = 0.0;            // the cone it was grown with
-};
-
-
-// As for_each_centre, over a w x h grid with no clipping to a square.
+// Calls f(texel index) for every texel centre strictly inside the triangle v (pixel space, rows
+// from the top) on a w x h grid: a centre on an edge shared by two triangles is no overlap.
 template <class F>
 void for_each_centre_in(const glm::dvec2 v[3], int w, int h, F&& f) {
   const double den = (v[1].y - v[2].y) * (v[0].x - v[2].x) + (v[2].x - v[1].x) * (v[0].y - v[2].y);
@@ -67,6 +38,22 @@ void for_each_centre_in(const glm::dvec2 v[3], int w, int h, F&& f) {
       f(size_t(y) * size_t(w) + size_t(x));
     }
 }
+
+// The same on the res x res texture.
+template <class F>
+void for_each_centre(const glm::dvec2 v[3], int res, F&& f) {
+  for_each_centre_in(v, res, res, std::forward<F>(f));
+}
+
+struct Chart {
+  std::vector<uint32_t> faces;
+  glm::dvec3 axis{0.0};
+  std::vector<glm::dvec2> corner;  // per face corner, in world units, rotated to the tightest box
+  glm::dvec2 lo{0.0}, hi{0.0};
+  glm::dvec2 offset{0.0};          // where packing put it, in texels
+  double cos_max = 0.0;            // the cone it was grown with
+};
+
 
 double chart_area(const Chart& c) {  // of the flattened chart, in world units squared
   double a = 0;
