@@ -114,14 +114,9 @@ int bench_ao(const Args& args) {
               *ref);
   nlohmann::json out = nlohmann::json::array();
   for (const std::string& f : files) {
-    Mesh mesh;
-    if (f.empty()) {
-      mesh = make_default_scene();
-    } else {
-      Result<ImportedMesh> m = import_mesh(f, {.flip_inward = true});
-      if (!m) return report(m.error());
-      mesh = std::move(m->mesh);
-    }
+    Result<Mesh> loaded = mesh_or_default_scene(f);
+    if (!loaded) return report(loaded.error());
+    Mesh mesh = std::move(loaded).value();
     Result<bake::AtlasReport> atlas = bake::make_atlas(mesh, {.resolution = int(*res)});
     if (!atlas) return report(atlas.error());
     const bake::TexelSet ts = bake::rasterize_texels(mesh, int(*res));
@@ -221,14 +216,9 @@ int bench_textures(const Args& args) {
               setup->info.env_source.c_str(), *ref);
   nlohmann::json out = nlohmann::json::array();
   for (const std::string& f : files) {
-    Mesh mesh;
-    if (f.empty()) {
-      mesh = make_default_scene();
-    } else {
-      Result<ImportedMesh> m = import_mesh(f, {.flip_inward = true});
-      if (!m) return report(m.error());
-      mesh = std::move(m->mesh);
-    }
+    Result<Mesh> loaded = mesh_or_default_scene(f);
+    if (!loaded) return report(loaded.error());
+    Mesh mesh = std::move(loaded).value();
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
     bake::BakeOptions bo;
     bo.resolution = 512;

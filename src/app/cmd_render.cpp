@@ -2,6 +2,8 @@
 
 #include "app/cli.h"
 #include "app/scene_input.h"
+#include "core/default_scene.h"
+#include "io/mesh_import.h"
 #include "core/atomic_file.h"
 #include "io/image_io.h"
 #include "render/gl_context.h"
@@ -76,6 +78,13 @@ Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
     }
   }
   return specs;
+}
+
+Result<Mesh> mesh_or_default_scene(const std::string& path) {
+  if (path.empty()) return make_default_scene();
+  Result<ImportedMesh> m = import_mesh(path, {.flip_inward = true});
+  if (!m) return m.error();
+  return std::move(m->mesh);
 }
 
 Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,

@@ -6,6 +6,7 @@
 
 #include "app/cli.h"
 #include "app/progress.h"
+#include "app/scene_input.h"
 #include "app/textures_run.h"
 #include "bake/baker.h"
 #include "core/atomic_file.h"
@@ -131,16 +132,10 @@ int run_textures(const Args& args) {
     }
   }
   if (need_bake) {  // a mesh without an AO texture (or the default scene): bake it first, into DIR/bake
-    Mesh mesh;
-    std::string source = "default scene";
-    if (args.positional.empty()) {
-      mesh = make_default_scene();
-    } else {
-      source = args.positional[0];
-      Result<ImportedMesh> m = import_mesh(source, {.flip_inward = true});
-      if (!m) return report(m.error());
-      mesh = std::move(m->mesh);
-    }
+    const std::string source = args.positional.empty() ? "default scene" : args.positional[0];
+    Result<Mesh> loaded = mesh_or_default_scene(args.positional.empty() ? "" : args.positional[0]);
+    if (!loaded) return report(loaded.error());
+    Mesh mesh = std::move(loaded).value();
     bake::BakeOptions bo;
     Result<long> res = args.integer("bake-res", 1024, 16, 16384), samples = args.integer("bake-samples", 128, 1, 1 << 20);
     if (!res) return report(res.error());

@@ -19,6 +19,9 @@ Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args);
 Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
                                const std::filesystem::path& out);
 
+// A mesh file imported (inward meshes turned outward), or the built-in default scene for "".
+Result<Mesh> mesh_or_default_scene(const std::string& path);
+
 // The options every rendering command takes.
 std::vector<Option> stimulus_options();
 
