@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -81,6 +82,7 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   test::write_file(dir / "p.toml", kTwoTrials);
   const pid_t pid = fork();
   if (pid == 0) {
+    if (!std::freopen((dir / "app.log").c_str(), "w", stdout)) _exit(126);  // the app's log, shown on failure
     execl(LUCENT_BINARY, LUCENT_BINARY, "app", "--out", out.c_str(), "--bake-res", "256", "--bake-samples", "16",
           "--protocol", (dir / "p.toml").c_str(), "--db", (dir / "s.db").c_str(), "--participant", "e2e",
           static_cast<char*>(nullptr));
@@ -88,7 +90,7 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   }
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
   std::this_thread::sleep_for(1500ms);
-  ASSERT_TRUE(press_until("F2 b", out / "bake" / "ao.png", 120)) << "no bake";
+  ASSERT_TRUE(press_until("F2 b", out / "bake" / "ao.png", 120)) << "no bake; the app's log:\n" << test::read_file(dir / "app.log");
   std::this_thread::sleep_for(500ms);
   ASSERT_TRUE(press_until("t", out / "textures" / "contact_sheet.png", 120)) << "no textures";
   std::this_thread::sleep_for(1500ms);

@@ -20,6 +20,8 @@
 #include <sstream>
 #include <thread>
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -63,12 +65,17 @@ struct Job {
       result.clear();
     }
     thread = std::thread([this, name, work = std::move(work)] {
+      // Below the UI thread: the threads this one starts (the AO and candidate workers) inherit the
+      // nice value, so the window keeps its frames while the work takes the rest of the cores.
+      setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
       const auto t0 = Clock::now();
       Status s = work();
       std::lock_guard<std::mutex> lock(m);
       char buf[64];
       std::snprintf(buf, sizeof buf, " (%.1f s)", std::chrono::duration<double>(Clock::now() - t0).count());
       result = s ? name + ": done" + buf : name + ": " + s.error().message;
+      std::printf("lucent app: %s\n", result.c_str());  // the log of what the window showed
+      std::fflush(stdout);
       running = false;
     });
   }
