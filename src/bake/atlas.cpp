@@ -152,7 +152,7 @@ bool raster_pack(std::vector<Chart>& charts, double s, int res, int g) {
   std::vector<size_t> order(charts.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return fp[a].h != fp[b].h ? fp[a].h > fp[b].h : fp[a].cells > fp[b].cells;
+    return fp[a].cells != fp[b].cells ? fp[a].cells > fp[b].cells : fp[a].h > fp[b].h;
   });
   const size_t n = size_t(res);
   std::vector<uint8_t> occ(n * n, 0);

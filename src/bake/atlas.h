@@ -2,15 +2,15 @@
 // flattened by projection onto its mean normal's plane and turned to its principal axes, then
 // packed into the unit square by raster first-fit: each chart's texel footprint (every texel its
 // triangles touch) goes to the lowest, then leftmost, place where it meets no texel that another
-// chart reserved around itself (its footprint grown by the gutter), at the largest scale tried
-// that fits. A mesh's own UVs are kept when they are valid (inside [0, 1], no flipped and no
+// chart reserved around itself (its footprint grown by the gutter), largest charts first, at the
+// largest scale tried that fits. A mesh's own UVs are kept when they are valid (inside [0, 1], no flipped and no
 // overlapping triangles).
 //
 // A projected chart can fold over itself on the scans: charts that cover a texel centre twice are
 // grown again with a narrower cone (0.7 of the angle, up to ten times), then split into single
-// triangles. Measured on the Stanford meshes at 2048 (test_shared_bake): 52-61 % of the texture
-// used (the shelf packer before: 28-37 %; the goal is 60 %, reached on the armadillo), no
-// overlaps, every chart 4 texels or more from the next.
+// triangles. Measured on the Stanford meshes at 2048 (test_shared_bake): bunny 63.1 %, dragon
+// 60.2 %, buddha 55.5 %, armadillo 60.9 % of the texture used (the shelf packer before: 28-37 %;
+// the goal is 60 %), no overlaps, every chart 4 texels or more from the next.
 #pragma once
 
 #include "core/mesh.h"
