@@ -32,6 +32,8 @@
 #include "app/key_queue.h"
 #include "app/scene_input.h"
 #include "app/textures_run.h"
+#include "analysis/report.h"
+#include "analysis/tables.h"
 #include "bake/baker.h"
 #include "core/atomic_file.h"
 #include "core/default_scene.h"
@@ -242,18 +244,13 @@ int run_app(const Args& args) {
   };
   auto start_tables = [&] {
     job.start("tables", [&, db = std::string(db_path)]() -> Status {
-      Result<std::string> self = [] () -> Result<std::string> {
-        std::error_code ec;
-        const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-        if (ec) return Error::runtime("cannot find the lucent binary");
-        return p.string();
-      }();
-      if (!self) return self.error();
-      const std::string run = "'" + *self + "' tables --db '" + db + "' --out '" + (out / "tables").string() +
-                              "' --format md,plots > /dev/null 2>&1";
-      if (std::system(run.c_str()) != 0) return Error::runtime("lucent tables failed on " + db);
+      // The calls `lucent tables` makes: analyse the database, write the Markdown and the plots.
+      Result<analysis::Analysis> a = analysis::analyze(db);
+      if (!a) return a.error();
+      Result<std::vector<std::filesystem::path>> files = analysis::write_report(*a, {"md", "plots"}, out / "tables", db);
+      if (!files) return files.error();
       std::lock_guard<std::mutex> lock(job.m);
-      tables_text = read_text(out / "tables" / "tables.md");
+      tables_text = analysis::tables_markdown(*a);
       return {};
     });
   };

@@ -52,35 +52,6 @@ RTCScene make_scene(RTCDevice device, const Mesh& mesh, bool filter) {
   return scene;
 }
 
-// An orthonormal basis (t, b, n) around a unit normal (Duff et al. 2017).
-void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
-  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
-  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
-}
-
-// A cosine-weighted direction around n from two uniform numbers in [0, 1).
-glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& t, const glm::vec3& b, const glm::vec3& n) {
-  const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
-  return r * std::cos(phi) * t + r * std::sin(phi) * b + float(std::sqrt(std::max(0.0, 1.0 - u1))) * n;
-}
-
-void set_ray(RTCRay16& rays, int k, const glm::vec3& o, const glm::vec3& d, float tfar) {
-  rays.org_x[k] = o.x;
-  rays.org_y[k] = o.y;
-  rays.org_z[k] = o.z;
-  rays.dir_x[k] = d.x;
-  rays.dir_y[k] = d.y;
-  rays.dir_z[k] = d.z;
-  rays.tnear[k] = 0.0f;
-  rays.tfar[k] = tfar;
-  rays.time[k] = 0.0f;
-  rays.mask[k] = 0xffffffffu;
-  rays.id[k] = unsigned(k);
-  rays.flags[k] = 0;
-}
-
 uint64_t mix64(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;

@@ -133,17 +133,7 @@ PreflightReport preflight(Solid& s, const PreflightOptions& o) {
     if (!(nl > 0.0f)) continue;
     n /= nl;
     const glm::vec3 centre = (a + b + c) / 3.0f, origin = centre - n * eps, dir = -n;
-    RTCRayHit rh{};
-    rh.ray.org_x = origin.x;
-    rh.ray.org_y = origin.y;
-    rh.ray.org_z = origin.z;
-    rh.ray.dir_x = dir.x;
-    rh.ray.dir_y = dir.y;
-    rh.ray.dir_z = dir.z;
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = std::numeric_limits<float>::infinity();
-    rh.ray.mask = 0xffffffffu;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    RTCRayHit rh = bake::ray_hit(origin, dir, 0.0f);
     rtcIntersect1((*scene)->impl().scene, &ctx, &rh);
     ++r.wall_samples;
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || rh.hit.primID == t) continue;

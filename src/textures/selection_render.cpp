@@ -36,18 +36,10 @@ struct Rng {
   double next() { return unit(mix64(state += 0x9e3779b97f4a7c15ull)); }
 };
 
-void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
-  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
-  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
-}
-
 glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& n) {
   glm::vec3 t, b;
-  basis(n, t, b);
-  const float r = float(std::sqrt(u1)), phi = float(2.0 * kPi * u2);
-  return r * std::cos(phi) * t + r * std::sin(phi) * b + float(std::sqrt(std::max(0.0, 1.0 - u1))) * n;
+  bake::basis(n, t, b);
+  return bake::cosine_direction(u1, u2, t, b, n);
 }
 
 int thread_count(int requested) {
@@ -85,17 +77,7 @@ struct Hit {
 Hit intersect(RTCScene scene, const Mesh& mesh, const glm::vec3& o, const glm::vec3& d, float tnear) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRayHit rh{};
-  rh.ray.org_x = o.x;
-  rh.ray.org_y = o.y;
-  rh.ray.org_z = o.z;
-  rh.ray.dir_x = d.x;
-  rh.ray.dir_y = d.y;
-  rh.ray.dir_z = d.z;
-  rh.ray.tnear = tnear;
-  rh.ray.tfar = std::numeric_limits<float>::infinity();
-  rh.ray.mask = 0xffffffffu;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = bake::ray_hit(o, d, tnear);
   rtcIntersect1(scene, &ctx, &rh);
   Hit h;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
@@ -311,21 +293,8 @@ Result<SelectionFrame> trace_frame(const bake::RayScene& rs, const Mesh& mesh_in
             contrib[2 * k + 1] = env.radiance(dc) * (cc / (pe2 + pc));  // L cos / pc * pc / (pe + pc)
             valid[2 * k + 1] = -1;
           }
-          for (int j = 2 * k; j < 2 * k + 2; ++j) {
-            const glm::vec3 d = j % 2 == 0 ? de : dc;
-            packet.org_x[j] = origin.x;
-            packet.org_y[j] = origin.y;
-            packet.org_z[j] = origin.z;
-            packet.dir_x[j] = d.x;
-            packet.dir_y[j] = d.y;
-            packet.dir_z[j] = d.z;
-            packet.tnear[j] = 0.0f;
-            packet.tfar[j] = std::numeric_limits<float>::infinity();
-            packet.time[j] = 0.0f;
-            packet.mask[j] = 0xffffffffu;
-            packet.id[j] = unsigned(j);
-            packet.flags[j] = 0;
-          }
+          bake::set_ray(packet, 2 * k, origin, de, std::numeric_limits<float>::infinity());
+          bake::set_ray(packet, 2 * k + 1, origin, dc, std::numeric_limits<float>::infinity());
         }
         rtcOccluded16(valid, scene, &ctx, &packet);
         for (int j = 0; j < 2 * count; ++j)

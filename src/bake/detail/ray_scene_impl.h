@@ -4,6 +4,12 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/vec3.hpp>
+
 #include "bake/ao_integrator.h"
 
 namespace lucent::bake {
@@ -17,5 +23,51 @@ struct RayScene::Impl {
     if (device) rtcReleaseDevice(device);
   }
 };
+
+// An orthonormal basis (t, b, n) around a unit normal (Duff et al. 2017).
+inline void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+  const float sign = std::copysign(1.0f, n.z);
+  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
+  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
+  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
+}
+
+// A cosine-weighted direction around n (with its basis t, b) from two uniform numbers in [0, 1).
+inline glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& t, const glm::vec3& b, const glm::vec3& n) {
+  const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
+  return r * std::cos(phi) * t + r * std::sin(phi) * b + float(std::sqrt(std::max(0.0, 1.0 - u1))) * n;
+}
+
+// Lane k of a packet of 16 rays from o along d, up to tfar.
+inline void set_ray(RTCRay16& rays, int k, const glm::vec3& o, const glm::vec3& d, float tfar) {
+  rays.org_x[k] = o.x;
+  rays.org_y[k] = o.y;
+  rays.org_z[k] = o.z;
+  rays.dir_x[k] = d.x;
+  rays.dir_y[k] = d.y;
+  rays.dir_z[k] = d.z;
+  rays.tnear[k] = 0.0f;
+  rays.tfar[k] = tfar;
+  rays.time[k] = 0.0f;
+  rays.mask[k] = 0xffffffffu;
+  rays.id[k] = unsigned(k);
+  rays.flags[k] = 0;
+}
+
+// A single ray for a closest-hit query, no hit recorded yet.
+inline RTCRayHit ray_hit(const glm::vec3& o, const glm::vec3& d, float tnear) {
+  RTCRayHit rh{};
+  rh.ray.org_x = o.x;
+  rh.ray.org_y = o.y;
+  rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x;
+  rh.ray.dir_y = d.y;
+  rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = std::numeric_limits<float>::infinity();
+  rh.ray.mask = 0xffffffffu;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
 
 }  // namespace lucent::bake
