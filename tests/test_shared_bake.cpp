@@ -28,9 +28,10 @@ TEST(AtlasShared, StanfordMeshesGetValidUvs) {
                 r->mean_stretch);
     Status ok = check_uvs(m->mesh, 2048);  // no fold left, no chart over another
     EXPECT_TRUE(ok.ok()) << f << ": " << ok.error().message;
-    // The raster packer fills more than half the square (55-63 % measured; Blender's Smart UV
+    // The goal: at least 60 % of the square (62-65 % measured; Blender's Smart UV
     // Project: 3-27 %).
-    EXPECT_GT(r->utilization, 0.55) << f;
+    EXPECT_GE(r->utilization, 0.60) << f;
+    EXPECT_LT(r->max_stretch, 20.0) << f;  // projection within the cone: a few times at worst
     // The gutter: texel centres of different charts (triangles connected through shared UV
     // vertices) are never within 4 texels of each other (Chebyshev distance at least 5).
     const Mesh& mesh = m->mesh;

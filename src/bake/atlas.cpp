@@ -388,8 +388,10 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
   // (packing only shrinks it) and again at the packed one. Such charts are grown again with a
   // narrower cone (twice), then split into single triangles.
   std::vector<int32_t> owner;
+  std::vector<uint8_t> fold_face(nt, 0);  // faces whose texel centres another face of their chart also covers
   auto find_folds = [&](double at, std::vector<uint8_t>& folded) {
     folded.assign(charts.size(), 0);
+    std::fill(fold_face.begin(), fold_face.end(), 0);
     size_t n_folded = 0;
     for (size_t ci = 0; ci < charts.size(); ++ci) {
       const Chart& c = charts[ci];
@@ -397,15 +399,17 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
       const int w = int(std::ceil((c.hi.x - c.lo.x) * at)) + 1, h = int(std::ceil((c.hi.y - c.lo.y) * at)) + 1;
       if (owner.size() < size_t(w) * size_t(h)) owner.resize(size_t(w) * size_t(h));
       std::fill(owner.begin(), owner.begin() + std::ptrdiff_t(size_t(w) * size_t(h)), -1);
-      for (size_t i = 0; i < c.faces.size() && !folded[ci]; ++i) {
+      for (size_t i = 0; i < c.faces.size(); ++i) {
         glm::dvec2 v[3];
         for (int k = 0; k < 3; ++k) v[k] = (c.corner[3 * i + size_t(k)] - c.lo) * at;
+        const int32_t f = int32_t(c.faces[i]);
         for_each_centre_in(v, w, h, [&](size_t id) {
-          if (owner[id] == int32_t(ci) && !folded[ci]) {
+          if (owner[id] >= 0) {
+            if (!folded[ci]) ++n_folded;
             folded[ci] = 1;
-            ++n_folded;
+            fold_face[size_t(f)] = fold_face[size_t(owner[id])] = 1;
           }
-          owner[id] = int32_t(ci);
+          owner[id] = f;
         });
       }
     }
@@ -418,9 +422,14 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
         next.push_back(std::move(charts[ci]));
         continue;
       }
-      if (round < 10) {  // a narrower cone each time: smaller charts, still whole patches
-        const double angle = std::acos(std::clamp(charts[ci].cos_max, -1.0, 1.0)) * 0.7;
-        grow(charts[ci].faces, std::cos(angle), next);
+      if (round < 10) {
+        // The faces on either layer of a fold are peeled off and grown again with a narrower cone;
+        // the rest of the chart is grown again as it was (the peeling may have cut it in parts).
+        std::vector<uint32_t> keep, peel;
+        for (uint32_t f : charts[ci].faces) (fold_face[f] ? peel : keep).push_back(f);
+        const double angle = std::acos(std::clamp(charts[ci].cos_max, -1.0, 1.0));
+        grow(keep, charts[ci].cos_max, next);
+        grow(peel, std::cos(angle * 0.7), next);
       } else {
         for (uint32_t f : charts[ci].faces) grow({f}, 2.0, next);  // one chart per triangle cannot fold
       }
@@ -454,10 +463,30 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
     }
   }
   // Pack the charts' texel footprints into the square (raster first-fit), shrinking by 3 % until
-  // they fit.
+  // they fit (or growing by 3 % while they do), then bisecting between the last scale that fit
+  // and the first that did not (a 3 % step in scale is 6 % of the texels). A repack after folded
+  // charts were split starts from the scale found and shrinks by 1 % steps.
   bool packed = false;
-  for (int attempt = 0; attempt < 80 && !packed; ++attempt)
-    if (!(packed = raster_pack(charts, scale, o.resolution, o.gutter))) scale *= 0.97;
+  double fails_at = 0;
+  const double shrink = pack_from == 0 ? 0.97 : 0.99;
+  for (int attempt = 0; attempt < 240 && !packed; ++attempt)
+    if (!(packed = raster_pack(charts, scale, o.resolution, o.gutter))) {
+      fails_at = scale;
+      scale *= shrink;
+    }
+  if (packed && pack_from == 0) {
+    for (int grow_step = 0; fails_at == 0 && grow_step < 10; ++grow_step) {
+      if (!raster_pack(charts, scale * 1.03, o.resolution, o.gutter)) fails_at = scale * 1.03;
+      else scale *= 1.03;
+    }
+    bool last_fit = true;  // raster_pack leaves the offsets of its last call
+    for (int step = 0; fails_at > 0 && step < 4; ++step) {
+      const double mid = std::sqrt(scale * fails_at);
+      if ((last_fit = raster_pack(charts, mid, o.resolution, o.gutter))) scale = mid;
+      else fails_at = mid;
+    }
+    if (!last_fit) raster_pack(charts, scale, o.resolution, o.gutter);
+  }
   if (!packed)
     return Error::runtime("atlas: " + std::to_string(charts.size()) + " charts do not fit a " +
                           std::to_string(o.resolution) + " square with a gutter of " + std::to_string(o.gutter) +
@@ -490,16 +519,20 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
   }
   mesh = std::move(out);
   rep.charts = int(charts.size());
-  // Stretch per triangle: 3D area over UV area (in world units), at least 1 for a projection.
+  // Stretch per triangle: 3D area over its flattened area (in world units, from the charts' own
+  // double-precision corners, before the UVs are rounded to float), at least 1 for a projection.
   double sum = 0, wsum = 0;
-  for (size_t t = 0; t < nt; ++t) {
-    if (area[t] <= 0) continue;
-    const double uv_world = std::abs(uv_area2(mesh, t)) * 0.5 * res * res / (s * s);
-    const double st = uv_world > 0 ? area[t] / uv_world : 1e9;
-    rep.max_stretch = std::max(rep.max_stretch, st);
-    sum += st * area[t];
-    wsum += area[t];
-  }
+  for (const Chart& c : charts)
+    for (size_t i = 0; i < c.faces.size(); ++i) {
+      const double a3 = area[c.faces[i]];
+      if (a3 <= 0) continue;
+      const glm::dvec2 e1 = c.corner[3 * i + 1] - c.corner[3 * i], e2 = c.corner[3 * i + 2] - c.corner[3 * i];
+      const double flat = 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+      const double st = flat > 0 ? a3 / flat : 1e9;
+      rep.max_stretch = std::max(rep.max_stretch, st);
+      sum += st * a3;
+      wsum += a3;
+    }
   rep.mean_stretch = wsum > 0 ? sum / wsum : 1;
   rep.utilization = double(rasterize_texels(mesh, o.resolution).fully_covered) / (res * res);
   return rep;

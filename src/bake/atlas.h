@@ -6,11 +6,14 @@
 // largest scale tried that fits. A mesh's own UVs are kept when they are valid (inside [0, 1], no flipped and no
 // overlapping triangles).
 //
-// A projected chart can fold over itself on the scans: charts that cover a texel centre twice are
-// grown again with a narrower cone (0.7 of the angle, up to ten times), then split into single
-// triangles. Measured on the Stanford meshes at 2048 (test_shared_bake): bunny 63.1 %, dragon
-// 60.2 %, buddha 55.5 %, armadillo 60.9 % of the texture used (the shelf packer before: 28-37 %;
-// the goal is 60 %), no overlaps, every chart 4 texels or more from the next.
+// A projected chart can fold over itself on the scans: in a chart that covers a texel centre
+// twice, the faces on both layers are peeled off and grown again with a narrower cone (0.7 of the
+// angle), the rest is grown again as it was; after ten rounds what still folds is split into
+// single triangles. The packing scale is searched in 3 % steps, then bisected four times.
+// Measured on the Stanford meshes at 2048 (test_shared_bake): bunny 64.3 %, dragon 62.4 %, buddha
+// 62.5 %, armadillo 65.1 % of the texture used (texel centres inside a triangle; the shelf packer
+// before: 28-37 %; the goal is 60 %), no overlaps, every chart 4 texels or more from the next.
+// At 1024, where the 4-texel gutters weigh twice as much: 62.8, 50.6, 54.0 and 59.1 %.
 #pragma once
 
 #include "core/mesh.h"
