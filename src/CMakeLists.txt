@@ -31,6 +31,9 @@ add_library(lucent_bake STATIC bake/ao_integrator.cpp bake/atlas.cpp bake/baker.
 target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE lucent_io embree Threads::Threads nlohmann_json::nlohmann_json
   lucent_warnings lucent_sanitizers)
 target_include_directories(lucent_bake PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
+# The AO sample loop takes square roots of numbers it knows are not negative: without errno the
+# compiler can vectorise it.
+set_source_files_properties(bake/ao_integrator.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
 
 add_library(lucent_textures STATIC textures/eq2.cpp textures/metrics.cpp textures/selection.cpp

@@ -206,7 +206,22 @@ TEST(Bake, AdaptiveSamplingStopsOpenTexelsEarlyAndStaysDeterministic) {
   auto adaptive_1 = ambient_occlusion(**scene, p, n, o);
   ASSERT_TRUE(fixed.ok() && adaptive.ok() && adaptive_1.ok());
   EXPECT_EQ(fixed_rays, p.size() * 1024);
-  EXPECT_LT(adaptive_rays, fixed_rays / 2);  // the open points of the body stop at 128 or 256
+  EXPECT_LT(adaptive_rays, fixed_rays);
+  // The points the fixed run found open everywhere are 1 at 64 and at 128 samples: each stops at
+  // exactly 128 rays.
+  std::vector<glm::vec3> op, on;
+  for (size_t i = 0; i < p.size(); ++i)
+    if ((*fixed)[i] == 1.0f) {
+      op.push_back(p[i]);
+      on.push_back(n[i]);
+    }
+  ASSERT_GE(op.size(), 3u);
+  size_t open_rays = 0;
+  o.rays_cast = &open_rays;
+  auto open = ambient_occlusion(**scene, op, on, o);
+  ASSERT_TRUE(open.ok());
+  EXPECT_EQ(open_rays, op.size() * 128);
+  for (float v : *open) EXPECT_EQ(v, 1.0f);
   EXPECT_EQ(*adaptive, *adaptive_1);         // the same for any thread count
   EXPECT_EQ(adaptive_rays, adaptive_rays_1);
   double se = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 
@@ -145,7 +146,7 @@ int bench_ao(const Args& args) {
       return std::sqrt(se / double(sp.size()));
     };
     long reach = -1;
-    double reach_s = 0;
+    double reach_s = 0, prev_rmse = 0, interp_n = 0, interp_s = 0;
     for (long n = 16; n <= *top; n *= 2) {
       const auto t0 = Clock::now();
       Result<std::vector<float>> ao = bake::ambient_occlusion(**scene, ts.position, ts.normal, {.samples = int(n), .seed = 1});
@@ -157,13 +158,31 @@ int bench_ao(const Args& args) {
       if (reach < 0 && rmse <= 1.0 / 255.0) {
         reach = n;
         reach_s = sec;
+        // Between this row and the one before, the error is a power of the sample count: the
+        // count where it crosses 1/255, and the time for it at this row's rays per second.
+        if (n > 16 && prev_rmse > rmse && rmse > 0) {
+          const double frac = std::log(prev_rmse * 255.0) / std::log(prev_rmse / rmse);
+          interp_n = double(n / 2) * std::pow(2.0, std::clamp(frac, 0.0, 1.0));
+          interp_s = sec * interp_n / double(n);
+        } else {
+          interp_n = double(n);
+          interp_s = sec;
+        }
       }
+      prev_rmse = rmse;
       out.push_back({{"mesh", name}, {"samples", n}, {"rmse", rmse}, {"seconds", sec}, {"rays_per_second", rps},
                      {"raw_rays_per_second", raw}, {"efficiency", rps / raw}});
     }
     std::printf("raw Embree occlusion: %.1f Mrays/s; RMSE 1/255 %s\n", raw / 1e6,
                 reach > 0 ? ("reached at " + std::to_string(reach) + " samples in " + std::to_string(reach_s) + " s").c_str()
                           : "not reached");
+    if (reach > 0) {
+      std::printf("RMSE 1/255 interpolated: %.0f samples, %.2f s, %.1f us per texel\n", interp_n, interp_s,
+                  1e6 * interp_s / double(ts.texel.size()));
+      out.push_back({{"mesh", name}, {"reaches_1_255", {{"samples", interp_n}, {"seconds", interp_s},
+                                                         {"texels", ts.texel.size()},
+                                                         {"us_per_texel", 1e6 * interp_s / double(ts.texel.size())}}}});
+    }
     // Adaptive sampling: each texel stops at the first doubling (from 128) that moves it by half a
     // gray level or less; the cap is the column's sample count.
     const float tol = float(args.number("adaptive", 0.5, 0.0, 255.0).value() / 255.0);
@@ -308,7 +327,7 @@ int bench_textures(const Args& args) {
 
 int run_bench(const Args& args) {
   if (args.positional.empty()) {
-    std::cerr << "lucent bench: name a benchmark: render, ao or textures\n";
+    std::cerr << "lucent bench: name a benchmark: render, ao, textures or app\n";
     return kBadUsage;
   }
   const std::string what = args.positional[0];
@@ -317,7 +336,19 @@ int run_bench(const Args& args) {
   if (what == "render") return bench_render(rest);
   if (what == "ao") return bench_ao(rest);
   if (what == "textures") return bench_textures(rest);
-  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures\n";
+  if (what == "app") {
+    // The application's frame times while a bake runs on its job thread: needs a display.
+    const char* display = std::getenv("DISPLAY");
+    if (!display || !*display)
+      return report(Error::bad_input("lucent bench app: needs a display (run it under xvfb-run on a machine without one)"));
+    if (rest.positional.size() > 1) return report(Error::bad_input("lucent bench app: at most one mesh"));
+    if (!rest.positional.empty()) rest.values_["mesh"] = rest.positional.front();
+    rest.positional.clear();
+    rest.flags_["bench"] = true;
+    if (!rest.value("out")) rest.values_["out"] = "results/bench-app";
+    return run_app(rest);
+  }
+  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures, app\n";
   return kBadUsage;
 }
 

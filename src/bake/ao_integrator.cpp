@@ -58,6 +58,44 @@ uint64_t mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 
+uint32_t reverse_bits(uint32_t x) {
+  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+  x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+  return (x >> 16) | (x << 16);
+}
+
+// The second dimension of the Sobol sequence (the first is the bit-reversed index), linear in
+// the index over GF(2): sobol2(a ^ b) = sobol2(a) ^ sobol2(b).
+uint32_t sobol2(uint32_t i) {
+  uint32_t r = 0;
+  for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+    if (i & 1) r ^= v;
+  return r;
+}
+
+// Owen scrambling of a bit-reversed value (Burley 2020, "Practical hash-based Owen scrambling"):
+// a hash in which each bit depends only on the bits below it, so that on the reversed value it
+// flips every bit depending on the bits above it.
+uint32_t owen_of_reversed(uint32_t x, uint32_t seed) {
+  x ^= x * 0x3d20adeau;
+  x += seed;
+  x *= (seed >> 16) | 1u;
+  x ^= x * 0x05526c56u;
+  x ^= x * 0x53a22864u;
+  return reverse_bits(x);
+}
+
+// sin(2 pi u) for u in [0, 2), to about 4e-6: the angle folded into [-pi/2, pi/2], then the
+// Taylor polynomial to x^9 (no calls and no branches, so the packet loop vectorises).
+inline float sin_turns(float u) {
+  float v = u - float(int(u + 0.5f));                      // [-1/2, 1/2]
+  v = std::copysign(0.25f - std::abs(std::abs(v) - 0.25f), v);  // sin(pi - x) = sin(x): [-1/4, 1/4]
+  const float x = 6.2831853f * v, x2 = x * x;
+  return x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880)))));
+}
+
 }  // namespace
 
 RayScene::RayScene(std::unique_ptr<Impl> impl, float diagonal) : impl_(std::move(impl)), diagonal_(diagonal) {}
@@ -88,6 +126,8 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
   std::mutex progress_mutex;
   constexpr size_t kChunk = 256;
   std::atomic<size_t> total_rays{0};
+  uint32_t lane_sobol2[16];  // lane k's part of the second dimension, reversed
+  for (uint32_t k = 0; k < 16; ++k) lane_sobol2[k] = reverse_bits(sobol2(k));
   auto work = [&]() {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
@@ -104,10 +144,12 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         glm::vec3 t, bt;
         basis(n, t, bt);
         const glm::vec3 origin = points[i] + n * eps;
-        // The R2 sequence (Roberts), rotated per point (Cranley-Patterson) from a hash of the seed
-        // and the point's index: low discrepancy along a point's samples, decorrelated across points.
+        // A 2-D Sobol (0,2)-sequence, Owen-scrambled per point with seeds hashed from the seed and
+        // the point's index: stratified at every power of two along a point's samples,
+        // decorrelated across points. Sample s0 + k of a packet (s0 a multiple of 16) is the XOR of
+        // the packet's base and lane k's part, since both dimensions are linear in the index.
         const uint64_t h = mix64(o.seed * 0x9e3779b97f4a7c15ull + i);
-        const double r1 = double(h >> 11) * 0x1.0p-53, r2 = double(mix64(h) >> 11) * 0x1.0p-53;
+        const uint32_t seed1 = uint32_t(h), seed2 = uint32_t(h >> 32);
         int open = 0, taken = 0;
         int check = o.samples + 1;  // the sample count of the next convergence test
         if (o.adaptive_tolerance > 0.0f)
@@ -115,13 +157,26 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         int open_at_half = 0, half = 0;
         for (int s0 = 0; s0 < o.samples; s0 += 16) {
           const int count = std::min(16, o.samples - s0);
+          const uint32_t base2 = reverse_bits(sobol2(uint32_t(s0)));
+          float u1[16], u2[16], dx[16], dy[16], dz[16];
+          for (int k = 0; k < 16; ++k) {
+            // Both dimensions scrambled in reversed form: dimension 1 reversed is the index itself.
+            const uint32_t a = owen_of_reversed(uint32_t(s0) ^ uint32_t(k), seed1);
+            const uint32_t b = owen_of_reversed(base2 ^ lane_sobol2[k], seed2);
+            u1[k] = (float(int32_t(a >> 8)) + 0.5f) * 0x1p-24f;  // (0, 1)
+            u2[k] = (float(int32_t(b >> 8)) + 0.5f) * 0x1p-24f;
+          }
+          for (int k = 0; k < 16; ++k) {  // no branches, no calls: vectorised
+            // Cosine-weighted: radius sqrt(u1) in the tangent plane, height sqrt(1 - u1).
+            const float r = std::sqrt(u1[k]), z = std::sqrt(1.0f - u1[k]);
+            const float c = r * sin_turns(u2[k] + 0.25f), sn = r * sin_turns(u2[k]);
+            dx[k] = c * t.x + sn * bt.x + z * n.x;
+            dy[k] = c * t.y + sn * bt.y + z * n.y;
+            dz[k] = c * t.z + sn * bt.z + z * n.z;
+          }
           for (int k = 0; k < 16; ++k) {
             valid[k] = k < count ? -1 : 0;
-            const int s = s0 + k;
-            double u1 = r1 + 0.7548776662466927 * (s + 1), u2 = r2 + 0.5698402909980532 * (s + 1);
-            u1 -= std::floor(u1);
-            u2 -= std::floor(u2);
-            set_ray(rays, k, origin, cosine_direction(u1, u2, t, bt, n), tfar);
+            set_ray(rays, k, origin, glm::vec3(dx[k], dy[k], dz[k]), tfar);
           }
           rtcOccluded16(valid, scene, &ctx, &rays);
           for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
