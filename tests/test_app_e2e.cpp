@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -20,6 +21,35 @@ namespace lucent {
 namespace {
 
 using namespace std::chrono_literals;
+
+// A stimulus set small enough to build in seconds (the default scene).
+const char* kTinySet = R"([set]
+name = "tiny"
+[bake]
+resolution = 128
+samples = 8
+[textures]
+thresholds = [64, 192]
+gammas = [1.0, 2.0]
+size = 384
+spp = 4
+make = ["none", "texture1"]
+[export]
+formats = ["glb"]
+[renders]
+lighting = ["diffused"]
+areas = ["whole"]
+width = 96
+height = 72
+[[geometry]]
+name = "scene"
+size_mm = 60
+)";
+
+bool alive(pid_t pid) {
+  int status = 0;
+  return waitpid(pid, &status, WNOHANG) == 0;
+}
 
 const char* kTwoTrials = R"(
 [study]
@@ -80,12 +110,13 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   const std::filesystem::path out = keep && *keep ? std::filesystem::path(keep) : dir / "app";
   std::filesystem::remove_all(out);
   test::write_file(dir / "p.toml", kTwoTrials);
+  test::write_file(dir / "tiny.toml", kTinySet);
   const pid_t pid = fork();
   if (pid == 0) {
     if (!std::freopen((dir / "app.log").c_str(), "w", stdout)) _exit(126);  // the app's log, shown on failure
     execl(LUCENT_BINARY, LUCENT_BINARY, "app", "--out", out.c_str(), "--bake-res", "256", "--bake-samples", "16",
           "--protocol", (dir / "p.toml").c_str(), "--db", (dir / "s.db").c_str(), "--participant", "e2e",
-          static_cast<char*>(nullptr));
+          "--set", (dir / "tiny.toml").c_str(), "--export-mm", "20", static_cast<char*>(nullptr));
     _exit(127);
   }
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
@@ -97,10 +128,27 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   keys("p");
   ASSERT_TRUE(press_until("F3 e", out / "export" / "default_scene_texture2" / "preflight.txt", 120)) << "no export";
   std::this_thread::sleep_for(1500ms);
-  keys("p F1 n p F4 s");
+  keys("p");
+  // A stimulus set from the Bake & textures workspace: the same build as `lucent stimuli build`.
+  ASSERT_TRUE(press_until("F2 u", out / "sets" / "tiny" / "overview.png", 120)) << "no set; the app's log:\n"
+                                                                                 << test::read_file(dir / "app.log");
+  EXPECT_TRUE(std::filesystem::exists(out / "sets" / "tiny" / "scene" / "renders" / "texture1_diffused_whole.png"));
+  std::this_thread::sleep_for(1000ms);
+  keys("p");
+  keys("F1 n p F4 s");
   // The participant's window: instructions, the rating of two trials, done.
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
   std::this_thread::sleep_for(800ms);
+  // Closing the main window during the session asks first: Escape, then N, leaves it open.
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
+  keys("Escape");
+  std::this_thread::sleep_for(1000ms);
+  EXPECT_TRUE(alive(pid)) << "the app closed during a session without asking";
+  keys("n");
+  std::this_thread::sleep_for(500ms);
+  EXPECT_TRUE(alive(pid));
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
   keys("Return Return Return 4 5");
   std::this_thread::sleep_for(800ms);
   keys("Escape");
@@ -122,7 +170,17 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   size_t shots = 0;
   for (const auto& e : std::filesystem::directory_iterator(out / "screenshots")) shots += e.path().extension() == ".png";
-  EXPECT_EQ(shots, 5u);  // Bake & textures, Export, Stimulus, Sessions, Results
+  EXPECT_EQ(shots, 6u);  // Bake & textures, Export, the set, Stimulus, Sessions, Results
+  // The Export workspace showed texture 1's package with the pre-flight's places marked on it: at
+  // 20 mm the default scene's fins are thinner than the printers' 0.5 mm (up to 10 places listed).
+  const std::string log = test::read_file(dir / "app.log");
+  const std::string says = "export view: texture 1's package, ";
+  const size_t at = log.find(says);
+  ASSERT_NE(at, std::string::npos) << log;
+  const int marked = std::atoi(log.c_str() + at + says.size());
+  EXPECT_GE(marked, 1) << log;
+  EXPECT_LE(marked, 30) << log;
+  EXPECT_NE(log.find("thin walls"), std::string::npos) << log;
   const auto frames = nlohmann::json::parse(test::read_file(out / "app-frames.json"));
   EXPECT_GT(frames["frames_during_jobs"].get<long>(), 10);  // the window kept drawing while the work ran
   std::printf("worst frame while a job ran: %.1f ms\n", frames["worst_frame_ms_during_jobs"].get<double>());

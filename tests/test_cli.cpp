@@ -61,6 +61,10 @@ TEST(Cli, BadUsageExitsTwo) {
   EXPECT_EQ(w.code, 2);
   EXPECT_TRUE(has(w, "--width: 0 is out of range")) << w.output;
   EXPECT_TRUE(has(lucent("render --out x.png --height tall"), "not a whole number"));
+  // The app's frame-time benchmark needs a window: without a display it says so.
+  CliRun app = test::run_command(std::string("env -u DISPLAY '") + LUCENT_BINARY + "' bench app");
+  EXPECT_EQ(app.code, 2);
+  EXPECT_TRUE(has(app, "needs a display (run it under xvfb-run")) << app.output;
 }
 
 TEST(Cli, InfoOnABrokenMeshNamesTheFileAndElement) {

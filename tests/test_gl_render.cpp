@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "core/default_scene.h"
 #include "render/gl_context.h"
@@ -30,6 +31,33 @@ Camera ortho_front() {
   c.near_plane = 0.1f;
   c.far_plane = 10.0f;
   return c;
+}
+
+// The app marks pre-flight places with Camera::to_pixels: known answers for a perspective camera.
+TEST(Camera, ToPixelsPutsTheTargetInTheMiddleAndTheFrustumEdgeOnTheBorder) {
+  Camera c;
+  c.eye = {0, 0, 10};
+  c.target = {0, 0, 0};
+  c.vertical_fov_deg = 40.0f;
+  c.near_plane = 0.1f;
+  c.far_plane = 100.0f;
+  const int w = 800, h = 600;
+  std::optional<glm::vec2> mid = c.to_pixels({0, 0, 0}, w, h);
+  ASSERT_TRUE(mid.has_value());
+  EXPECT_NEAR(mid->x, 400.0f, 1e-3f);
+  EXPECT_NEAR(mid->y, 300.0f, 1e-3f);
+  // A point on the top edge of the field of view at the target's depth: the first row (y = 0).
+  const float top = 10.0f * std::tan(20.0f * 3.14159265f / 180.0f);
+  std::optional<glm::vec2> edge = c.to_pixels({0, top, 0}, w, h);
+  ASSERT_TRUE(edge.has_value());
+  EXPECT_NEAR(edge->x, 400.0f, 1e-3f);
+  EXPECT_NEAR(edge->y, 0.0f, 1e-2f);
+  // Right of the target by the same amount, scaled by the aspect: x = 400 + 300.
+  std::optional<glm::vec2> right = c.to_pixels({top, 0, 0}, w, h);
+  ASSERT_TRUE(right.has_value());
+  EXPECT_NEAR(right->x, 700.0f, 1e-2f);
+  EXPECT_FALSE(c.to_pixels({0, 0, 20}, w, h).has_value());  // behind the eye
+  EXPECT_FALSE(c.to_pixels({0, 0, 0}, 0, h).has_value());
 }
 
 class GlRender : public ::testing::Test {

@@ -92,15 +92,20 @@ std::string valid_names() {
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
       {"app", "the application: one window for stimulus, bake and textures, export, sessions, results",
-       "lucent app [--out DIR] [--mesh MESH] [--protocol P] [--db DB] [--participant ID]",
+       "lucent app [--out DIR] [--mesh MESH] [--set SET.toml] [--protocol P] [--db DB] [--participant ID]",
        "One window with five workspaces (F1-F5): Stimulus (the translucency shader on the current bake,\n"
-       "M mode, L lighting, N texture), Bake & textures (B bake, T the 28 candidates and texture 1/2, C\n"
-       "cancel; the AO texture and the contact sheet), Export (E pre-flight and packages of texture 1\n"
-       "and 2), Sessions (S starts the participant's window), Results (R Tables 1-4 and a box plot).\n"
+       "M mode, L lighting, N texture, Q/A W/S E/D rho_d rho_s alpha, arrows or mouse: orbit; every\n"
+       "parameter of `lucent view` as a slider), Bake & textures (B bake, T the 28 candidates and texture\n"
+       "1/2, U builds a stimulus set, C cancel; the AO texture, the contact sheet, the set's overview),\n"
+       "Export (E pre-flight and packages of texture 1 and 2; the problem places marked on the model),\n"
+       "Sessions (S starts the participant's window), Results (R Tables 1-4 and a box plot). Closing\n"
+       "during a session or a job asks first (Y / N).\n"
        "Long work runs off the UI thread; outputs go to --out whole or not at all. P saves a screenshot\n"
        "of the window to DIR/screenshots. `lucent` with no arguments opens it when a display is there.",
        {{"out", "DIR", "working folder", "results/app"},
         {"mesh", "FILE", "mesh to bake (empty: the default scene)", ""},
+        {"set", "FILE", "stimulus set to build (U in Bake & textures)", "stimuli/default.toml"},
+        {"export-mm", "MM", "longest side of the exported print", "100"},
         {"bake-res", "N", "AO resolution", "1024"},
         {"bake-samples", "N", "AO samples", "128"},
         {"protocol", "FILE", "session protocol", "protocols/printed-texture-study.toml"},
@@ -216,8 +221,8 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
        0, 1000, run_render},
-      {"bench", "measure speed and accuracy (render, ao, textures)",
-       "lucent bench render|ao|textures [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
+      {"bench", "measure speed and accuracy (render, ao, textures, app)",
+       "lucent bench render|ao|textures|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"
        "1920 x 1080 offscreen (frames alternate between the two, so their ratio is fair on a busy\n"
        "machine), the C++ twin's time for the same pixels, and frames per second. One row per mesh\n"
@@ -228,7 +233,10 @@ const std::vector<Command>& commands() {
        "textures: per irradiance spp (4..256) the largest error of both selection scores against a\n"
        "--reference-spp render and whether texture 1 and 2 change, the seconds of the irradiance pass\n"
        "and per candidate; then the factorised render against full path tracing with 1-3 bounces at\n"
-       "--bounce-width (row 0: the factorised render reseeded, the noise floor). --environment FILE.hdr.",
+       "--bounce-width (row 0: the factorised render reseeded, the noise floor). --environment FILE.hdr.\n"
+       "app: opens `lucent app` (needs a display: xvfb-run), bakes MESH (or the default scene) with\n"
+       "--bake-res/--bake-samples on its job thread from frame 10, quits when the bake ends, and prints\n"
+       "the frame times during the bake and otherwise (median, p95, p99, worst) against the 33 ms budget.",
        with_stimulus_options({{"frames", "N", "timed frames per variant (render)", "15"},
                               {"json", "FILE", "also write the table as JSON", ""},
                               {"res", "N", "texture resolution (ao)", "1024"},
@@ -236,7 +244,10 @@ const std::vector<Command>& commands() {
                               {"max-samples", "N", "largest sample count (ao)", "4096"},
                               {"adaptive", "G", "adaptive tolerance in gray levels (ao)", "0.5"},
                               {"reference-spp", "N", "irradiance spp of the reference (textures)", "512"},
-                              {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"}}),
+                              {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"},
+                              {"bake-res", "N", "AO resolution of the bake (app)", "1024"},
+                              {"bake-samples", "N", "AO samples of the bake (app)", "128"},
+                              {"out", "DIR", "working folder (app)", "results/bench-app"}}),
        1, 1000, run_bench},
       {"session", "run a 7-level rating session (window, or headless)",
        "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",

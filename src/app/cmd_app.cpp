@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -31,6 +32,7 @@
 #include "app/gl_image.h"
 #include "app/key_queue.h"
 #include "app/scene_input.h"
+#include "app/stimulus_set.h"
 #include "app/textures_run.h"
 #include "analysis/report.h"
 #include "analysis/tables.h"
@@ -41,6 +43,7 @@
 #include "io/mesh_import.h"
 #include "print/package.h"
 #include "render/gl_context.h"
+
 
 namespace lucent::cli {
 
@@ -92,12 +95,14 @@ struct Job {
   }
 };
 
-// An image shown in a panel (uploaded when its file changes).
+// An image shown in a panel: read on a thread of its own when its file changes (a large PNG takes
+// longer than a frame), uploaded when ready; the previous one stays on screen meanwhile.
 struct Picture {
   std::filesystem::path file;
   std::filesystem::file_time_type stamp{};
   GLuint texture = 0;
   int w = 0, h = 0;
+  std::future<Result<Image>> pending;
   void show(const std::filesystem::path& f, float max_w) {
     std::error_code ec;
     if (!std::filesystem::exists(f, ec)) {
@@ -105,14 +110,26 @@ struct Picture {
       return;
     }
     const auto t = std::filesystem::last_write_time(f, ec);
-    if (f != file || t != stamp) {
-      Result<Image> img = read_image(f);
-      if (!img) return;
-      texture = upload_image(*img, texture);
-      w = img->width;
-      h = img->height;
+    if ((f != file || t != stamp) && !pending.valid()) {
+      pending = std::async(std::launch::async, [f, width = int(max_w)]() -> Result<Image> {
+        Result<Image> img = read_image(f);
+        if (!img) return img;
+        return shrink_to_width(std::move(img).value(), width);
+      });
       file = f;
       stamp = t;
+    }
+    if (pending.valid() && pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      Result<Image> img = pending.get();
+      if (img) {
+        texture = upload_image(*img, texture);
+        w = img->width;
+        h = img->height;
+      }
+    }
+    if (texture == 0) {
+      ImGui::TextDisabled("(loading %s)", f.filename().c_str());
+      return;
     }
     const float s = std::min(1.0f, max_w / float(std::max(1, w)));
     ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(texture)), ImVec2(float(w) * s, float(h) * s));
@@ -125,6 +142,32 @@ std::string read_text(const std::filesystem::path& p) {
 }
 
 const char* kWorkspaces[] = {"Stimulus", "Bake & textures", "Export", "Sessions", "Results"};
+
+// The Stimulus workspace's keys, as shown on screen (those of `lucent view`, in one window).
+const char* kStimulusKeys =
+    "Q/A rho_d up/down   W/S rho_s up/down   E/D alpha up/down (x1.25)   M mode   L lighting   N texture   "
+    "arrows or mouse drag: orbit";
+
+// A print package's mesh is Z up in millimetres; shown Y up (a quarter turn about x), like the bake.
+glm::vec3 z_up_to_y_up(const glm::vec3& p) { return {p.x, p.z, -p.y}; }
+
+// Median and the largest of frame times (ms), for the benchmark line.
+struct FrameStats {
+  double p50 = 0, p95 = 0, p99 = 0, max = 0;
+  size_t n = 0;
+};
+FrameStats frame_stats(std::vector<double> ms) {
+  FrameStats f;
+  f.n = ms.size();
+  if (ms.empty()) return f;
+  std::sort(ms.begin(), ms.end());
+  auto at = [&](double q) { return ms[std::min(ms.size() - 1, size_t(q * double(ms.size())))]; };
+  f.p50 = at(0.5);
+  f.p95 = at(0.95);
+  f.p99 = at(0.99);
+  f.max = ms.back();
+  return f;
+}
 
 }  // namespace
 
@@ -153,10 +196,19 @@ int run_app(const Args& args) {
   std::snprintf(protocol_path, sizeof protocol_path, "%s", args.value_or("protocol", "protocols/printed-texture-study.toml").c_str());
   std::snprintf(db_path, sizeof db_path, "%s", args.value_or("db", (out / "sessions.db").string()).c_str());
   std::snprintf(participant, sizeof participant, "%s", args.value_or("participant", "p01").c_str());
+  char set_path[1024] = {0};
+  std::snprintf(set_path, sizeof set_path, "%s", args.value_or("set", "stimuli/default.toml").c_str());
+  std::filesystem::path set_dir;  // the last set built here
+  // `lucent bench app`: bake at frame 10, quit when the bake has ended, report the frame times.
+  const bool bench = args.flag("bench");
+  std::vector<double> busy_ms, idle_ms;
+  bool bench_started = false;
   int res = int(*bake_res), samples = int(*bake_samples);
-  float size_mm = 100;
+  Result<double> export_mm = args.number("export-mm", 100, 1, 10000);
+  if (!export_mm) return report(export_mm.error());
+  float size_mm = float(*export_mm);
   Job job;
-  Picture ao_pic, sheet_pic, plot_pic;
+  Picture ao_pic, sheet_pic, plot_pic, overview_pic;
   std::string preflight_text, tables_text, session_status;
   int preview = 0;  // 0 none, 1 texture1, 2 texture2, 3 the AO texture itself
   bool fullscreen = false;
@@ -168,7 +220,17 @@ int run_app(const Args& args) {
   std::string stim_key;
   ward::Material material;
   int lighting = 0;
-  const LightingPreset presets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back};
+  const LightingPreset presets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
+                                    LightingPreset::Directional};
+  float azimuth = 20, elevation = 15, exposure = 0;
+  glm::vec3 light_direction{0.3f, 1.0f, 0.4f};
+  // The Export workspace's model: texture 1's package, with the pre-flight's problem places.
+  std::optional<print::PreflightReport> export_report;
+  std::filesystem::path export_glb;
+  std::optional<LoadedStimulus> export_stim;
+  std::filesystem::path export_stim_key;
+  float export_az = 20, export_el = 25;
+  bool confirm_close = false, close_confirmed = false;
   double worst_ms_busy = 0, worst_ms_idle = 0;
   long frames = 0, busy_frames = 0;
   pid_t session_pid = -1;
@@ -230,15 +292,42 @@ int run_app(const Args& args) {
       eo.overwrite = true;
       eo.force = true;  // the report shows what is wrong; the package is written either way
       std::string text;
+      std::optional<print::PreflightReport> report1;
+      std::filesystem::path glb1;
       for (const char* t : {"texture1.png", "texture2.png"}) {
         Result<print::ExportInput> in = print::load_export_input(out / "bake", out / "textures" / t);
         if (!in) return in.error();
         Result<print::ExportResult> r = print::export_package(*in, eo, out / "export");
         if (!r) return r.error();
         text += read_text(r->folder / "preflight.txt") + "\n";
+        if (!report1) {
+          report1 = r->preflight;
+          for (const std::string& f : r->files)
+            if (std::filesystem::path(f).extension() == ".glb") glb1 = r->folder / f;
+        }
       }
       std::lock_guard<std::mutex> lock(job.m);
       preflight_text = text;
+      export_report = report1;
+      export_glb = glb1;
+      return {};
+    });
+  };
+  auto start_set = [&] {
+    job.start("stimulus set", [&, file = std::string(set_path)]() -> Status {
+      // The calls `lucent stimuli build` makes, with the job's progress and cancel.
+      Result<SetSpec> set = load_set(file, std::nullopt);
+      if (!set) return set.error();
+      const std::filesystem::path dir = out / "sets" / set->name;
+      BuildControl control;
+      control.progress = [&](const std::string& what, double f) { job.progress(what.c_str(), f); };
+      control.cancel = &job.cancel;
+      const BuildSummary sum = build_set(*set, dir, control);
+      {
+        std::lock_guard<std::mutex> lock(job.m);
+        set_dir = dir;
+      }
+      if (!sum.failures.empty()) return Error::runtime(std::to_string(sum.failures.size()) + " stage(s) failed, first: " + sum.failures.front());
       return {};
     });
   };
@@ -272,7 +361,14 @@ int run_app(const Args& args) {
     session_status = std::string("session of ") + participant + " running in its own window (the participant's view)";
   };
 
-  while (!window.should_close()) {
+  for (;;) {
+    // Closing during a session or a job asks first (the session's answers are stored as given).
+    if (close_confirmed) break;
+    if (window.should_close()) {
+      if (session_pid < 0 && !job.running) break;
+      glfwSetWindowShouldClose(window.handle(), GLFW_FALSE);
+      confirm_close = true;
+    }
     const auto t0 = Clock::now();
     window.poll_events();
     ImGui_ImplOpenGL3_NewFrame();
@@ -281,7 +377,13 @@ int run_app(const Args& args) {
     const ImGuiIO& io = ImGui::GetIO();
     bool screenshot = false;
     for (int key : take_keys()) {
+      if (confirm_close) {  // Y closes (a job is cancelled and leaves its previous output), N stays
+        if (key == GLFW_KEY_Y) close_confirmed = true;
+        else if (key == GLFW_KEY_N || key == GLFW_KEY_ESCAPE) confirm_close = false;
+        continue;
+      }
       if (io.WantTextInput) break;
+      ward::Material& m = material;
       if (key >= GLFW_KEY_F1 && key <= GLFW_KEY_F5) workspace = wanted = key - GLFW_KEY_F1;  // the keys after it see it
       else if (key == GLFW_KEY_B && workspace == 1) start_bake();
       else if (key == GLFW_KEY_T && workspace == 1) start_textures();
@@ -289,11 +391,39 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_E && workspace == 2) start_export();
       else if (key == GLFW_KEY_S && workspace == 3 && session_pid < 0) start_session();
       else if (key == GLFW_KEY_R && workspace == 4) start_tables();
-      else if (key == GLFW_KEY_M && workspace == 0) material.mode = material.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
-      else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 4;
+      else if (key == GLFW_KEY_U && workspace == 1) start_set();
+      else if (key == GLFW_KEY_M && workspace == 0) m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
+      else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 5;
+      else if (key == GLFW_KEY_Q && workspace == 0) m.rho_d = std::min(1.0f, m.rho_d + 0.05f);
+      else if (key == GLFW_KEY_A && workspace == 0) m.rho_d = std::max(0.0f, m.rho_d - 0.05f);
+      else if (key == GLFW_KEY_W && workspace == 0) m.rho_s = std::min(1.0f, m.rho_s + 0.02f);
+      else if (key == GLFW_KEY_S && workspace == 0) m.rho_s = std::max(0.0f, m.rho_s - 0.02f);
+      else if (key == GLFW_KEY_E && workspace == 0) m.alpha = std::min(1.0f, m.alpha * 1.25f);
+      else if (key == GLFW_KEY_D && workspace == 0) m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f);
+      else if (key == GLFW_KEY_LEFT && (workspace == 0 || workspace == 2)) (workspace == 0 ? azimuth : export_az) -= 5.0f;
+      else if (key == GLFW_KEY_RIGHT && (workspace == 0 || workspace == 2)) (workspace == 0 ? azimuth : export_az) += 5.0f;
+      else if (key == GLFW_KEY_UP && (workspace == 0 || workspace == 2)) {
+        float& e = workspace == 0 ? elevation : export_el;
+        e = std::min(85.0f, e + 5.0f);
+      } else if (key == GLFW_KEY_DOWN && (workspace == 0 || workspace == 2)) {
+        float& e = workspace == 0 ? elevation : export_el;
+        e = std::max(-85.0f, e - 5.0f);
+      }
       else if (key == GLFW_KEY_N && workspace == 0) preview = (preview + 1) % 4;
       else if (key == GLFW_KEY_P) screenshot = true;
       else if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+    }
+    if (!io.WantCaptureMouse && ImGui::IsMouseDragging(ImGuiMouseButton_Left) && (workspace == 0 || workspace == 2)) {
+      (workspace == 0 ? azimuth : export_az) += io.MouseDelta.x * 0.4f;
+      float& e = workspace == 0 ? elevation : export_el;
+      e = std::clamp(e + io.MouseDelta.y * 0.4f, -85.0f, 85.0f);
+    }
+    // The benchmark opens Bake & textures (the tab shows from the next frame), measures its frames
+    // without a job, and bakes from frame 40, as a person would.
+    if (bench && frames == 0) workspace = wanted = 1;
+    if (bench && !bench_started && frames >= 40) {
+      start_bake();
+      bench_started = true;
     }
     if (session_pid > 0) {
       int st = 0;
@@ -326,15 +456,78 @@ int run_app(const Args& args) {
       if (stim) {
         stim->spec.material = material;
         stim->spec.lighting = presets[lighting];
+        stim->spec.light_direction = light_direction;
+        stim->spec.azimuth_deg = azimuth;
+        stim->spec.elevation_deg = elevation;
+        const int vh = std::max(1, fh - 300);  // below the panel
         stim->spec.width = fw;
-        stim->spec.height = fh;
-        (void)renderer.draw(stim->scene(), {fw, fh}, 0.0f);
+        stim->spec.height = vh;
+        glViewport(0, 0, fw, vh);
+        (void)renderer.draw(stim->scene(), {fw, vh}, exposure);
+        glViewport(0, 0, fw, fh);
+      }
+    }
+
+    // The Export workspace's model: texture 1's package below the panel, the pre-flight's problem
+    // places marked on it (red: holes' edges, magenta: non-manifold edges, yellow: thin walls).
+    const float export_panel_h = 300.0f;
+    std::vector<std::pair<ImVec2, ImU32>> marks;
+    if (workspace == 2) {
+      std::filesystem::path glb;
+      std::optional<print::PreflightReport> rep_copy;
+      {
+        std::lock_guard<std::mutex> lock(job.m);
+        glb = export_glb;
+        rep_copy = export_report;
+      }
+      std::error_code ec;
+      if (!glb.empty() && std::filesystem::exists(glb, ec) && glb != export_stim_key) {
+        StimulusSpec spec;
+        spec.mesh = glb;
+        spec.flip_inward = false;
+        if (std::filesystem::exists(out / "textures" / "texture1.png", ec)) spec.texture = out / "textures" / "texture1.png";
+        Result<LoadedStimulus> l = load_stimulus_files(spec);
+        if (l) {
+          Mesh turned = *l->mesh;
+          for (glm::vec3& p : turned.positions) p = z_up_to_y_up(p);
+          for (glm::vec3& n : turned.normals) n = z_up_to_y_up(n);
+          l->mesh = std::make_shared<const Mesh>(std::move(turned));
+          export_stim = std::move(l).value();
+          if (rep_copy)
+            std::printf("lucent app: export view: texture 1's package, %zu problem places marked (%zu at holes' edges, "
+                        "%zu non-manifold, %zu thin walls)\n",
+                        rep_copy->boundary_places.size() + rep_copy->nonmanifold_places.size() + rep_copy->thin_places.size(),
+                        rep_copy->boundary_places.size(), rep_copy->nonmanifold_places.size(), rep_copy->thin_places.size());
+          std::fflush(stdout);
+        }
+        export_stim_key = glb;
+      }
+      const int vh = std::max(1, fh - int(export_panel_h));
+      if (export_stim && rep_copy) {
+        export_stim->spec.material = ward::Material{};
+        export_stim->spec.lighting = LightingPreset::Diffused;
+        export_stim->spec.azimuth_deg = export_az;
+        export_stim->spec.elevation_deg = export_el;
+        export_stim->spec.width = fw;
+        export_stim->spec.height = vh;
+        const StimulusScene sc = export_stim->scene();
+        glViewport(0, 0, fw, vh);  // the bottom of the window: GL counts rows from there
+        (void)renderer.draw(sc, {fw, vh}, 0.0f);
+        glViewport(0, 0, fw, fh);
+        auto mark = [&](const std::vector<print::Place>& places, ImU32 colour) {
+          for (const print::Place& pl : places)
+            if (std::optional<glm::vec2> px = sc.camera.to_pixels(z_up_to_y_up(pl.point_mm), fw, vh))
+              marks.push_back({ImVec2(px->x, export_panel_h + px->y), colour});
+        };
+        mark(rep_copy->boundary_places, IM_COL32(255, 60, 60, 255));
+        mark(rep_copy->nonmanifold_places, IM_COL32(255, 60, 255, 255));
+        mark(rep_copy->thin_places, IM_COL32(255, 220, 0, 255));
       }
     }
 
     ImGui::SetNextWindowPos(ImVec2(0, 0));
-    ImGui::SetNextWindowSize(ImVec2(float(fw), workspace == 0 ? 260.0f : float(fh)));
-    ImGui::SetNextWindowBgAlpha(workspace == 0 ? 0.6f : 1.0f);
+    ImGui::SetNextWindowSize(ImVec2(float(fw), workspace == 0 ? 300.0f : workspace == 2 ? export_panel_h : float(fh)));
+    ImGui::SetNextWindowBgAlpha(1.0f);
     ImGui::Begin("Lucent", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove);
     if (ImGui::BeginTabBar("workspaces")) {
       for (int i = 0; i < 5; ++i) {
@@ -364,20 +557,36 @@ int run_app(const Args& args) {
     ImGui::Separator();
     switch (workspace) {
       case 0:
-        ImGui::TextUnformatted("The translucency shader on the current bake (M mode, L lighting, N texture: none/1/2/AO)");
+        ImGui::TextUnformatted("The translucency shader on the current bake (or the default scene)");
+        ImGui::TextUnformatted(kStimulusKeys);
         {
           int mode = material.mode == ward::Mode::Reversed ? 1 : 0;
           ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
           ImGui::SameLine();
           ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
           material.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
-          const char* names[] = {"diffused", "top", "front", "back"};
-          ImGui::Combo("lighting", &lighting, names, 4);
+          const char* names[] = {"diffused", "top", "front", "back", "directional"};
+          ImGui::SetNextItemWidth(200);
+          ImGui::Combo("lighting", &lighting, names, 5);
+          ImGui::SameLine();
           const char* tex[] = {"none", "texture 1", "texture 2", "the AO texture"};
+          ImGui::SetNextItemWidth(200);
           ImGui::Combo("texture", &preview, tex, 4);
+          ImGui::Columns(3, nullptr, false);
           ImGui::SliderFloat("rho_d", &material.rho_d, 0.0f, 1.0f);
           ImGui::SliderFloat("rho_s", &material.rho_s, 0.0f, 1.0f);
           ImGui::SliderFloat("alpha", &material.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
+          ImGui::NextColumn();
+          ImGui::SliderFloat("absorption a", &material.absorption, 0.0f, 1.0f);
+          ImGui::SliderFloat("incident L_i", &material.incident, 0.0f, 4.0f);
+          ImGui::SliderFloat("ambient", &material.ambient, 0.0f, 1.0f);
+          ImGui::ColorEdit3("base colour", &material.base_color.x);
+          ImGui::NextColumn();
+          ImGui::SliderFloat("azimuth", &azimuth, -180.0f, 180.0f);
+          ImGui::SliderFloat("elevation", &elevation, -85.0f, 85.0f);
+          ImGui::SliderFloat("exposure (EV)", &exposure, -6.0f, 6.0f);
+          if (lighting == 4) ImGui::SliderFloat3("light direction", &light_direction.x, -1.0f, 1.0f);
+          ImGui::Columns(1);
         }
         break;
       case 1:
@@ -390,6 +599,20 @@ int run_app(const Args& args) {
         ImGui::SameLine();
         ImGui::InputText("environment (.hdr, empty: procedural)", env_path, sizeof env_path);
         if (ImGui::Button("Textures: the 28 candidates, texture 1 and 2 (T)")) start_textures();
+        ImGui::InputText("stimulus set (.toml)", set_path, sizeof set_path);
+        ImGui::SameLine();
+        if (ImGui::Button("Build the set (U)")) start_set();
+        {
+          std::filesystem::path sd;
+          {
+            std::lock_guard<std::mutex> lock(job.m);
+            sd = set_dir;
+          }
+          if (!sd.empty()) {
+            ImGui::Text("stimulus set in %s (manifest.json, index.html):", sd.c_str());
+            overview_pic.show(sd / "overview.png", float(fw) - 20);
+          }
+        }
         ImGui::Columns(2, nullptr, false);
         ImGui::TextUnformatted("AO texture");
         ao_pic.show(out / "bake" / "ao.png", 380);
@@ -451,10 +674,14 @@ int run_app(const Args& args) {
         ImGui::InputFloat("longest side (mm)", &size_mm);
         size_mm = std::clamp(size_mm, 1.0f, 10000.0f);
         if (ImGui::Button("Pre-flight and export texture 1 and 2 (E)")) start_export();
+        ImGui::TextUnformatted("Below: texture 1's package (arrows or mouse drag orbit); marked: red holes' edges, magenta "
+                               "non-manifold edges, yellow thin walls");
+        ImGui::BeginChild("preflight", ImVec2(0, 0), true);
         {
           std::lock_guard<std::mutex> lock(job.m);
           ImGui::TextUnformatted(preflight_text.empty() ? "(no export yet)" : preflight_text.c_str());
         }
+        ImGui::EndChild();
         break;
       case 3:
         ImGui::InputText("protocol", protocol_path, sizeof protocol_path);
@@ -487,6 +714,24 @@ int run_app(const Args& args) {
       default: break;
     }
     ImGui::End();
+    for (const auto& [at, colour] : marks) {
+      ImGui::GetForegroundDrawList()->AddCircle(at, 9.0f, colour, 16, 2.5f);
+      ImGui::GetForegroundDrawList()->AddCircleFilled(at, 3.0f, colour);
+    }
+    if (confirm_close) {
+      ImGui::SetNextWindowPos(ImVec2(float(fw) * 0.5f, float(fh) * 0.5f), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
+      ImGui::Begin("Close Lucent?", nullptr, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoCollapse);
+      if (session_pid > 0)
+        ImGui::TextUnformatted("A session is running in the participant's window. Every answer given is already stored,\n"
+                               "and the session goes on in its own window; it resumes where it stopped if closed later.");
+      if (job.running)
+        ImGui::TextUnformatted("A job is running: closing cancels it, and its folder keeps its previous output (or none).");
+      ImGui::TextUnformatted("Close Lucent?  Y: close   N or Esc: stay");
+      if (ImGui::Button("Close (Y)")) close_confirmed = true;
+      ImGui::SameLine();
+      if (ImGui::Button("Stay (N)")) confirm_close = false;
+      ImGui::End();
+    }
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     if (screenshot) {  // what the window shows, before the swap
@@ -511,9 +756,15 @@ int run_app(const Args& args) {
       if (job.running) {
         worst_ms_busy = std::max(worst_ms_busy, ms);
         ++busy_frames;
+        busy_ms.push_back(ms);
       } else {
         worst_ms_idle = std::max(worst_ms_idle, ms);
+        idle_ms.push_back(ms);
       }
+    }
+    if (bench && bench_started && !job.running) {
+      ++frames;
+      break;
     }
     if (*max_frames > 0 && ++frames >= *max_frames) break;
     if (*max_frames == 0) ++frames;
@@ -528,6 +779,23 @@ int run_app(const Args& args) {
   (void)write_text_file(out / "app-frames.json", stats.dump(2) + "\n");
   std::printf("lucent app: %ld frames, worst %.1f ms while a job ran (%ld frames), %.1f ms otherwise\n", frames,
               worst_ms_busy, busy_frames, worst_ms_idle);
+  if (bench) {
+    const FrameStats b = frame_stats(busy_ms), i = frame_stats(idle_ms);
+    std::printf("lucent bench app: frame ms during the bake (%zu frames): median %.1f, p95 %.1f, p99 %.1f, worst %.1f\n"
+                "                  frame ms otherwise (%zu frames):   median %.1f, p95 %.1f, p99 %.1f, worst %.1f\n"
+                "                  median during / otherwise: %.2f; budget 33 ms %s\n",
+                b.n, b.p50, b.p95, b.p99, b.max, i.n, i.p50, i.p95, i.p99, i.max, i.p50 > 0 ? b.p50 / i.p50 : 0.0,
+                b.max < 33.0 ? "kept in every frame" : (b.p99 < 33.0 ? "kept in 99 % of the frames" : "missed"));
+    std::printf("%s\n", job.result.c_str());
+    if (auto json = args.value("json")) {
+      auto js = [](const FrameStats& f) {
+        return nlohmann::json{{"frames", f.n}, {"median_ms", f.p50}, {"p95_ms", f.p95}, {"p99_ms", f.p99}, {"worst_ms", f.max}};
+      };
+      nlohmann::json j = {{"during_bake", js(b)}, {"otherwise", js(i)}, {"bake_resolution", res}, {"bake_samples", samples},
+                          {"mesh", std::string(mesh_path).empty() ? "default scene" : std::string(mesh_path)}};
+      if (Status st = write_text_file(*json, j.dump(2) + "\n"); !st) return report(st.error());
+    }
+  }
   return kOk;
 }
 

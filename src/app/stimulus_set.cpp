@@ -316,7 +316,8 @@ std::vector<GeometryStatus> set_status(const SetSpec& set, const std::filesystem
   return out;
 }
 
-BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir) {
+BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir, const BuildControl& control) {
+  const auto cancelled = [&] { return control.cancel && control.cancel->load(); };
   BuildSummary sum;
   const auto t_start = Clock::now();
   rusage ru0{};
@@ -382,8 +383,20 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     if (set.environment) gj["environment"] = set.environment->filename().string();
     gj["stages"] = nlohmann::json::object();
     // Runs one stage unless its output is up to date; writes it whole or not at all.
+    int stage_index = 0;  // of the three CPU stages; the renders are the fourth quarter
+    ProgressBar bar;
+    auto show = [&](const char* phase, double f) {
+      bar(phase, f);
+      if (control.progress)
+        control.progress(g.name + ": " + phase, (double(gi) + (stage_index - 1 + std::clamp(f, 0.0, 1.0)) / 4.0) / double(ng));
+    };
     auto stage = [&](const std::string& name, const std::string& key, const std::function<Status(const std::filesystem::path&)>& run) {
       const std::filesystem::path dir = gdir / name;
+      ++stage_index;
+      if (cancelled()) {
+        fail(name, Error::runtime("cancelled"));
+        return false;
+      }
       std::string why;
       if (up_to_date(dir, key, why)) {
         std::lock_guard<std::mutex> lock(sum_mutex);
@@ -417,7 +430,6 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir)}};
       return true;
     };
-    ProgressBar bar;
     const bool baked = stage("bake", keys->bake, [&](const std::filesystem::path& dir) -> Status {
       Mesh mesh;
       if (g.mesh) {
@@ -435,7 +447,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       bo.resolution = set.bake_resolution;
       bo.samples = set.bake_samples;
       bo.seed = set.seed;
-      bo.progress = [&](const char* phase, double f) { bar(phase, f); };
+      bo.progress = show;
+      bo.cancel = control.cancel;
       Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
       bar("done", 1);
       if (!b) return b.error();
@@ -464,7 +477,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       o.render.width = o.render.height = set.selection_size;
       o.render.spp = set.selection_spp;
       o.render.seed = set.seed;
-      o.progress = [&](const char* phase, double f) { bar(phase, f); };
+      o.progress = show;
+      o.cancel = control.cancel;
       Result<textures::SelectionResult> r = textures::select_textures(**scene, in->mesh, in->ao, in->ao_source, *env, o);
       bar("done", 1);
       if (!r) return r.error();
@@ -516,6 +530,14 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     };
     const std::string name = "renders", key = runs[gi].renders_key;
     const std::filesystem::path dir0 = gdir / name;
+    if (control.progress) control.progress(g.name + ": renders", (double(gi) + 0.75) / double(ng));
+    if (cancelled()) {
+      std::lock_guard<std::mutex> lock(sum_mutex);
+      sum.failures.push_back(g.name + ": " + name + ": cancelled");
+      if (sum.exit_code == 0) sum.exit_code = Error::runtime("").exit_code();
+      gj["error"] = name + ": cancelled";
+      return;
+    }
     std::string why;
     if (up_to_date(dir0, key, why)) {
       std::lock_guard<std::mutex> lock(sum_mutex);

@@ -3,6 +3,9 @@
 // parameters so that only what changed is rebuilt. See stimuli/README.md for the keys.
 #pragma once
 
+#include <atomic>
+#include <functional>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -71,7 +74,14 @@ struct BuildSummary {
   double seconds = 0, cpu_utilisation = 0;
   int exit_code = 0;
 };
-BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir);
+// For a caller that shows the build (the app): the stage and the share of the whole build done,
+// and a flag that stops it before the next stage (and inside a bake or a selection). A cancelled
+// stage leaves its previous output or none.
+struct BuildControl {
+  std::function<void(const std::string& what, double fraction)> progress{};
+  const std::atomic<bool>* cancel = nullptr;
+};
+BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_dir, const BuildControl& control = {});
 
 // The default build folder: stimuli/build/<set> beside the set file.
 std::filesystem::path default_build_dir(const SetSpec& set);

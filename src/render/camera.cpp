@@ -18,6 +18,13 @@ glm::mat4 Camera::projection(float aspect) const {
   return glm::perspective(glm::radians(vertical_fov_deg), aspect, near_plane, far_plane);
 }
 
+std::optional<glm::vec2> Camera::to_pixels(const glm::vec3& world, int width, int height) const {
+  if (width <= 0 || height <= 0) return std::nullopt;
+  const glm::vec4 c = projection(float(width) / float(height)) * view() * glm::vec4(world, 1.0f);
+  if (!(c.w > 0.0f)) return std::nullopt;
+  return glm::vec2((c.x / c.w * 0.5f + 0.5f) * float(width), (0.5f - c.y / c.w * 0.5f) * float(height));
+}
+
 Camera frame_bounds(const Bounds& bounds, float aspect, glm::vec3 direction, float margin, float vertical_fov_deg) {
   Camera cam;
   const float radius = std::max(0.5f * bounds.diagonal(), 1e-6f);

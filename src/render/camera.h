@@ -1,6 +1,10 @@
 // Cameras that frame an object, shared by the GL renderer and the CPU renderers.
 #pragma once
 
+#include <optional>
+
+#include <glm/vec2.hpp>
+
 #include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
 
@@ -17,6 +21,9 @@ struct Camera {
 
   glm::mat4 view() const;
   glm::mat4 projection(float aspect) const;
+  // Where a world point lands on a width x height image, in pixels from the top-left corner
+  // (x right, y down); empty when it is behind the camera. What the app marks places with.
+  std::optional<glm::vec2> to_pixels(const glm::vec3& world, int width, int height) const;
 };
 
 // A perspective camera that looks at the bounds' centre from `direction` (pointing from the
