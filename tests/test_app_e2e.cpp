@@ -46,6 +46,21 @@ name = "scene"
 size_mm = 60
 )";
 
+// The stage in the session's status file (the app's experimenter view), waiting up to `seconds`
+// for it to become `want`; returns what it last read.
+std::string wait_for_stage(const std::filesystem::path& status, const std::string& want, int seconds) {
+  std::string stage;
+  for (int i = 0; i < seconds * 10; ++i) {
+    if (std::filesystem::exists(status)) {
+      const nlohmann::json j = nlohmann::json::parse(test::read_file(status), nullptr, false);
+      if (!j.is_discarded()) stage = j.value("stage", std::string());
+      if (stage == want) return stage;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return stage;
+}
+
 bool alive(pid_t pid) {
   int status = 0;
   return waitpid(pid, &status, WNOHANG) == 0;
@@ -149,7 +164,20 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   EXPECT_TRUE(alive(pid));
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
   std::this_thread::sleep_for(500ms);
-  keys("Return Return Return 4 5");
+  keys("Return Return Return");
+  // The app's Sessions workspace is the experimenter's view: the session's status, and Space pauses
+  // and resumes it from the main window.
+  const std::filesystem::path status_file = out / "session-status.json";
+  ASSERT_EQ(wait_for_stage(status_file, "trial", 10), "trial");
+  EXPECT_EQ(nlohmann::json::parse(test::read_file(status_file)).value("total", 0), 2);
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name '^Lucent$' windowfocus --sync"), 0);
+  keys("space");
+  EXPECT_EQ(wait_for_stage(status_file, "paused", 10), "paused");
+  keys("p space");  // the experimenter's view while paused
+  EXPECT_EQ(wait_for_stage(status_file, "trial", 10), "trial");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("4 5");
   std::this_thread::sleep_for(800ms);
   keys("Escape");
   for (int i = 0; i < 100 && count_responses(dir / "s.db") < 2; ++i) std::this_thread::sleep_for(100ms);
@@ -170,7 +198,7 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   size_t shots = 0;
   for (const auto& e : std::filesystem::directory_iterator(out / "screenshots")) shots += e.path().extension() == ".png";
-  EXPECT_EQ(shots, 6u);  // Bake & textures, Export, the set, Stimulus, Sessions, Results
+  EXPECT_EQ(shots, 7u);  // Bake & textures, Export, the set, Stimulus, the paused session, Sessions, Results
   // The Export workspace showed texture 1's package with the pre-flight's places marked on it: at
   // 20 mm the default scene's fins are thinner than the printers' 0.5 mm (up to 10 places listed).
   const std::string log = test::read_file(dir / "app.log");

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
@@ -234,6 +235,9 @@ int run_app(const Args& args) {
   double worst_ms_busy = 0, worst_ms_idle = 0;
   long frames = 0, busy_frames = 0;
   pid_t session_pid = -1;
+  const std::filesystem::path status_path = out / "session-status.json";
+  nlohmann::json session_view;  // the session's last status
+  std::filesystem::file_time_type status_stamp{};
   int shot = 0;
 
   auto start_bake = [&] {
@@ -347,14 +351,22 @@ int run_app(const Args& args) {
     std::error_code ec;
     const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
     if (ec) return;
+    std::error_code rm;
+    std::filesystem::remove(status_path, rm);
+    // The participant's window is its own process; this window is the experimenter's view of it
+    // (the status file, pause and stop). Full screen, the participant's window shows nothing else.
+    std::vector<std::string> argv_s = {self.string(), "session", protocol_path, "--participant", participant,
+                                       "--db", db_path, "--status", status_path.string()};
+    if (fullscreen) {
+      argv_s.push_back("--fullscreen");
+      argv_s.push_back("--participant-only");
+    }
+    std::vector<char*> argv;
+    for (std::string& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
     const pid_t pid = fork();
     if (pid == 0) {
-      if (fullscreen)
-        execl(self.c_str(), self.c_str(), "session", protocol_path, "--participant", participant, "--db", db_path,
-              "--fullscreen", static_cast<char*>(nullptr));
-      else
-        execl(self.c_str(), self.c_str(), "session", protocol_path, "--participant", participant, "--db", db_path,
-              static_cast<char*>(nullptr));
+      execv(argv[0], argv.data());
       _exit(127);
     }
     session_pid = pid;
@@ -390,6 +402,8 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_C) job.cancel = true;
       else if (key == GLFW_KEY_E && workspace == 2) start_export();
       else if (key == GLFW_KEY_S && workspace == 3 && session_pid < 0) start_session();
+      else if (key == GLFW_KEY_SPACE && workspace == 3 && session_pid > 0) kill(session_pid, SIGUSR1);
+      else if (key == GLFW_KEY_X && workspace == 3 && session_pid > 0) kill(session_pid, SIGTERM);
       else if (key == GLFW_KEY_R && workspace == 4) start_tables();
       else if (key == GLFW_KEY_U && workspace == 1) start_set();
       else if (key == GLFW_KEY_M && workspace == 0) m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
@@ -690,6 +704,29 @@ int run_app(const Args& args) {
         ImGui::Checkbox("participant's view full screen on the last monitor", &fullscreen);
         if (session_pid < 0 && ImGui::Button("Start the session (S)")) start_session();
         ImGui::TextWrapped("%s", session_status.c_str());
+        {  // The experimenter's view of the running session, from its status file.
+          std::error_code ec;
+          if (std::filesystem::exists(status_path, ec) && std::filesystem::last_write_time(status_path, ec) != status_stamp) {
+            status_stamp = std::filesystem::last_write_time(status_path, ec);
+            nlohmann::json j = nlohmann::json::parse(read_text(status_path), nullptr, false);
+            if (!j.is_discarded()) session_view = j;
+          }
+          if (session_view.is_object()) {
+            const int answered = session_view.value("answered", 0), total = session_view.value("total", 0);
+            ImGui::Text("participant %s | %d / %d answered | %s", session_view.value("participant", std::string()).c_str(),
+                        answered, total, session_view.value("stage", std::string()).c_str());
+            ImGui::ProgressBar(total > 0 ? float(answered) / float(total) : 0.0f, ImVec2(400, 0));
+            const std::string todo = session_view.value("experimenter", std::string());
+            if (!todo.empty()) ImGui::TextWrapped("%s", todo.c_str());
+            const std::string next = session_view.value("next", std::string());
+            if (!next.empty()) ImGui::TextWrapped("Next sample to place: %s", next.c_str());
+          }
+          if (session_pid > 0) {
+            if (ImGui::Button("Pause / resume (Space)")) kill(session_pid, SIGUSR1);
+            ImGui::SameLine();
+            if (ImGui::Button("Stop the session (X); every answer given is kept")) kill(session_pid, SIGTERM);
+          }
+        }
         ImGui::TextWrapped("The participant's window shows one thing at a time; keys 0-6 rate, Space pauses, Esc asks "
                            "before stopping, and every answer is stored before the next trial.");
         break;

@@ -11,12 +11,17 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <atomic>
+#include <csignal>
 #include <map>
+
+#include <nlohmann/json.hpp>
 
 #include "app/cli.h"
 #include "app/gl_image.h"
 #include "app/key_queue.h"
 #include "app/scene_input.h"
+#include "core/atomic_file.h"
 #include "experiment/responses_csv.h"
 #include "experiment/session.h"
 #include "io/image_io.h"
@@ -112,6 +117,22 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
 
 void wrapped(const std::string& text) { ImGui::TextWrapped("%s", text.c_str()); }
 
+// The experimenter's remote controls when the app runs the session (--status): SIGUSR1 pauses or
+// resumes, SIGTERM stops the session the way Esc + Y does (every answer given is kept).
+std::atomic<int> g_pause_requests{0};
+std::atomic<bool> g_stop_request{false};
+extern "C" void on_pause_signal(int) { g_pause_requests.fetch_add(1); }
+extern "C" void on_stop_signal(int) { g_stop_request.store(true); }
+
+// What the experimenter's view shows, as JSON (written whole, replaced when it changes).
+std::string session_status_json(const SessionRunner& runner, const Screen& sc, const std::string& participant) {
+  nlohmann::json j = {{"participant", participant}, {"answered", runner.answered()}, {"total", runner.total()},
+                      {"stage", stage_name(sc.stage)}, {"experimenter", sc.experimenter_text}};
+  if (const Trial* next = runner.upcoming())
+    j["next"] = next->condition.geometry + "_" + next->condition.texture + " under " + next->condition.lighting + " lighting";
+  return j.dump(2) + "\n";
+}
+
 int run_gui(const Args& args, Opened& o, const std::string& participant) {
   const std::string mode = args.value_or("present", "physical");
   if (mode != "physical" && mode != "screen") return report(Error::bad_input("--present: '" + mode + "' is not physical or screen"));
@@ -164,9 +185,27 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   StimulusRenderer renderer;
   bool confirm_close = false;
   std::string error;
+  // With --status FILE the app is the experimenter's view: the status goes to FILE, the app's
+  // pause and stop arrive as signals, and --participant-only leaves the strip out of this window.
+  const std::optional<std::string> status_file = args.value("status");
+  const bool strip = !args.flag("participant-only");
+  std::string last_status;
+  if (status_file) {
+    std::signal(SIGUSR1, on_pause_signal);
+    std::signal(SIGTERM, on_stop_signal);
+  }
 
   while (true) {
     window.poll_events();
+    for (int n = g_pause_requests.exchange(0); n > 0; --n) {
+      const Stage st = runner.stage();
+      if (st == Stage::Trial || st == Stage::Break) runner.pause();
+      else if (st == Stage::Paused) runner.resume();
+    }
+    if (g_stop_request.exchange(false)) {
+      if (runner.stage() != Stage::Finished && runner.stage() != Stage::Aborted) runner.abort().ok();
+      glfwSetWindowShouldClose(window.handle(), GLFW_TRUE);
+    }
     if (window.should_close()) {
       glfwSetWindowShouldClose(window.handle(), GLFW_FALSE);
       if (runner.stage() == Stage::Finished || runner.stage() == Stage::Aborted) break;
@@ -200,6 +239,13 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       }
       error = s ? "" : s.error().message;
       if (!s) std::cerr << "lucent session: " << s.error().message << "\n";
+    }
+    if (status_file) {
+      const std::string now = session_status_json(runner, runner.screen(), participant);
+      if (now != last_status) {
+        if (Status st = write_text_file(*status_file, now); !st) std::cerr << "lucent session: " << st.error().message << "\n";
+        last_status = now;
+      }
     }
     if (window.should_close()) break;
 
@@ -261,21 +307,23 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       ImGui::NewLine();
     }
     ImGui::End();
-    ImGui::SetNextWindowPos(ImVec2(0, float(fh) * 0.78f));
-    ImGui::SetNextWindowSize(ImVec2(float(fw), float(fh) * 0.22f));
-    ImGui::Begin("experimenter", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove);
-    ImGui::Text("Experimenter | participant %s | %d / %d answered | %s", participant.c_str(), runner.answered(),
-                runner.total(), stage_name(sc.stage));
-    ImGui::ProgressBar(runner.total() ? float(runner.answered()) / float(runner.total()) : 0.0f);
-    if (!sc.experimenter_text.empty()) wrapped(sc.experimenter_text);
-    if (const Trial* next = runner.upcoming(); next && sc.stage != Stage::Trial)
-      wrapped("Next sample: " + next->condition.geometry + "_" + next->condition.texture + " under " +
-              next->condition.lighting + " lighting");
-    std::string keys;
-    for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
-    ImGui::TextUnformatted(keys.c_str());
-    if (!error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", error.c_str());
-    ImGui::End();
+    if (strip) {
+      ImGui::SetNextWindowPos(ImVec2(0, float(fh) * 0.78f));
+      ImGui::SetNextWindowSize(ImVec2(float(fw), float(fh) * 0.22f));
+      ImGui::Begin("experimenter", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove);
+      ImGui::Text("Experimenter | participant %s | %d / %d answered | %s", participant.c_str(), runner.answered(),
+                  runner.total(), stage_name(sc.stage));
+      ImGui::ProgressBar(runner.total() ? float(runner.answered()) / float(runner.total()) : 0.0f);
+      if (!sc.experimenter_text.empty()) wrapped(sc.experimenter_text);
+      if (const Trial* next = runner.upcoming(); next && sc.stage != Stage::Trial)
+        wrapped("Next sample: " + next->condition.geometry + "_" + next->condition.texture + " under " +
+                next->condition.lighting + " lighting");
+      std::string keys;
+      for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
+      ImGui::TextUnformatted(keys.c_str());
+      if (!error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", error.c_str());
+      ImGui::End();
+    }
     if (confirm_close) {
       ImGui::SetNextWindowPos(ImVec2(float(fw) * 0.25f, float(fh) * 0.4f));
       ImGui::Begin("Close the session?", nullptr, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove);
@@ -290,6 +338,7 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
+  if (status_file) (void)write_text_file(*status_file, session_status_json(runner, runner.screen(), participant));
   std::printf("session %lld: %d / %d answered, %s\n", static_cast<long long>(runner.record().id), runner.answered(),
               runner.total(), stage_name(runner.stage()));
   return kOk;
