@@ -7,7 +7,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "test_support.h"
 
@@ -41,14 +44,33 @@ break_every = 2
 int sh(const std::string& c) { return std::system(c.c_str()); }
 
 pid_t start(const std::filesystem::path& protocol, const std::string& participant, const std::filesystem::path& db,
-            const char* present = "physical") {
+            const char* present = "physical", std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {LUCENT_BINARY, "session", protocol.string(), "--participant", participant, "--db",
+                                db.string(), "--present", present};
+  a.insert(a.end(), extra.begin(), extra.end());
+  std::vector<char*> argv;
+  for (std::string& x : a) argv.push_back(x.data());
+  argv.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
-    execl(LUCENT_BINARY, LUCENT_BINARY, "session", protocol.c_str(), "--participant", participant.c_str(), "--db",
-          db.c_str(), "--present", present, static_cast<char*>(nullptr));
+    execv(argv[0], argv.data());
     _exit(127);
   }
   return pid;
+}
+
+// A field of the session's status file (--status), waiting up to 5 s for it to read `want`.
+std::string status_field(const std::filesystem::path& f, const std::string& key, const std::string& want) {
+  std::string got;
+  for (int i = 0; i < 50; ++i) {
+    if (std::filesystem::exists(f)) {
+      const nlohmann::json j = nlohmann::json::parse(test::read_file(f), nullptr, false);
+      if (!j.is_discarded() && j.contains(key)) got = j[key].is_string() ? j[key].get<std::string>() : j[key].dump();
+      if (got == want) return got;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return got;
 }
 
 int wait_exit(pid_t pid) {
@@ -105,6 +127,35 @@ TEST(SessionGui, TypedRatingsAreStoredBreaksAndPausesWork) {
   const Stored s = stored(dir / "s.db", "g1");
   EXPECT_EQ(s.ratings, (std::vector<int>{1, 2, 3, 4}));
   EXPECT_EQ(s.status, "finished");
+}
+
+// The app's experimenter view drives a participant-only window: the status file follows the
+// session, SIGUSR1 pauses and resumes, SIGTERM stops it with the answers kept.
+TEST(SessionGui, StatusFileAndSignalsLetTheExperimenterPauseAndStop) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  test::write_file(dir / "p.toml", kFourTrials);
+  const std::filesystem::path st = dir / "status.json";
+  const pid_t pid = start(dir / "p.toml", "g5", dir / "s.db", "physical", {"--status", st.string(), "--participant-only"});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  EXPECT_EQ(status_field(st, "total", "4"), "4");
+  keys("Return Return Return 1");
+  EXPECT_EQ(status_field(st, "answered", "1"), "1");
+  EXPECT_EQ(status_field(st, "stage", "trial"), "trial");
+  kill(pid, SIGUSR1);
+  EXPECT_EQ(status_field(st, "stage", "paused"), "paused");
+  keys("5");  // paused: not a rating
+  kill(pid, SIGUSR1);
+  EXPECT_EQ(status_field(st, "stage", "trial"), "trial");
+  keys("2");
+  EXPECT_EQ(status_field(st, "answered", "2"), "2");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid), 0);
+  EXPECT_EQ(status_field(st, "stage", "aborted"), "aborted");
+  const Stored s = stored(dir / "s.db", "g5");
+  EXPECT_EQ(s.ratings, (std::vector<int>{1, 2}));
+  EXPECT_EQ(s.status, "aborted");
 }
 
 TEST(SessionGui, ClosingDuringASessionAsksAndKeepsTheAnswers) {

@@ -295,6 +295,11 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
     ImGui::SetWindowFontScale(1.3f);
     ImGui::TextUnformatted(sc.title.c_str());
     wrapped(sc.participant_text);
+    if (!strip) {  // without the experimenter strip the keys are shown here, in the participant's panel
+      std::string keys;
+      for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
+      ImGui::TextDisabled("%s", keys.c_str());
+    }
     if (sc.stage == Stage::Trial) {
       for (const ScaleLevel& l : o.protocol.scale) {
         const std::string label = std::to_string(l.value) + (l.label.empty() ? "" : " " + l.label);
