@@ -32,6 +32,7 @@
 #include "app/cli.h"
 #include "app/gl_image.h"
 #include "app/key_queue.h"
+#include "app/viewer_keys.h"
 #include "app/scene_input.h"
 #include "app/stimulus_set.h"
 #include "app/textures_run.h"
@@ -406,22 +407,11 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_X && workspace == 3 && session_pid > 0) kill(session_pid, SIGTERM);
       else if (key == GLFW_KEY_R && workspace == 4) start_tables();
       else if (key == GLFW_KEY_U && workspace == 1) start_set();
-      else if (key == GLFW_KEY_M && workspace == 0) m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed;
+      else if (workspace == 0 && apply_viewer_key(key, m, azimuth, elevation)) {}
       else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 5;
-      else if (key == GLFW_KEY_Q && workspace == 0) m.rho_d = std::min(1.0f, m.rho_d + 0.05f);
-      else if (key == GLFW_KEY_A && workspace == 0) m.rho_d = std::max(0.0f, m.rho_d - 0.05f);
-      else if (key == GLFW_KEY_W && workspace == 0) m.rho_s = std::min(1.0f, m.rho_s + 0.02f);
-      else if (key == GLFW_KEY_S && workspace == 0) m.rho_s = std::max(0.0f, m.rho_s - 0.02f);
-      else if (key == GLFW_KEY_E && workspace == 0) m.alpha = std::min(1.0f, m.alpha * 1.25f);
-      else if (key == GLFW_KEY_D && workspace == 0) m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f);
-      else if (key == GLFW_KEY_LEFT && (workspace == 0 || workspace == 2)) (workspace == 0 ? azimuth : export_az) -= 5.0f;
-      else if (key == GLFW_KEY_RIGHT && (workspace == 0 || workspace == 2)) (workspace == 0 ? azimuth : export_az) += 5.0f;
-      else if (key == GLFW_KEY_UP && (workspace == 0 || workspace == 2)) {
-        float& e = workspace == 0 ? elevation : export_el;
-        e = std::min(85.0f, e + 5.0f);
-      } else if (key == GLFW_KEY_DOWN && (workspace == 0 || workspace == 2)) {
-        float& e = workspace == 0 ? elevation : export_el;
-        e = std::max(-85.0f, e - 5.0f);
+      else if (workspace == 2 && (key == GLFW_KEY_LEFT || key == GLFW_KEY_RIGHT || key == GLFW_KEY_UP || key == GLFW_KEY_DOWN)) {
+        ward::Material unused;  // only the orbit keys here
+        apply_viewer_key(key, unused, export_az, export_el);
       }
       else if (key == GLFW_KEY_N && workspace == 0) preview = (preview + 1) % 4;
       else if (key == GLFW_KEY_P) screenshot = true;

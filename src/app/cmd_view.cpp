@@ -15,6 +15,7 @@
 
 #include "app/cli.h"
 #include "app/key_queue.h"
+#include "app/viewer_keys.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
 #include "render/gl_context.h"
@@ -92,19 +93,9 @@ int run_view(const Args& args) {
     // One key at a time: a screenshot key takes the picture of the state the keys before it made.
     bool stop_after_shot = false;
     for (size_t k = 0; k < keys.size() && !io.WantCaptureKeyboard && !stop_after_shot; ++k) {
+      if (apply_viewer_key(keys[k], m, az, el)) continue;
       switch (keys[k]) {
-        case GLFW_KEY_Q: m.rho_d = std::min(1.0f, m.rho_d + 0.05f); break;
-        case GLFW_KEY_A: m.rho_d = std::max(0.0f, m.rho_d - 0.05f); break;
-        case GLFW_KEY_W: m.rho_s = std::min(1.0f, m.rho_s + 0.02f); break;
-        case GLFW_KEY_S: m.rho_s = std::max(0.0f, m.rho_s - 0.02f); break;
-        case GLFW_KEY_E: m.alpha = std::min(1.0f, m.alpha * 1.25f); break;
-        case GLFW_KEY_D: m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f); break;
-        case GLFW_KEY_M: m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed; break;
         case GLFW_KEY_L: preset_index = (preset_index + 1) % 5; break;
-        case GLFW_KEY_LEFT: az -= 5.0f; break;
-        case GLFW_KEY_RIGHT: az += 5.0f; break;
-        case GLFW_KEY_UP: el = std::min(85.0f, el + 5.0f); break;
-        case GLFW_KEY_DOWN: el = std::max(-85.0f, el - 5.0f); break;
         case GLFW_KEY_P:
           screenshot = true;
           stop_after_shot = true;
