@@ -96,6 +96,31 @@ inline float sin_turns(float u) {
   return x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880)))));
 }
 
+// The 16 cosine-weighted directions of samples s0 .. s0 + 15 (s0 a multiple of 16) of the point
+// with seeds seed1, seed2 and basis (t, b, n). Built for AVX2 as well where the CPU has it (the
+// integer hashes vectorise there), chosen at load time; the results are the same bit for bit.
+__attribute__((target_clones("avx2", "default")))
+void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32_t* lane_sobol2, const float* t,
+                       const float* b, const float* n, float* __restrict dx, float* __restrict dy, float* __restrict dz) {
+  const uint32_t base2 = reverse_bits(sobol2(s0));
+  float u1[16], u2[16];
+  for (int k = 0; k < 16; ++k) {
+    // Both dimensions scrambled in reversed form: dimension 1 reversed is the index itself.
+    const uint32_t a = owen_of_reversed(s0 ^ uint32_t(k), seed1);
+    const uint32_t c = owen_of_reversed(base2 ^ lane_sobol2[k], seed2);
+    u1[k] = (float(int32_t(a >> 8)) + 0.5f) * 0x1p-24f;  // (0, 1)
+    u2[k] = (float(int32_t(c >> 8)) + 0.5f) * 0x1p-24f;
+  }
+  for (int k = 0; k < 16; ++k) {  // no branches, no calls: vectorised
+    // Cosine-weighted: radius sqrt(u1) in the tangent plane, height sqrt(1 - u1).
+    const float r = std::sqrt(u1[k]), z = std::sqrt(1.0f - u1[k]);
+    const float c = r * sin_turns(u2[k] + 0.25f), sn = r * sin_turns(u2[k]);
+    dx[k] = c * t[0] + sn * b[0] + z * n[0];
+    dy[k] = c * t[1] + sn * b[1] + z * n[1];
+    dz[k] = c * t[2] + sn * b[2] + z * n[2];
+  }
+}
+
 }  // namespace
 
 RayScene::RayScene(std::unique_ptr<Impl> impl, float diagonal) : impl_(std::move(impl)), diagonal_(diagonal) {}
@@ -157,23 +182,8 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         int open_at_half = 0, half = 0;
         for (int s0 = 0; s0 < o.samples; s0 += 16) {
           const int count = std::min(16, o.samples - s0);
-          const uint32_t base2 = reverse_bits(sobol2(uint32_t(s0)));
-          float u1[16], u2[16], dx[16], dy[16], dz[16];
-          for (int k = 0; k < 16; ++k) {
-            // Both dimensions scrambled in reversed form: dimension 1 reversed is the index itself.
-            const uint32_t a = owen_of_reversed(uint32_t(s0) ^ uint32_t(k), seed1);
-            const uint32_t b = owen_of_reversed(base2 ^ lane_sobol2[k], seed2);
-            u1[k] = (float(int32_t(a >> 8)) + 0.5f) * 0x1p-24f;  // (0, 1)
-            u2[k] = (float(int32_t(b >> 8)) + 0.5f) * 0x1p-24f;
-          }
-          for (int k = 0; k < 16; ++k) {  // no branches, no calls: vectorised
-            // Cosine-weighted: radius sqrt(u1) in the tangent plane, height sqrt(1 - u1).
-            const float r = std::sqrt(u1[k]), z = std::sqrt(1.0f - u1[k]);
-            const float c = r * sin_turns(u2[k] + 0.25f), sn = r * sin_turns(u2[k]);
-            dx[k] = c * t.x + sn * bt.x + z * n.x;
-            dy[k] = c * t.y + sn * bt.y + z * n.y;
-            dz[k] = c * t.z + sn * bt.z + z * n.z;
-          }
+          float dx[16], dy[16], dz[16];
+          packet_directions(uint32_t(s0), seed1, seed2, lane_sobol2, &t.x, &bt.x, &n.x, dx, dy, dz);
           for (int k = 0; k < 16; ++k) {
             valid[k] = k < count ? -1 : 0;
             set_ray(rays, k, origin, glm::vec3(dx[k], dy[k], dz[k]), tfar);
@@ -215,22 +225,25 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
 double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::vec3>& points,
                                      const std::vector<glm::vec3>& normals, size_t rays, int threads) {
   if (points.empty() || rays == 0) return 0.0;
-  // The same kind of rays as the integrator's (16 cosine-weighted rays from one texel per packet),
-  // drawn beforehand so that only Embree is timed.
-  const size_t packets = (rays + 15) / 16;
-  std::vector<RTCRay16> batch(packets);
+  // Cosine-weighted rays from texels spread over the mesh, drawn beforehand so that only Embree is
+  // timed, traced as streams of 256 from one texel (rtcOccluded1M): on the scans this is faster
+  // than the integrator's packets of 16 for scattered texels (the integrator's texels come in
+  // surface order, where packets do as well), so the ratio is against the faster of the two.
+  constexpr size_t kStream = 256;
+  const size_t streams = (rays + kStream - 1) / kStream;
+  std::vector<RTCRay> batch(streams * kStream);
   const float eps = 1e-5f * rs.diagonal();
-  for (size_t p = 0; p < packets; ++p) {
+  for (size_t p = 0; p < streams; ++p) {
     const size_t i = (p * 7919) % points.size();  // spread over the texels
     glm::vec3 n = normals[i];
     n = glm::length(n) > 0 ? glm::normalize(n) : glm::vec3(0, 0, 1);
     glm::vec3 t, bt;
     basis(n, t, bt);
     const glm::vec3 o = points[i] + n * eps;
-    for (int k = 0; k < 16; ++k) {
-      const uint64_t h = mix64(p * 16 + size_t(k) + 1);
+    for (size_t k = 0; k < kStream; ++k) {
+      const uint64_t h = mix64(p * kStream + k + 1);
       const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
-      set_ray(batch[p], k, o, cosine_direction(u1, u2, t, bt, n), std::numeric_limits<float>::infinity());
+      batch[p * kStream + k] = occlusion_ray(o, cosine_direction(u1, u2, t, bt, n), std::numeric_limits<float>::infinity());
     }
   }
   std::atomic<size_t> next{0};
@@ -238,10 +251,9 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
   auto work = [&]() {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    int valid[16];
-    std::fill(valid, valid + 16, -1);
-    for (size_t p; (p = next.fetch_add(64)) < packets;)
-      for (size_t q = p; q < std::min(packets, p + 64); ++q) rtcOccluded16(valid, rs.impl().scene, &ctx, &batch[q]);
+    for (size_t p; (p = next.fetch_add(16)) < streams;)
+      for (size_t q = p; q < std::min(streams, p + 16); ++q)
+        rtcOccluded1M(rs.impl().scene, &ctx, &batch[q * kStream], unsigned(kStream), sizeof(RTCRay));
   };
   std::vector<std::thread> pool;
   const int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -249,7 +261,7 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
   work();
   for (std::thread& t : pool) t.join();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return double(packets * 16) / std::max(s, 1e-9);
+  return double(streams * kStream) / std::max(s, 1e-9);
 }
 
 }  // namespace lucent::bake

@@ -54,6 +54,21 @@ inline void set_ray(RTCRay16& rays, int k, const glm::vec3& o, const glm::vec3& 
   rays.flags[k] = 0;
 }
 
+// A single occlusion ray from o along d, up to tfar (for streams: rtcOccluded1M).
+inline RTCRay occlusion_ray(const glm::vec3& o, const glm::vec3& d, float tfar) {
+  RTCRay r{};
+  r.org_x = o.x;
+  r.org_y = o.y;
+  r.org_z = o.z;
+  r.dir_x = d.x;
+  r.dir_y = d.y;
+  r.dir_z = d.z;
+  r.tnear = 0.0f;
+  r.tfar = tfar;
+  r.mask = 0xffffffffu;
+  return r;
+}
+
 // A single ray for a closest-hit query, no hit recorded yet.
 inline RTCRayHit ray_hit(const glm::vec3& o, const glm::vec3& d, float tnear) {
   RTCRayHit rh{};
