@@ -103,16 +103,7 @@ Hit intersect(RTCScene scene, const Mesh& mesh, const glm::vec3& o, const glm::v
 bool occluded(RTCScene scene, const glm::vec3& o, const glm::vec3& d) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRay r{};
-  r.org_x = o.x;
-  r.org_y = o.y;
-  r.org_z = o.z;
-  r.dir_x = d.x;
-  r.dir_y = d.y;
-  r.dir_z = d.z;
-  r.tnear = 0.0f;
-  r.tfar = std::numeric_limits<float>::infinity();
-  r.mask = 0xffffffffu;
+  RTCRay r = bake::occlusion_ray(o, d, std::numeric_limits<float>::infinity());
   rtcOccluded1(scene, &ctx, &r);
   return r.tfar < 0.0f;
 }
