@@ -153,7 +153,7 @@ const char* kStimulusKeys =
 // A print package's mesh is Z up in millimetres; shown Y up (a quarter turn about x), like the bake.
 glm::vec3 z_up_to_y_up(const glm::vec3& p) { return {p.x, p.z, -p.y}; }
 
-// Median and the largest of frame times (ms), for the benchmark line.
+// Percentiles and the largest of frame times (ms), for app-frames.json and the benchmark line.
 struct FrameStats {
   double p50 = 0, p95 = 0, p99 = 0, max = 0;
   size_t n = 0;
@@ -201,9 +201,9 @@ int run_app(const Args& args) {
   char set_path[1024] = {0};
   std::snprintf(set_path, sizeof set_path, "%s", args.value_or("set", "stimuli/default.toml").c_str());
   std::filesystem::path set_dir;  // the last set built here
-  // `lucent bench app`: bake at frame 10, quit when the bake has ended, report the frame times.
+  // `lucent bench app`: bake from frame 40, quit when the bake has ended, report the frame times.
   const bool bench = args.flag("bench");
-  std::vector<double> busy_ms, idle_ms;
+  std::vector<double> busy_ms, idle_ms;  // frame times while a job ran and otherwise
   bool bench_started = false;
   int res = int(*bake_res), samples = int(*bake_samples);
   Result<double> export_mm = args.number("export-mm", 100, 1, 10000);
@@ -212,6 +212,7 @@ int run_app(const Args& args) {
   Job job;
   Picture ao_pic, sheet_pic, plot_pic, overview_pic;
   std::string preflight_text, tables_text, session_status;
+  std::filesystem::path tables_plot;
   int preview = 0;  // 0 none, 1 texture1, 2 texture2, 3 the AO texture itself
   bool fullscreen = false;
   int override_pick[2] = {-1, -1};
@@ -233,8 +234,7 @@ int run_app(const Args& args) {
   std::filesystem::path export_stim_key;
   float export_az = 20, export_el = 25;
   bool confirm_close = false, close_confirmed = false;
-  double worst_ms_busy = 0, worst_ms_idle = 0;
-  long frames = 0, busy_frames = 0;
+  long frames = 0;
   pid_t session_pid = -1;
   const std::filesystem::path status_path = out / "session-status.json";
   nlohmann::json session_view;  // the session's last status
@@ -304,7 +304,7 @@ int run_app(const Args& args) {
         if (!in) return in.error();
         Result<print::ExportResult> r = print::export_package(*in, eo, out / "export");
         if (!r) return r.error();
-        text += read_text(r->folder / "preflight.txt") + "\n";
+        text += print::format_preflight_text(r->preflight, r->folder.filename().string()) + "\n";
         if (!report1) {
           report1 = r->preflight;
           for (const std::string& f : r->files)
@@ -343,8 +343,12 @@ int run_app(const Args& args) {
       if (!a) return a.error();
       Result<std::vector<std::filesystem::path>> files = analysis::write_report(*a, {"md", "plots"}, out / "tables", db);
       if (!files) return files.error();
+      std::filesystem::path plot;  // the first box plot, to show
+      for (const std::filesystem::path& f : *files)
+        if (f.extension() == ".png" && f.filename().string().rfind("boxplot_", 0) == 0 && (plot.empty() || f < plot)) plot = f;
       std::lock_guard<std::mutex> lock(job.m);
       tables_text = analysis::tables_markdown(*a);
+      tables_plot = plot;
       return {};
     });
   };
@@ -728,13 +732,11 @@ int run_app(const Args& args) {
           ImGui::TextUnformatted(tables_text.empty() ? "(no tables yet)" : tables_text.c_str());
         }
         {
-          std::error_code ec;
           std::filesystem::path plot;
-          if (std::filesystem::is_directory(out / "tables", ec))
-            for (const auto& e : std::filesystem::directory_iterator(out / "tables"))
-              if (e.path().extension() == ".png" && e.path().filename().string().rfind("boxplot_", 0) == 0 &&
-                  (plot.empty() || e.path() < plot))
-                plot = e.path();
+          {
+            std::lock_guard<std::mutex> lock(job.m);
+            plot = tables_plot;
+          }
           if (!plot.empty()) plot_pic.show(plot, 600);
         }
         break;
@@ -779,35 +781,23 @@ int run_app(const Args& args) {
     }
     window.swap_buffers();
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (frames > 5) {  // past the first frames, which compile shaders
-      if (job.running) {
-        worst_ms_busy = std::max(worst_ms_busy, ms);
-        ++busy_frames;
-        busy_ms.push_back(ms);
-      } else {
-        worst_ms_idle = std::max(worst_ms_idle, ms);
-        idle_ms.push_back(ms);
-      }
-    }
-    if (bench && bench_started && !job.running) {
-      ++frames;
-      break;
-    }
-    if (*max_frames > 0 && ++frames >= *max_frames) break;
-    if (*max_frames == 0) ++frames;
+    if (frames > 5) (job.running ? busy_ms : idle_ms).push_back(ms);  // past the frames that compile shaders
+    ++frames;
+    if (bench && bench_started && !job.running) break;
+    if (*max_frames > 0 && frames >= *max_frames) break;
   }
   job.cancel = true;
   if (job.thread.joinable()) job.thread.join();
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
-  nlohmann::json stats = {{"frames", frames}, {"frames_during_jobs", busy_frames}, {"worst_frame_ms_during_jobs", worst_ms_busy},
-                          {"worst_frame_ms_idle", worst_ms_idle}};
+  const FrameStats b = frame_stats(busy_ms), i = frame_stats(idle_ms);
+  nlohmann::json stats = {{"frames", frames}, {"frames_during_jobs", b.n}, {"worst_frame_ms_during_jobs", b.max},
+                          {"worst_frame_ms_idle", i.max}};
   (void)write_text_file(out / "app-frames.json", stats.dump(2) + "\n");
-  std::printf("lucent app: %ld frames, worst %.1f ms while a job ran (%ld frames), %.1f ms otherwise\n", frames,
-              worst_ms_busy, busy_frames, worst_ms_idle);
+  std::printf("lucent app: %ld frames, worst %.1f ms while a job ran (%zu frames), %.1f ms otherwise\n", frames, b.max,
+              b.n, i.max);
   if (bench) {
-    const FrameStats b = frame_stats(busy_ms), i = frame_stats(idle_ms);
     std::printf("lucent bench app: frame ms during the bake (%zu frames): median %.1f, p95 %.1f, p99 %.1f, worst %.1f\n"
                 "                  frame ms otherwise (%zu frames):   median %.1f, p95 %.1f, p99 %.1f, worst %.1f\n"
                 "                  median during / otherwise: %.2f; budget 33 ms %s\n",

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <csignal>
 #include <map>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -189,7 +190,8 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   // pause and stop arrive as signals, and --participant-only leaves the strip out of this window.
   const std::optional<std::string> status_file = args.value("status");
   const bool strip = !args.flag("participant-only");
-  std::string last_status;
+  // What the status says changes only with the answers, the stage or the trial coming next.
+  std::tuple<int, Stage, const Trial*> last_status{-1, Stage::Welcome, nullptr};
   if (status_file) {
     std::signal(SIGUSR1, on_pause_signal);
     std::signal(SIGTERM, on_stop_signal);
@@ -241,9 +243,10 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       if (!s) std::cerr << "lucent session: " << s.error().message << "\n";
     }
     if (status_file) {
-      const std::string now = session_status_json(runner, runner.screen(), participant);
+      const std::tuple<int, Stage, const Trial*> now{runner.answered(), runner.stage(), runner.upcoming()};
       if (now != last_status) {
-        if (Status st = write_text_file(*status_file, now); !st) std::cerr << "lucent session: " << st.error().message << "\n";
+        if (Status st = write_text_file(*status_file, session_status_json(runner, runner.screen(), participant)); !st)
+          std::cerr << "lucent session: " << st.error().message << "\n";
         last_status = now;
       }
     }
@@ -295,11 +298,9 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
     ImGui::SetWindowFontScale(1.3f);
     ImGui::TextUnformatted(sc.title.c_str());
     wrapped(sc.participant_text);
-    if (!strip) {  // without the experimenter strip the keys are shown here, in the participant's panel
-      std::string keys;
-      for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
-      ImGui::TextDisabled("%s", keys.c_str());
-    }
+    std::string keys;  // what each key does now: in the experimenter strip, or here when it is left out
+    for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
+    if (!strip) ImGui::TextDisabled("%s", keys.c_str());
     if (sc.stage == Stage::Trial) {
       for (const ScaleLevel& l : o.protocol.scale) {
         const std::string label = std::to_string(l.value) + (l.label.empty() ? "" : " " + l.label);
@@ -323,8 +324,6 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       if (const Trial* next = runner.upcoming(); next && sc.stage != Stage::Trial)
         wrapped("Next sample: " + next->condition.geometry + "_" + next->condition.texture + " under " +
                 next->condition.lighting + " lighting");
-      std::string keys;
-      for (const std::string& k : sc.keys) keys += (keys.empty() ? "" : "    ") + k;
       ImGui::TextUnformatted(keys.c_str());
       if (!error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", error.c_str());
       ImGui::End();

@@ -358,6 +358,15 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   };
   std::vector<GeoRun> runs(ng);
   std::vector<std::promise<void>> cpu_done(ng);
+  // A stage of geometry gi that failed (or was cancelled): printed, counted, and in the manifest.
+  auto record_failure = [&](size_t gi, const std::string& stage, const Error& e) {
+    const std::string& gname = set.geometries[gi].name;
+    std::lock_guard<std::mutex> lock(sum_mutex);
+    std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, gname.c_str(), stage.c_str(), e.message.c_str());
+    sum.failures.push_back(gname + ": " + stage + ": " + e.message);
+    if (sum.exit_code == 0) sum.exit_code = e.exit_code();
+    runs[gi].gj["error"] = stage + ": " + e.message;
+  };
   auto geometry_cpu = [&](size_t gi) {
     const SetGeometry& g = set.geometries[gi];
     nlohmann::json& gj = runs[gi].gj;
@@ -366,16 +375,9 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
                          {"local", {{"azimuth_deg", g.local_azimuth}, {"elevation_deg", g.local_elevation},
                                     {"margin", g.local_margin}, {"target", {g.local_target.x, g.local_target.y, g.local_target.z}}}}};
     const std::filesystem::path gdir = build_dir / g.name;
-    auto fail = [&](const std::string& stage, const Error& e) {
-      std::lock_guard<std::mutex> lock(sum_mutex);
-      std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), stage.c_str(), e.message.c_str());
-      sum.failures.push_back(g.name + ": " + stage + ": " + e.message);
-      if (sum.exit_code == 0) sum.exit_code = e.exit_code();
-      gj["error"] = stage + ": " + e.message;
-    };
     Result<Keys> keys = stage_keys(set, g);
     if (!keys) {
-      fail("input", keys.error());
+      record_failure(gi, "input", keys.error());
       return;
     }
     runs[gi].renders_key = keys->renders;
@@ -394,7 +396,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       const std::filesystem::path dir = gdir / name;
       ++stage_index;
       if (cancelled()) {
-        fail(name, Error::runtime("cancelled"));
+        record_failure(gi, name, Error::runtime("cancelled"));
         return false;
       }
       std::string why;
@@ -413,14 +415,14 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       const auto t0 = Clock::now();
       Result<StagedFolder> staged = StagedFolder::begin(dir, true);
       if (!staged) {
-        fail(name, staged.error());
+        record_failure(gi, name, staged.error());
         return false;
       }
       Status st = run(staged->dir());
       if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
       if (st) st = staged->commit();
       if (!st) {
-        fail(name, st.error());
+        record_failure(gi, name, st.error());
         return false;
       }
       std::lock_guard<std::mutex> lock(sum_mutex);
@@ -532,10 +534,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     const std::filesystem::path dir0 = gdir / name;
     if (control.progress) control.progress(g.name + ": renders", (double(gi) + 0.75) / double(ng));
     if (cancelled()) {
-      std::lock_guard<std::mutex> lock(sum_mutex);
-      sum.failures.push_back(g.name + ": " + name + ": cancelled");
-      if (sum.exit_code == 0) sum.exit_code = Error::runtime("").exit_code();
-      gj["error"] = name + ": cancelled";
+      record_failure(gi, name, Error::runtime("cancelled"));
       return;
     }
     std::string why;
@@ -592,14 +591,11 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     Status st = staged ? render_all(staged->dir()) : Status(staged.error());
     if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
     if (st) st = staged->commit();
-    std::lock_guard<std::mutex> lock(sum_mutex);
     if (!st) {
-      std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, g.name.c_str(), name.c_str(), st.error().message.c_str());
-      sum.failures.push_back(g.name + ": " + name + ": " + st.error().message);
-      if (sum.exit_code == 0) sum.exit_code = st.error().exit_code();
-      gj["error"] = name + ": " + st.error().message;
+      record_failure(gi, name, st.error());
       return;
     }
+    std::lock_guard<std::mutex> lock(sum_mutex);
     ++sum.built;
     std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
     std::fflush(stdout);

@@ -1,6 +1,7 @@
 #include "bake/ao_integrator.h"
 
 #include "bake/detail/ray_scene_impl.h"
+#include "core/hash.h"
 
 #include <algorithm>
 #include <atomic>
@@ -50,12 +51,6 @@ RTCScene make_scene(RTCDevice device, const Mesh& mesh, bool filter) {
   rtcReleaseGeometry(geom);
   rtcCommitScene(scene);
   return scene;
-}
-
-uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
 }
 
 uint32_t reverse_bits(uint32_t x) {

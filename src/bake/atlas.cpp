@@ -385,8 +385,9 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
     }
   }
   // Folds: a projected chart covering a texel centre twice. Tested at the first scale to try
-  // (packing only shrinks it) and again at the packed one. Such charts are grown again with a
-  // narrower cone (twice), then split into single triangles.
+  // (packing only shrinks it) and again at the packed one. The faces on both layers of a fold are
+  // marked; regrow() peels them off such charts, and after ten rounds splits what still folds
+  // into single triangles.
   std::vector<int32_t> owner;
   std::vector<uint8_t> fold_face(nt, 0);  // faces whose texel centres another face of their chart also covers
   auto find_folds = [&](double at, std::vector<uint8_t>& folded) {

@@ -11,6 +11,7 @@
 #include <glm/geometric.hpp>
 
 #include "bake/detail/ray_scene_impl.h"
+#include "core/hash.h"
 #include "render/camera.h"
 #include "render/environment.h"
 #include "textures/eq2.h"
@@ -23,11 +24,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 float luminance(const glm::vec3& c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 
-uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 double unit(uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
 
 // A small counter-based generator for the path tracer: deterministic per pixel and path.
