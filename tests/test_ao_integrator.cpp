@@ -96,6 +96,34 @@ TEST(AoIntegrator, SameResultWhateverTheThreadCount) {
   EXPECT_GT(hi - lo, 0.3f);
 }
 
+TEST(AoIntegrator, SortingAPointsDirectionsLeavesTheResultUnchanged) {
+  // The packets sorted by direction trace the same rays as the sequence order: the same open
+  // counts, for counts that are not a multiple of 16, beyond one sorted block (4096), and adaptive.
+  Mesh m = make_default_scene();
+  auto scene = RayScene::build(m);
+  ASSERT_TRUE(scene.ok());
+  std::vector<glm::vec3> p, n;
+  for (size_t i = 0; i < m.positions.size(); i += 20) {
+    p.push_back(m.positions[i]);
+    n.push_back(m.normals[i]);
+  }
+  for (AoOptions o : {AoOptions{.samples = 300, .seed = 4}, AoOptions{.samples = 5000, .seed = 5},
+                      AoOptions{.samples = 2048, .seed = 6, .adaptive_tolerance = 0.5f / 255, .adaptive_min = 64}}) {
+    size_t sorted_rays = 0, ordered_rays = 0;
+    o.rays_cast = &sorted_rays;
+    auto sorted = ambient_occlusion(**scene, p, n, o);
+    o.sort_directions = false;
+    o.rays_cast = &ordered_rays;
+    auto ordered = ambient_occlusion(**scene, p, n, o);
+    ASSERT_TRUE(sorted.ok() && ordered.ok());
+    EXPECT_EQ(*sorted, *ordered) << o.samples << " samples";
+    EXPECT_EQ(sorted_rays, ordered_rays);
+    float lo = 1;
+    for (float v : *sorted) lo = std::min(lo, v);
+    EXPECT_LT(lo, 0.8f);  // occluded points are among them, so the comparison means something
+  }
+}
+
 TEST(AoIntegrator, HardCasesStayFinite) {
   // A one-triangle mesh, a sliver, a zero normal, and a point far outside.
   Mesh m;

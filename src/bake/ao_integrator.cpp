@@ -94,9 +94,12 @@ inline float sin_turns(float u) {
 // The 16 cosine-weighted directions of samples s0 .. s0 + 15 (s0 a multiple of 16) of the point
 // with seeds seed1, seed2 and basis (t, b, n). Built for AVX2 as well where the CPU has it (the
 // integer hashes vectorise there), chosen at load time; the results are the same bit for bit.
+// cell[k] is the direction's cell in a kGrid x kGrid grid over its projection on the tangent disk.
+constexpr int kGrid = 16;
 __attribute__((target_clones("avx2", "default")))
 void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32_t* lane_sobol2, const float* t,
-                       const float* b, const float* n, float* __restrict dx, float* __restrict dy, float* __restrict dz) {
+                       const float* b, const float* n, float* __restrict dx, float* __restrict dy, float* __restrict dz,
+                       uint8_t* __restrict cell) {
   const uint32_t base2 = reverse_bits(sobol2(s0));
   float u1[16], u2[16];
   for (int k = 0; k < 16; ++k) {
@@ -113,8 +116,46 @@ void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32
     dx[k] = c * t[0] + sn * b[0] + z * n[0];
     dy[k] = c * t[1] + sn * b[1] + z * n[1];
     dz[k] = c * t[2] + sn * b[2] + z * n[2];
+    const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((sn + 1.0f) * (0.5f * kGrid)));
+    cell[k] = uint8_t(cy * kGrid + cx);
   }
 }
+
+// The position of each cell of the tangent-disk grid along a Hilbert curve through it: directions
+// sorted by it come in packets of 16 that point into one small patch of the hemisphere.
+struct HilbertOrder {
+  uint8_t rank[kGrid * kGrid];
+  HilbertOrder() {
+    for (int cy = 0; cy < kGrid; ++cy)
+      for (int cx = 0; cx < kGrid; ++cx) {
+        int x = cx, y = cy, d = 0;
+        for (int q = kGrid / 2; q > 0; q /= 2) {
+          const int rx = (x & q) ? 1 : 0, ry = (y & q) ? 1 : 0;
+          d += q * q * ((3 * rx) ^ ry);
+          if (ry == 0) {
+            if (rx == 1) {
+              x = q - 1 - x;
+              y = q - 1 - y;
+            }
+            std::swap(x, y);
+          }
+        }
+        rank[cy * kGrid + cx] = uint8_t(d);
+      }
+  }
+};
+const HilbertOrder kHilbert;
+
+// A thread's buffers for one block of a point's samples.
+struct Block {
+  std::vector<float> x, y, z, sx, sy, sz;
+  std::vector<uint8_t> cell;
+  void reserve(size_t n) {
+    for (auto* v : {&x, &y, &z, &sx, &sy, &sz}) v->resize(n);
+    cell.resize(n);
+  }
+};
+constexpr int kBlock = 4096;  // samples sorted together at most
 
 }  // namespace
 
@@ -153,6 +194,43 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
     rtcInitIntersectContext(&ctx);
     RTCRay16 rays;
     int valid[16];
+    Block blk;
+    blk.reserve(size_t(std::min(kBlock, (o.samples + 15) / 16 * 16)));
+    // Samples [s0, s1) of a point (s0 a multiple of 16): their directions, then, when sorting,
+    // ordered by cell along the Hilbert curve (a counting sort), traced in packets of 16. Returns
+    // how many are open; the order does not change the count.
+    auto trace = [&](int s0, int s1, uint32_t seed1, uint32_t seed2, const glm::vec3& origin, const glm::vec3& t,
+                     const glm::vec3& bt, const glm::vec3& n) {
+      const int m = s1 - s0;
+      for (int p = 0; p < m; p += 16)
+        packet_directions(uint32_t(s0 + p), seed1, seed2, lane_sobol2, &t.x, &bt.x, &n.x, &blk.x[p], &blk.y[p], &blk.z[p],
+                          &blk.cell[p]);
+      const float *px = blk.x.data(), *py = blk.y.data(), *pz = blk.z.data();
+      if (o.sort_directions && m > 16) {
+        int start[kGrid * kGrid + 1] = {};
+        for (int k = 0; k < m; ++k) ++start[kHilbert.rank[blk.cell[k]] + 1];
+        for (int c = 0; c < kGrid * kGrid; ++c) start[c + 1] += start[c];
+        for (int k = 0; k < m; ++k) {
+          const int d = start[kHilbert.rank[blk.cell[k]]]++;
+          blk.sx[d] = blk.x[k];
+          blk.sy[d] = blk.y[k];
+          blk.sz[d] = blk.z[k];
+        }
+        px = blk.sx.data(), py = blk.sy.data(), pz = blk.sz.data();
+      }
+      int open = 0;
+      for (int p = 0; p < m; p += 16) {
+        const int count = std::min(16, m - p);
+        for (int k = 0; k < 16; ++k) {
+          const int q = p + std::min(k, count - 1);  // lanes past the end repeat the last ray, masked off
+          valid[k] = k < count ? -1 : 0;
+          set_ray(rays, k, origin, glm::vec3(px[q], py[q], pz[q]), tfar);
+        }
+        rtcOccluded16(valid, scene, &ctx, &rays);
+        for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
+      }
+      return open;
+    };
     size_t local_rays = 0;
     for (size_t begin; (begin = next.fetch_add(kChunk)) < points.size();) {
       if (o.cancel && o.cancel->load()) break;
@@ -171,26 +249,22 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
         const uint64_t h = mix64(o.seed * 0x9e3779b97f4a7c15ull + i);
         const uint32_t seed1 = uint32_t(h), seed2 = uint32_t(h >> 32);
         int open = 0, taken = 0;
+        const bool adaptive = o.adaptive_tolerance > 0.0f;
         int check = o.samples + 1;  // the sample count of the next convergence test
-        if (o.adaptive_tolerance > 0.0f)
+        if (adaptive)
           for (check = 32; check < o.adaptive_min;) check *= 2;  // a power of two: tests fall on packet ends
         int open_at_half = 0, half = 0;
-        for (int s0 = 0; s0 < o.samples; s0 += 16) {
-          const int count = std::min(16, o.samples - s0);
-          float dx[16], dy[16], dz[16];
-          packet_directions(uint32_t(s0), seed1, seed2, lane_sobol2, &t.x, &bt.x, &n.x, dx, dy, dz);
-          for (int k = 0; k < 16; ++k) {
-            valid[k] = k < count ? -1 : 0;
-            set_ray(rays, k, origin, glm::vec3(dx[k], dy[k], dz[k]), tfar);
-          }
-          rtcOccluded16(valid, scene, &ctx, &rays);
-          for (int k = 0; k < count; ++k) open += rays.tfar[k] >= 0.0f ? 1 : 0;  // -inf when occluded
-          taken += count;
+        while (taken < o.samples) {
+          // A block ends at the next convergence test, at kBlock samples, or at the last sample.
+          const int test_at = !adaptive ? o.samples : half == 0 ? check / 2 : check;
+          const int stop = std::min({o.samples, taken + kBlock, test_at});
+          open += trace(taken, stop, seed1, seed2, origin, t, bt, n);
+          taken = stop;
+          if (!adaptive) continue;
           if (half == 0 && taken == check / 2) {
             open_at_half = open;
             half = taken;
-          }
-          if (taken == check) {  // a doubling: compare with the estimate at half the samples
+          } else if (taken == check) {  // a doubling: compare with the estimate at half the samples
             if (std::abs(double(open) / taken - double(open_at_half) / half) <= o.adaptive_tolerance) break;
             open_at_half = open;
             half = taken;

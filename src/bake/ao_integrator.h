@@ -48,6 +48,9 @@ struct AoOptions {
   // point takes `samples`). Decided from the point's own samples only, so still deterministic.
   float adaptive_tolerance = 0.0f;
   int adaptive_min = 128;
+  // Trace a point's samples in packets of 16 sorted by direction (the same rays, so the same
+  // result bit for bit; coherent packets are faster). Off: in sequence order, for comparison.
+  bool sort_directions = true;
   std::function<void(size_t done, size_t total)> progress{};  // called from one thread at a time
   size_t* rays_cast = nullptr;   // when set, receives the number of rays cast
   const std::atomic<bool>* cancel = nullptr;  // when it turns true the call stops and fails ("cancelled")
