@@ -186,6 +186,35 @@ TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
   EXPECT_EQ(b->rays, b->texels * 64);
 }
 
+TEST(Bake, DenoisingLowersTheErrorAgainstAConvergedBake) {
+  // The default scene's crevices at 256^2: 32 samples, with and without the denoiser, against
+  // 2048 samples (every pixel, the dilated gutters included). Measured: 0.75 of the plain error at
+  // sigma 0.5 and 0.57 at sigma 1; asserted below 0.82 and 0.65.
+  BakeOptions o;
+  o.resolution = 256;
+  o.samples = 2048;
+  Result<BakeResult> ref = bake_ao(make_default_scene(), o);
+  ASSERT_TRUE(ref.ok()) << ref.error().message;
+  o.samples = 32;
+  Result<BakeResult> plain = bake_ao(make_default_scene(), o);
+  ASSERT_TRUE(plain.ok());
+  auto rmse = [&](const BakeResult& b) {
+    double se = 0;
+    for (size_t i = 0; i < b.ao.pixels.size(); ++i) se += std::pow(double(b.ao.pixels[i]) - double(ref->ao.pixels[i]), 2);
+    return std::sqrt(se / double(b.ao.pixels.size()));
+  };
+  const double e_plain = rmse(*plain);
+  for (auto [sigma, bound] : {std::pair{0.5f, 0.82}, std::pair{1.0f, 0.65}}) {
+    o.denoise = sigma;
+    Result<BakeResult> d = bake_ao(make_default_scene(), o);
+    ASSERT_TRUE(d.ok());
+    const double e = rmse(*d);
+    std::printf("denoise sigma %.1f: RMSE %.5f against %.5f without\n", double(sigma), e, e_plain);
+    EXPECT_LT(e, bound * e_plain);
+    for (float v : d->ao.pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
+  }
+}
+
 TEST(Bake, OneTriangleSliversAndDegenerateFacesStayFinite) {
   Mesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {2.5f, 1e-6f, 0}, {5, 0, 0}};

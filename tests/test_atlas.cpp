@@ -116,5 +116,94 @@ TEST(Texels, DilationFillsTheGutterFromItsNeighbours) {
   EXPECT_EQ(covered[6], 0);
 }
 
+// A flat chart of w x w texels (texel spacing h) at the top left of a res x res texture, z = 0,
+// normals along +z; values by the caller.
+TexelSet flat_chart(int res, int w, float h) {
+  TexelSet ts;
+  ts.resolution = res;
+  for (int y = 0; y < w; ++y)
+    for (int x = 0; x < w; ++x) {
+      ts.texel.push_back(uint32_t(y * res + x));
+      ts.position.push_back({x * h, y * h, 0.0f});
+      ts.normal.push_back({0, 0, 1});
+    }
+  return ts;
+}
+
+TEST(Texels, DenoiseKeepsConstantsAndRampsAndCutsNoiseByTheKernelsFactor) {
+  const int res = 256, w = 200;
+  const float sigma = 0.5f;
+  const TexelSet ts = flat_chart(res, w, 0.01f);
+  const std::vector<float> constant(ts.texel.size(), 0.7f);
+  for (float v : denoise(ts, constant, sigma)) ASSERT_NEAR(v, 0.7f, 1e-6f);
+  // A linear ramp is kept wherever the window is whole (the weights are symmetric).
+  std::vector<float> ramp(ts.texel.size());
+  for (size_t i = 0; i < ramp.size(); ++i) ramp[i] = 0.2f + 0.003f * float(ts.texel[i] % res) + 0.001f * float(ts.texel[i] / res);
+  const std::vector<float> ramp_out = denoise(ts, ramp, sigma);
+  for (size_t i = 0; i < ramp.size(); ++i) {
+    const int x = int(ts.texel[i] % res), y = int(ts.texel[i] / res);
+    if (x >= 1 && y >= 1 && x < w - 1 && y < w - 1) {
+      ASSERT_NEAR(ramp_out[i], ramp[i], 1e-5f) << x << "," << y;
+    }
+  }
+  // Independent noise: the variance falls by sum(w^2) / sum(w)^2 of the 3 x 3 Gaussian weights.
+  double s1 = 0, s2 = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const double wt = std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma));
+      s1 += wt;
+      s2 += wt * wt;
+    }
+  const double expected = s2 / (s1 * s1);  // 0.60 for sigma 0.5
+  std::vector<float> noise(ts.texel.size());
+  uint64_t state = 12345;
+  for (float& v : noise) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    v = float(state >> 40) * 0x1p-24f;  // uniform [0, 1)
+  }
+  const std::vector<float> smooth = denoise(ts, noise, sigma);
+  double var_in = 0, var_out = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < noise.size(); ++i) {
+    const int x = int(ts.texel[i] % res), y = int(ts.texel[i] / res);
+    if (x < 1 || y < 1 || x >= w - 1 || y >= w - 1) continue;
+    var_in += std::pow(noise[i] - 0.5, 2);
+    var_out += std::pow(smooth[i] - 0.5, 2);
+    ++n;
+  }
+  EXPECT_NEAR(var_out / var_in, expected, 0.03 * expected);  // 39 k texels: the ratio to about 1 %
+  // sigma 0 leaves the values alone.
+  EXPECT_EQ(denoise(ts, noise, 0.0f), noise);
+}
+
+TEST(Texels, DenoiseNeverMixesAcrossChartsOrCreases) {
+  const int res = 64, w = 32;
+  const float h = 0.01f;
+  // Columns 0-15 and 16-31 touch in the texture. Far apart on the surface (another chart), or
+  // folded by 90 degrees (a crease): the left half keeps its value, the right half its own.
+  for (int mode = 0; mode < 2; ++mode) {
+    TexelSet ts = flat_chart(res, w, h);
+    std::vector<float> v(ts.texel.size());
+    for (size_t i = 0; i < ts.texel.size(); ++i) {
+      const bool right = ts.texel[i] % res >= 16;
+      v[i] = right ? 0.9f : 0.2f;
+      if (!right) continue;
+      if (mode == 0) {
+        ts.position[i] += glm::vec3(0, 0, 5.0f);
+      } else {
+        const float x = ts.position[i].x - 15.5f * h;  // the right half turned up about x = 15.5 h
+        ts.position[i] = {15.5f * h, ts.position[i].y, x};
+        ts.normal[i] = {-1, 0, 0};
+      }
+    }
+    const std::vector<float> out = denoise(ts, v, 1.0f);
+    for (size_t i = 0; i < out.size(); ++i) ASSERT_EQ(out[i], v[i]) << "mode " << mode << " texel " << ts.texel[i];
+  }
+  // All texels at one point (no spacing to measure): unchanged, and finite.
+  TexelSet degenerate = flat_chart(res, 4, 0.0f);
+  const std::vector<float> v(degenerate.texel.size(), 0.25f);
+  EXPECT_EQ(denoise(degenerate, v, 1.0f), v);
+}
+
 }  // namespace
 }  // namespace lucent::bake

@@ -136,7 +136,7 @@ const std::vector<Command>& commands() {
         {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
        1, 1, run_info},
       {"bake", "bake an ambient-occlusion texture (Eq. 1) over a UV atlas",
-       "lucent bake [MESH] --out DIR [--res 2048] [--samples 256] [--max-distance D] [--seed S]",
+       "lucent bake [MESH] --out DIR [--res 2048] [--samples 256] [--denoise S] [--max-distance D] [--seed S]",
        "Keeps the mesh's UVs when they are valid, or makes an atlas; computes for every texel the\n"
        "cosine-weighted open fraction of the hemisphere with Embree (all cores, the same result for\n"
        "any thread count), dilates into the gutters, and writes ao.png (16-bit gray), ao.exr (float),\n"
@@ -145,6 +145,7 @@ const std::vector<Command>& commands() {
         {"res", "N", "texture resolution", "2048"},
         {"samples", "N", "rays per texel (the most, with --adaptive)", "256"},
         {"adaptive", "G", "stop a texel once doubling its samples moves it by <= G gray levels of 255 (0: off)", "0"},
+        {"denoise", "S", "blur each texel with its neighbours on the same patch of surface, Gaussian sigma S texels (0: off)", "0"},
         {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", "0"},
         {"seed", "S", "sample seed", "1"},
         {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},
@@ -243,6 +244,7 @@ const std::vector<Command>& commands() {
                               {"reference-samples", "N", "samples of the reference (ao)", "8192"},
                               {"max-samples", "N", "largest sample count (ao)", "4096"},
                               {"adaptive", "G", "adaptive tolerance in gray levels (ao)", "0.5"},
+                              {"denoise", "S", "sigma in texels of the denoised column (ao)", "0.5"},
                               {"reference-spp", "N", "irradiance spp of the reference (textures)", "512"},
                               {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"},
                               {"bake-res", "N", "AO resolution of the bake (app)", "1024"},

@@ -25,6 +25,9 @@ int run_bake(const Args& args) {
   Result<double> adaptive = args.number("adaptive", 0.0, 0.0, 255.0);
   if (!adaptive) return report(adaptive.error());
   o.adaptive_tolerance = float(*adaptive / 255.0);
+  Result<double> denoise = args.number("denoise", 0.0, 0.0, 8.0);
+  if (!denoise) return report(denoise.error());
+  o.denoise = float(*denoise);
   o.resolution = int(*res);
   o.samples = int(*samples);
   o.seed = uint64_t(*seed);

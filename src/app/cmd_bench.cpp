@@ -132,8 +132,9 @@ int bench_ao(const Args& args) {
     Result<std::vector<float>> reference = bake::ambient_occlusion(**scene, sp, sn, {.samples = int(*ref), .seed = 777});
     if (!reference) return report(reference.error());
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
-    std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s\n", name.c_str(), ts.texel.size(),
-                atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw");
+    const float sigma = float(args.number("denoise", 0.5, 0.0, 8.0).value());
+    std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %12s\n", name.c_str(), ts.texel.size(),
+                atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw", "denoised");
     const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
                                                            std::min<size_t>(ts.texel.size() * 256, 20000000), 0);
     // RMSE of a bake against the reference, over the reference's texels.
@@ -145,43 +146,71 @@ int bench_ao(const Args& args) {
       }
       return std::sqrt(se / double(sp.size()));
     };
-    long reach = -1;
-    double reach_s = 0, prev_rmse = 0, interp_n = 0, interp_s = 0;
+    // Where the error first falls to 1/255: between that row and the one before, the error is a
+    // power of the sample count; the count where it crosses, and the time at that row's speed.
+    struct Crossing {
+      double samples = -1, seconds = 0, prev_rmse = 0;
+      void row(long n, double rmse, double sec) {
+        if (samples < 0 && rmse <= 1.0 / 255.0) {
+          samples = double(n);
+          seconds = sec;
+          if (n > 16 && prev_rmse > rmse && rmse > 0) {
+            const double frac = std::log(prev_rmse * 255.0) / std::log(prev_rmse / rmse);
+            samples = double(n / 2) * std::pow(2.0, std::clamp(frac, 0.0, 1.0));
+            seconds = sec * samples / double(n);
+          }
+        }
+        prev_rmse = rmse;
+      }
+    } plain, smooth;
     for (long n = 16; n <= *top; n *= 2) {
       const auto t0 = Clock::now();
       Result<std::vector<float>> ao = bake::ambient_occlusion(**scene, ts.position, ts.normal, {.samples = int(n), .seed = 1});
       const double sec = ms_since(t0) / 1000.0;
       if (!ao) return report(ao.error());
       const double rmse = rmse_of(*ao);
+      const auto t1 = Clock::now();
+      const std::vector<float> denoised = bake::denoise(ts, *ao, sigma);
+      const double denoise_sec = ms_since(t1) / 1000.0;
+      const double rmse_denoised = rmse_of(denoised);
       const double rps = double(ts.texel.size()) * double(n) / std::max(sec, 1e-9);
-      std::printf("%8ld %10.5f %10.3f %12.1f %10.2f\n", n, rmse, sec, rps / 1e6, rps / raw);
-      if (reach < 0 && rmse <= 1.0 / 255.0) {
-        reach = n;
-        reach_s = sec;
-        // Between this row and the one before, the error is a power of the sample count: the
-        // count where it crosses 1/255, and the time for it at this row's rays per second.
-        if (n > 16 && prev_rmse > rmse && rmse > 0) {
-          const double frac = std::log(prev_rmse * 255.0) / std::log(prev_rmse / rmse);
-          interp_n = double(n / 2) * std::pow(2.0, std::clamp(frac, 0.0, 1.0));
-          interp_s = sec * interp_n / double(n);
-        } else {
-          interp_n = double(n);
-          interp_s = sec;
-        }
-      }
-      prev_rmse = rmse;
+      std::printf("%8ld %10.5f %10.3f %12.1f %10.2f %12.5f\n", n, rmse, sec, rps / 1e6, rps / raw, rmse_denoised);
+      plain.row(n, rmse, sec);
+      smooth.row(n, rmse_denoised, sec + denoise_sec);
       out.push_back({{"mesh", name}, {"samples", n}, {"rmse", rmse}, {"seconds", sec}, {"rays_per_second", rps},
-                     {"raw_rays_per_second", raw}, {"efficiency", rps / raw}});
+                     {"raw_rays_per_second", raw}, {"efficiency", rps / raw}, {"denoise_sigma", sigma},
+                     {"rmse_denoised", rmse_denoised}, {"seconds_denoise", denoise_sec}});
     }
-    std::printf("raw Embree occlusion: %.1f Mrays/s; RMSE 1/255 %s\n", raw / 1e6,
-                reach > 0 ? ("reached at " + std::to_string(reach) + " samples in " + std::to_string(reach_s) + " s").c_str()
-                          : "not reached");
-    if (reach > 0) {
-      std::printf("RMSE 1/255 interpolated: %.0f samples, %.2f s, %.1f us per texel\n", interp_n, interp_s,
-                  1e6 * interp_s / double(ts.texel.size()));
-      out.push_back({{"mesh", name}, {"reaches_1_255", {{"samples", interp_n}, {"seconds", interp_s},
-                                                         {"texels", ts.texel.size()},
-                                                         {"us_per_texel", 1e6 * interp_s / double(ts.texel.size())}}}});
+    std::printf("raw Embree occlusion: %.1f Mrays/s\n", raw / 1e6);
+    for (auto [label, c] : {std::pair{"", &plain}, std::pair{"denoised ", &smooth}}) {
+      if (c->samples < 0) {
+        std::printf("%sRMSE 1/255 not reached\n", label);
+        continue;
+      }
+      std::printf("%sRMSE 1/255 at %.0f samples (interpolated), %.2f s, %.1f us per texel\n", label, c->samples,
+                  c->seconds, 1e6 * c->seconds / double(ts.texel.size()));
+      out.push_back({{"mesh", name}, {std::string(label).empty() ? "reaches_1_255" : "denoised_reaches_1_255",
+                                      {{"samples", c->samples}, {"seconds", c->seconds}, {"texels", ts.texel.size()},
+                                       {"us_per_texel", 1e6 * c->seconds / double(ts.texel.size())}}}});
+    }
+    // Packets sorted by direction against the sequence order, the same rays: twice each,
+    // alternating, the faster of each pair.
+    {
+      const int n = int(std::min<long>(*top, 256));
+      double sorted_s = 1e30, ordered_s = 1e30;
+      for (int rep = 0; rep < 2; ++rep)
+        for (bool sorted : {true, false}) {
+          const auto t0 = Clock::now();
+          Result<std::vector<float>> ao = bake::ambient_occlusion(
+              **scene, ts.position, ts.normal, {.samples = n, .seed = 1, .sort_directions = sorted});
+          if (!ao) return report(ao.error());
+          double& best = sorted ? sorted_s : ordered_s;
+          best = std::min(best, ms_since(t0) / 1000.0);
+        }
+      std::printf("packets sorted by direction: %.3f s, in sequence order: %.3f s at %d samples (%.2fx)\n", sorted_s,
+                  ordered_s, n, ordered_s / sorted_s);
+      out.push_back({{"mesh", name}, {"sorted_packets", {{"samples", n}, {"seconds_sorted", sorted_s},
+                                                         {"seconds_in_order", ordered_s}}}});
     }
     // Adaptive sampling: each texel stops at the first doubling (from 128) that moves it by half a
     // gray level or less; the cap is the column's sample count.

@@ -295,9 +295,10 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
                                      const std::vector<glm::vec3>& normals, size_t rays, int threads) {
   if (points.empty() || rays == 0) return 0.0;
   // Cosine-weighted rays from texels spread over the mesh, drawn beforehand so that only Embree is
-  // timed, traced as streams of 256 from one texel (rtcOccluded1M): on the scans this is faster
-  // than the integrator's packets of 16 for scattered texels (the integrator's texels come in
-  // surface order, where packets do as well), so the ratio is against the faster of the two.
+  // timed, traced as streams of 256 from one texel (rtcOccluded1M), each sorted by direction as
+  // the integrator sorts its packets: on the scans streams are faster than packets of 16 for
+  // scattered texels (the integrator's texels come in surface order, where packets do as well),
+  // so the ratio is against the faster of the two.
   constexpr size_t kStream = 256;
   const size_t streams = (rays + kStream - 1) / kStream;
   std::vector<RTCRay> batch(streams * kStream);
@@ -309,11 +310,18 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
     glm::vec3 t, bt;
     basis(n, t, bt);
     const glm::vec3 o = points[i] + n * eps;
+    std::pair<int, RTCRay> stream[kStream];
     for (size_t k = 0; k < kStream; ++k) {
       const uint64_t h = mix64(p * kStream + k + 1);
       const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
-      batch[p * kStream + k] = occlusion_ray(o, cosine_direction(u1, u2, t, bt, n), std::numeric_limits<float>::infinity());
+      const glm::vec3 d = cosine_direction(u1, u2, t, bt, n);
+      const float c = glm::dot(d, t), sn = glm::dot(d, bt);
+      const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((sn + 1.0f) * (0.5f * kGrid)));
+      stream[k] = {kHilbert.rank[cy * kGrid + cx], occlusion_ray(o, d, std::numeric_limits<float>::infinity())};
     }
+    // In the integrator's order (sorted by direction), so that the ratio compares like with like.
+    std::stable_sort(stream, stream + kStream, [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t k = 0; k < kStream; ++k) batch[p * kStream + k] = stream[k].second;
   }
   std::atomic<size_t> next{0};
   const auto t0 = std::chrono::steady_clock::now();

@@ -54,6 +54,12 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   Result<std::vector<float>> values = ambient_occlusion(**scene, ts.position, ts.normal, ao);
   if (!values) return values.error();
   out.seconds_ao = since(t);
+  if (o.denoise > 0.0f) {
+    t = Clock::now();
+    phase("denoise", 0);
+    *values = denoise(ts, *values, o.denoise);
+    out.seconds_denoise = since(t);
+  }
   t = Clock::now();
   phase("dilate", 0);
   out.ao = Image(o.resolution, o.resolution, 1, 0.0f);
@@ -172,14 +178,14 @@ Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesyst
       {"source", source},
       {"lucent_version", kVersion},
       {"options", {{"resolution", o.resolution}, {"samples", o.samples}, {"adaptive_tolerance", o.adaptive_tolerance}, {"seed", o.seed}, {"max_distance", o.max_distance},
-                   {"ignore_backfaces", o.ignore_backfaces}, {"dilation", o.dilation}, {"threads", o.threads}}},
+                   {"ignore_backfaces", o.ignore_backfaces}, {"denoise", o.denoise}, {"dilation", o.dilation}, {"threads", o.threads}}},
       {"atlas", {{"kept_own_uvs", b.atlas.kept_own_uvs}, {"charts", b.atlas.charts}, {"utilization", b.atlas.utilization},
                  {"mean_stretch", b.atlas.mean_stretch}, {"max_stretch", b.atlas.max_stretch}}},
       {"texels", b.texels},
       {"rays", b.rays},
       {"rays_per_second", double(b.rays) / ao_s},
       {"seconds", {{"atlas", b.seconds_atlas}, {"texels", b.seconds_texels}, {"bvh", b.seconds_bvh}, {"ao", b.seconds_ao},
-                   {"dilate", b.seconds_dilate}}}};
+                   {"denoise", b.seconds_denoise}, {"dilate", b.seconds_dilate}}}};
   return write_text_file(dir / "bake.json", j.dump(2) + "\n");
 }
 

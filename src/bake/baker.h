@@ -22,6 +22,7 @@ struct BakeOptions {
   float max_distance = 0.0f;  // relative to the bounding-box diagonal; 0: unlimited
   bool ignore_backfaces = false;
   float adaptive_tolerance = 0.0f;  // see AoOptions; 0: every texel takes `samples`
+  float denoise = 0.0f;       // sigma in texels of the chart-aware blur (bake/texels.h); 0: off
   int dilation = 16;          // texels
   int threads = 0;
   std::function<void(const char* phase, double fraction)> progress{};
@@ -33,7 +34,7 @@ struct BakeResult {
   Image ao;        // 1 channel, resolution^2, dilated
   AtlasReport atlas;
   size_t texels = 0, rays = 0;
-  double seconds_atlas = 0, seconds_texels = 0, seconds_bvh = 0, seconds_ao = 0, seconds_dilate = 0;
+  double seconds_atlas = 0, seconds_texels = 0, seconds_bvh = 0, seconds_ao = 0, seconds_denoise = 0, seconds_dilate = 0;
 };
 
 Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& options);

@@ -99,6 +99,54 @@ TexelSet rasterize_texels(const Mesh& mesh, int res) {
   return ts;
 }
 
+std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma) {
+  if (!(sigma > 0.0f) || values.size() != ts.texel.size() || ts.resolution <= 0) return values;
+  const int res = ts.resolution;
+  std::vector<int32_t> at(size_t(res) * size_t(res), -1);
+  for (size_t i = 0; i < ts.texel.size(); ++i) at[ts.texel[i]] = int32_t(i);
+  // The texel spacing on the surface: the median 3D distance between texels side by side.
+  std::vector<float> gaps;
+  for (size_t i = 0; i < ts.texel.size(); ++i) {
+    const uint32_t id = ts.texel[i];
+    if (id % uint32_t(res) + 1 < uint32_t(res) && at[id + 1] >= 0)
+      gaps.push_back(glm::length(ts.position[size_t(at[id + 1])] - ts.position[i]));
+  }
+  if (gaps.empty()) return values;
+  std::nth_element(gaps.begin(), gaps.begin() + std::ptrdiff_t(gaps.size() / 2), gaps.end());
+  const float spacing = gaps[gaps.size() / 2];
+  if (!(spacing > 0.0f) || !std::isfinite(spacing)) return values;
+  const int r = std::min(8, int(std::ceil(2.0f * sigma)));
+  const float cos_limit = std::cos(25.0f * 3.14159265f / 180.0f);
+  std::vector<float> weight(size_t(2 * r + 1) * size_t(2 * r + 1));
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx)
+      weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = std::exp(-0.5f * float(dx * dx + dy * dy) / (sigma * sigma));
+  std::vector<float> out(values.size());
+  for (size_t i = 0; i < ts.texel.size(); ++i) {
+    const int x = int(ts.texel[i] % uint32_t(res)), y = int(ts.texel[i] / uint32_t(res));
+    double sum = 0, wsum = 0;
+    for (int dy = -r; dy <= r; ++dy) {
+      const int yy = y + dy;
+      if (yy < 0 || yy >= res) continue;
+      for (int dx = -r; dx <= r; ++dx) {
+        const int xx = x + dx;
+        if (xx < 0 || xx >= res) continue;
+        const int32_t j = at[size_t(yy) * size_t(res) + size_t(xx)];
+        if (j < 0) continue;
+        const size_t jj = size_t(j);
+        const float reach = 3.0f * spacing * std::sqrt(float(dx * dx + dy * dy));
+        if (glm::length(ts.position[jj] - ts.position[i]) > reach + 1e-30f && jj != i) continue;
+        if (glm::dot(ts.normal[jj], ts.normal[i]) < cos_limit && jj != i) continue;
+        const double w = weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)];
+        sum += w * double(values[jj]);
+        wsum += w;
+      }
+    }
+    out[i] = float(sum / wsum);  // wsum >= 1: the texel itself
+  }
+  return out;
+}
+
 void dilate(Image& img, std::vector<uint8_t>& covered, int passes) {
   const int w = img.width, h = img.height, ch = img.channels;
   for (int pass = 0; pass < passes; ++pass) {

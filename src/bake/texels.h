@@ -24,6 +24,15 @@ struct TexelSet {
 // partly covered ones are added from the triangles' edges.
 TexelSet rasterize_texels(const Mesh& mesh, int resolution);
 
+// Denoising of per-texel values (`values[i]` belongs to `ts.texel[i]`): each becomes the mean of
+// the covered texels in its (2r+1)^2 neighbourhood (r = ceil(2 sigma)), weighted by a Gaussian of
+// `sigma` texels, over those on the same patch of surface only: no farther in 3D than three
+// texel spacings per texel step (so never across a gutter or a cut between charts) and with
+// normals within 25 degrees (so not across creases). A blur of the texel's footprint scale: it
+// trades a small bias where AO changes within a texel or two for much less noise. sigma <= 0
+// returns the values unchanged.
+std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma);
+
 // Fills up to `passes` rings of texels around the covered ones with the mean of their covered
 // neighbours (8-neighbourhood). `covered` marks the texels that hold values.
 void dilate(Image& image, std::vector<uint8_t>& covered, int passes);
