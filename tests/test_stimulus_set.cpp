@@ -92,6 +92,13 @@ TEST(StimulusSet, BuildsOnceRebuildsOnlyWhatChangedAndIsolatesFailures) {
   // No partial folders are left anywhere.
   for (const auto& e : std::filesystem::recursive_directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+  // Turning the bake's denoiser on makes the bake stale, and what follows it.
+  set.replace(set.find("samples = 16"), 12, "samples = 16\ndenoise = 0.5");
+  test::write_file(dir / "tiny.toml", set);
+  r = lucent("stimuli status '" + (dir / "tiny.toml").string() + "'");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_TRUE(has(r, "scene        bake     stale: inputs or parameters changed")) << r.output;
+  EXPECT_TRUE(has(r, "scene        textures stale: an earlier stage changed")) << r.output;
 }
 
 TEST(StimulusSet, MistakesInTheSetFileNameFileLineAndKey) {

@@ -206,6 +206,7 @@ int run_app(const Args& args) {
   std::vector<double> busy_ms, idle_ms;  // frame times while a job ran and otherwise
   bool bench_started = false;
   int res = int(*bake_res), samples = int(*bake_samples);
+  float denoise = 0.0f;  // the bake's denoiser, sigma in texels
   Result<double> export_mm = args.number("export-mm", 100, 1, 10000);
   if (!export_mm) return report(export_mm.error());
   float size_mm = float(*export_mm);
@@ -242,7 +243,7 @@ int run_app(const Args& args) {
   int shot = 0;
 
   auto start_bake = [&] {
-    job.start("bake", [&, mesh = std::string(mesh_path), res, samples]() -> Status {
+    job.start("bake", [&, mesh = std::string(mesh_path), res, samples, denoise]() -> Status {
       Mesh m;
       std::string source = "default scene";
       if (mesh.empty()) {
@@ -256,6 +257,7 @@ int run_app(const Args& args) {
       bake::BakeOptions bo;
       bo.resolution = res;
       bo.samples = samples;
+      bo.denoise = denoise;
       bo.cancel = &job.cancel;
       bo.progress = [&](const char* p, double f) { job.progress(p, f); };
       Result<bake::BakeResult> b = bake::bake_ao(std::move(m), bo);
@@ -603,6 +605,7 @@ int run_app(const Args& args) {
         ImGui::InputInt("samples", &samples);
         res = std::clamp(res, 16, 16384);
         samples = std::clamp(samples, 1, 1 << 20);
+        ImGui::SliderFloat("denoise (sigma, texels; 0: off)", &denoise, 0.0f, 2.0f, "%.2f");
         if (ImGui::Button("Bake (B)")) start_bake();
         ImGui::SameLine();
         ImGui::InputText("environment (.hdr, empty: procedural)", env_path, sizeof env_path);

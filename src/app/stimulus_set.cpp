@@ -113,8 +113,10 @@ Result<Keys> stage_keys(const SetSpec& s, const SetGeometry& g) {
     std::snprintf(b, sizeof b, "%.9g", v);
     return std::string(b);
   };
-  k.bake = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
-               .add(num(double(s.seed))).add(std::string(1, g.up)).hex();
+  Hasher bake_hash = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
+                        .add(num(double(s.seed))).add(std::string(1, g.up));
+  if (s.bake_denoise > 0) bake_hash.add("denoise").add(num(s.bake_denoise));  // sets without it keep their hashes
+  k.bake = bake_hash.hex();
   k.textures = Hasher().add("textures").add(k.bake).add(join(s.thresholds)).add(join(s.gammas)).add(env_hash)
                    .add(num(s.selection_size)).add(num(s.selection_spp)).hex();
   std::string fmts;
@@ -199,7 +201,7 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   for (auto [table, keys] : std::initializer_list<std::pair<const char*, std::set<std::string>>>{
            {"", {"set", "bake", "textures", "export", "renders", "geometry"}},
            {"set", {"name"}},
-           {"bake", {"resolution", "samples", "seed"}},
+           {"bake", {"resolution", "samples", "seed", "denoise"}},
            {"textures", {"thresholds", "gammas", "environment", "size", "spp", "make"}},
            {"export", {"formats", "min_wall_mm", "force"}},
            {"renders", {"lighting", "areas", "width", "height", "mode"}}})
@@ -218,6 +220,8 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   SET_TRY(seed, r.integer("bake.seed", 1, 0, 1L << 62));
   s.bake_resolution = int(res);
   s.bake_samples = int(samples);
+  SET_TRY(denoise, r.number("bake.denoise", 0.0, 0.0, 8.0));
+  s.bake_denoise = denoise;
   s.seed = uint64_t(seed);
   SET_TRY(th, r.numbers("textures.thresholds", s.thresholds, 0, 1, 255));
   SET_TRY(ga, r.numbers("textures.gammas", s.gammas, 0, 1e-3, 1e3));
@@ -337,7 +341,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     for (print::Format f : set.formats)
       formats.push_back(f == print::Format::Obj ? "obj" : f == print::Format::Wrl ? "wrl" : f == print::Format::ThreeMf ? "3mf" : "glb");
     manifest["parameters"] = {
-        {"bake", {{"resolution", set.bake_resolution}, {"samples", set.bake_samples}, {"seed", set.seed}}},
+        {"bake", {{"resolution", set.bake_resolution}, {"samples", set.bake_samples}, {"seed", set.seed},
+                  {"denoise", set.bake_denoise}}},
         {"textures", {{"thresholds", set.thresholds}, {"gammas", set.gammas}, {"size", set.selection_size},
                       {"spp", set.selection_spp}, {"make", set.make},
                       {"environment", set.environment ? set.environment->filename().string() : "procedural"}}},
@@ -448,6 +453,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       bake::BakeOptions bo;
       bo.resolution = set.bake_resolution;
       bo.samples = set.bake_samples;
+      bo.denoise = float(set.bake_denoise);
       bo.seed = set.seed;
       bo.progress = show;
       bo.cancel = control.cancel;
