@@ -135,11 +135,11 @@ TEST(Texels, DenoiseKeepsConstantsAndRampsAndCutsNoiseByTheKernelsFactor) {
   const float sigma = 0.5f;
   const TexelSet ts = flat_chart(res, w, 0.01f);
   const std::vector<float> constant(ts.texel.size(), 0.7f);
-  for (float v : denoise(ts, constant, sigma)) ASSERT_NEAR(v, 0.7f, 1e-6f);
+  for (float v : denoise(ts, constant, sigma, 256)) ASSERT_NEAR(v, 0.7f, 1e-6f);
   // A linear ramp is kept wherever the window is whole (the weights are symmetric).
   std::vector<float> ramp(ts.texel.size());
   for (size_t i = 0; i < ramp.size(); ++i) ramp[i] = 0.2f + 0.003f * float(ts.texel[i] % res) + 0.001f * float(ts.texel[i] / res);
-  const std::vector<float> ramp_out = denoise(ts, ramp, sigma);
+  const std::vector<float> ramp_out = denoise(ts, ramp, sigma, 256);
   for (size_t i = 0; i < ramp.size(); ++i) {
     const int x = int(ts.texel[i] % res), y = int(ts.texel[i] / res);
     if (x >= 1 && y >= 1 && x < w - 1 && y < w - 1) {
@@ -161,7 +161,7 @@ TEST(Texels, DenoiseKeepsConstantsAndRampsAndCutsNoiseByTheKernelsFactor) {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
     v = float(state >> 40) * 0x1p-24f;  // uniform [0, 1)
   }
-  const std::vector<float> smooth = denoise(ts, noise, sigma);
+  const std::vector<float> smooth = denoise(ts, noise, sigma, 0);  // no value test: all neighbours
   double var_in = 0, var_out = 0;
   size_t n = 0;
   for (size_t i = 0; i < noise.size(); ++i) {
@@ -173,7 +173,7 @@ TEST(Texels, DenoiseKeepsConstantsAndRampsAndCutsNoiseByTheKernelsFactor) {
   }
   EXPECT_NEAR(var_out / var_in, expected, 0.03 * expected);  // 39 k texels: the ratio to about 1 %
   // sigma 0 leaves the values alone.
-  EXPECT_EQ(denoise(ts, noise, 0.0f), noise);
+  EXPECT_EQ(denoise(ts, noise, 0.0f, 256), noise);
 }
 
 TEST(Texels, DenoiseNeverMixesAcrossChartsOrCreases) {
@@ -196,13 +196,38 @@ TEST(Texels, DenoiseNeverMixesAcrossChartsOrCreases) {
         ts.normal[i] = {-1, 0, 0};
       }
     }
-    const std::vector<float> out = denoise(ts, v, 1.0f);
+    const std::vector<float> out = denoise(ts, v, 1.0f, 0);
     for (size_t i = 0; i < out.size(); ++i) ASSERT_EQ(out[i], v[i]) << "mode " << mode << " texel " << ts.texel[i];
   }
   // All texels at one point (no spacing to measure): unchanged, and finite.
   TexelSet degenerate = flat_chart(res, 4, 0.0f);
   const std::vector<float> v(degenerate.texel.size(), 0.25f);
-  EXPECT_EQ(denoise(degenerate, v, 1.0f), v);
+  EXPECT_EQ(denoise(degenerate, v, 1.0f, 256), v);
+}
+
+TEST(Texels, DenoiseKeepsAnEdgeInTheValuesThatTheNoiseCannotExplain) {
+  // One flat chart, AO 0.2 left of column 16 and 0.6 from it on: a step of 0.4 where the expected
+  // error of each estimate at 256 samples is 1.4 sqrt(A (1 - A)) 256^-0.75, about 0.009, so the
+  // value test (three times the pair's error, about 0.04) keeps the halves apart; a step of
+  // 0.01 is within it and is smoothed like the rest. Without the value test the step is blurred.
+  const int res = 64, w = 32;
+  const TexelSet ts = flat_chart(res, w, 0.01f);
+  for (float step : {0.4f, 0.01f}) {
+    std::vector<float> v(ts.texel.size());
+    for (size_t i = 0; i < v.size(); ++i) v[i] = ts.texel[i] % res >= 16 ? 0.2f + step : 0.2f;
+    const std::vector<float> kept = denoise(ts, v, 0.7f, 256), blurred = denoise(ts, v, 0.7f, 0);
+    for (size_t i = 0; i < v.size(); ++i) {
+      const int x = int(ts.texel[i] % res);
+      if (step > 0.1f) {
+        ASSERT_EQ(kept[i], v[i]) << "texel " << ts.texel[i];
+      } else if (x == 15) {
+        EXPECT_GT(kept[i], 0.2f + 1e-3f);  // smoothed across the small step
+      }
+      if (x == 15) {
+        EXPECT_GT(blurred[i], 0.2f + 0.1f * step);
+      }
+    }
+  }
 }
 
 }  // namespace

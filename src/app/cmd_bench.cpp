@@ -132,7 +132,7 @@ int bench_ao(const Args& args) {
     Result<std::vector<float>> reference = bake::ambient_occlusion(**scene, sp, sn, {.samples = int(*ref), .seed = 777});
     if (!reference) return report(reference.error());
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
-    const float sigma = float(args.number("denoise", 0.5, 0.0, 8.0).value());
+    const float sigma = float(args.number("denoise", 0.7, 0.0, 8.0).value());
     std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %12s\n", name.c_str(), ts.texel.size(),
                 atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw", "denoised");
     const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
@@ -170,7 +170,7 @@ int bench_ao(const Args& args) {
       if (!ao) return report(ao.error());
       const double rmse = rmse_of(*ao);
       const auto t1 = Clock::now();
-      const std::vector<float> denoised = bake::denoise(ts, *ao, sigma);
+      const std::vector<float> denoised = bake::denoise(ts, *ao, sigma, int(n));
       const double denoise_sec = ms_since(t1) / 1000.0;
       const double rmse_denoised = rmse_of(denoised);
       const double rps = double(ts.texel.size()) * double(n) / std::max(sec, 1e-9);

@@ -57,7 +57,7 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   if (o.denoise > 0.0f) {
     t = Clock::now();
     phase("denoise", 0);
-    *values = denoise(ts, *values, o.denoise);
+    *values = denoise(ts, *values, o.denoise, o.samples);
     out.seconds_denoise = since(t);
   }
   t = Clock::now();

@@ -99,7 +99,7 @@ TexelSet rasterize_texels(const Mesh& mesh, int res) {
   return ts;
 }
 
-std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma) {
+std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma, int samples) {
   if (!(sigma > 0.0f) || values.size() != ts.texel.size() || ts.resolution <= 0) return values;
   const int res = ts.resolution;
   std::vector<int32_t> at(size_t(res) * size_t(res), -1);
@@ -121,6 +121,13 @@ std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values,
   for (int dy = -r; dy <= r; ++dy)
     for (int dx = -r; dx <= r; ++dx)
       weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = std::exp(-0.5f * float(dx * dx + dy * dy) / (sigma * sigma));
+  // The expected error of a texel's estimate at `samples` scrambled-Sobol samples, squared:
+  // 1.4 sqrt(A (1 - A)) samples^-0.75 (the bunny's measured RMSE at 256 samples; the estimator's
+  // error falls as samples^-0.75), with A (1 - A) at least 1/(4 samples) so that a texel at 0 or 1
+  // is not taken for exact.
+  const double qmc2 = samples > 0 ? 1.96 * std::pow(double(samples), -1.5) : 0.0;
+  auto noise2 = [&](float a) { return std::max(double(a) * (1.0 - double(a)), 0.25 / std::max(1, samples)) * qmc2; };
+  constexpr double kRange = 3.0;
   std::vector<float> out(values.size());
   for (size_t i = 0; i < ts.texel.size(); ++i) {
     const int x = int(ts.texel[i] % uint32_t(res)), y = int(ts.texel[i] / uint32_t(res));
@@ -137,6 +144,8 @@ std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values,
         const float reach = 3.0f * spacing * std::sqrt(float(dx * dx + dy * dy));
         if (glm::length(ts.position[jj] - ts.position[i]) > reach + 1e-30f && jj != i) continue;
         if (glm::dot(ts.normal[jj], ts.normal[i]) < cos_limit && jj != i) continue;
+        if (samples > 0 && jj != i && std::abs(values[i] - values[jj]) > kRange * std::sqrt(noise2(values[i]) + noise2(values[jj])))
+          continue;
         const double w = weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)];
         sum += w * double(values[jj]);
         wsum += w;

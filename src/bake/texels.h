@@ -28,10 +28,12 @@ TexelSet rasterize_texels(const Mesh& mesh, int resolution);
 // the covered texels in its (2r+1)^2 neighbourhood (r = ceil(2 sigma)), weighted by a Gaussian of
 // `sigma` texels, over those on the same patch of surface only: no farther in 3D than three
 // texel spacings per texel step (so never across a gutter or a cut between charts) and with
-// normals within 25 degrees (so not across creases). A blur of the texel's footprint scale: it
-// trades a small bias where AO changes within a texel or two for much less noise. sigma <= 0
-// returns the values unchanged.
-std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma);
+// normals within 25 degrees (so not across creases). With `samples` (the rays each value was
+// estimated from; 0: no such test), also only over neighbours whose value differs from the
+// texel's by less than three times the two estimates' expected error: an edge in the AO itself
+// (a crevice finer than the texels) is kept instead of blurred. It trades a small bias where AO
+// changes within a texel or two for less noise. sigma <= 0 returns the values unchanged.
+std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values, float sigma, int samples);
 
 // Fills up to `passes` rings of texels around the covered ones with the mean of their covered
 // neighbours (8-neighbourhood). `covered` marks the texels that hold values.
