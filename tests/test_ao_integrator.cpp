@@ -193,6 +193,7 @@ TEST(Bake, DenoisingLowersTheErrorAgainstAConvergedBake) {
   BakeOptions o;
   o.resolution = 256;
   o.samples = 2048;
+  o.denoise = 0;  // the reference and the plain bake without it
   Result<BakeResult> ref = bake_ao(make_default_scene(), o);
   ASSERT_TRUE(ref.ok()) << ref.error().message;
   o.samples = 32;

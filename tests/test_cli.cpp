@@ -170,6 +170,18 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   EXPECT_EQ(j["rays"].get<size_t>(), j["texels"].get<size_t>() * 32);
   EXPECT_GT(j["atlas"]["utilization"].get<double>(), 0.1);  // 0.18 at 128 texels: the 4-texel gutters dominate
   EXPECT_EQ(lucent("bake --out '" + dir.path().string() + "' --res 4").code, 2);
+  // The denoiser is on by default and recorded with its time; --denoise 0 turns it off; a negative
+  // sigma is refused.
+  EXPECT_NEAR(j["options"]["denoise"].get<double>(), 0.7, 1e-6);
+  EXPECT_GT(j["seconds"]["denoise"].get<double>(), 0.0);
+  r = lucent("bake --out '" + dir.path().string() + "' --res 128 --samples 32 --denoise 0");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto jd = nlohmann::json::parse(test::read_file(dir / "bake.json"));
+  EXPECT_EQ(jd["options"]["denoise"].get<double>(), 0.0);
+  EXPECT_EQ(jd["seconds"]["denoise"].get<double>(), 0.0);
+  r = lucent("bake --out '" + dir.path().string() + "' --denoise -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "denoise")) << r.output;
 }
 
 TEST(Cli, TexturesFromABakeFolderWriteTheWholePackage) {

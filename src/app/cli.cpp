@@ -145,7 +145,7 @@ const std::vector<Command>& commands() {
         {"res", "N", "texture resolution", "2048"},
         {"samples", "N", "rays per texel (the most, with --adaptive)", "256"},
         {"adaptive", "G", "stop a texel once doubling its samples moves it by <= G gray levels of 255 (0: off)", "0"},
-        {"denoise", "S", "blur each texel with its neighbours on the same patch of surface and of a like value, Gaussian sigma S texels (0: off; 0.7 is a good value)", "0"},
+        {"denoise", "S", "blur each texel with its neighbours on the same patch of surface and of a like value, Gaussian sigma S texels (0: off)", "0.7"},
         {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", "0"},
         {"seed", "S", "sample seed", "1"},
         {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},

@@ -115,7 +115,7 @@ Result<Keys> stage_keys(const SetSpec& s, const SetGeometry& g) {
   };
   Hasher bake_hash = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
                         .add(num(double(s.seed))).add(std::string(1, g.up));
-  if (s.bake_denoise > 0) bake_hash.add("denoise").add(num(s.bake_denoise));  // sets without it keep their hashes
+  if (s.bake_denoise > 0) bake_hash.add("denoise").add(num(s.bake_denoise));  // off: the hash of the bake before the denoiser
   k.bake = bake_hash.hex();
   k.textures = Hasher().add("textures").add(k.bake).add(join(s.thresholds)).add(join(s.gammas)).add(env_hash)
                    .add(num(s.selection_size)).add(num(s.selection_spp)).hex();
@@ -220,7 +220,7 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   SET_TRY(seed, r.integer("bake.seed", 1, 0, 1L << 62));
   s.bake_resolution = int(res);
   s.bake_samples = int(samples);
-  SET_TRY(denoise, r.number("bake.denoise", 0.0, 0.0, 8.0));
+  SET_TRY(denoise, r.number("bake.denoise", s.bake_denoise, 0.0, 8.0));
   s.bake_denoise = denoise;
   s.seed = uint64_t(seed);
   SET_TRY(th, r.numbers("textures.thresholds", s.thresholds, 0, 1, 255));

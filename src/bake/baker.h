@@ -22,7 +22,7 @@ struct BakeOptions {
   float max_distance = 0.0f;  // relative to the bounding-box diagonal; 0: unlimited
   bool ignore_backfaces = false;
   float adaptive_tolerance = 0.0f;  // see AoOptions; 0: every texel takes `samples`
-  float denoise = 0.0f;       // sigma in texels of the chart-aware blur (bake/texels.h); 0: off
+  float denoise = 0.7f;       // sigma in texels of the denoiser (bake/texels.h); 0: off
   int dilation = 16;          // texels
   int threads = 0;
   std::function<void(const char* phase, double fraction)> progress{};
