@@ -184,6 +184,32 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   EXPECT_TRUE(has(r, "denoise")) << r.output;
 }
 
+TEST(Cli, BenchAoWritesItsAccuracyAgainstTimeTable) {
+  // The table's machinery on the default scene, small: every row with its error, time and
+  // throughput, the error falling with the samples, the denoised error below the plain one at
+  // these counts, the sorted-against-in-order comparison. (Its speeds are measured, not asserted.)
+  TempDir dir;
+  const std::string json = (dir / "ao.json").string();
+  CliRun r = lucent("bench ao --res 128 --max-samples 64 --reference-samples 2048 --json '" + json + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "packets sorted by direction")) << r.output;
+  const auto j = nlohmann::json::parse(test::read_file(json));
+  std::vector<double> rmse;
+  bool sorted = false;
+  for (const auto& row : j) {
+    if (row.contains("sorted_packets")) sorted = true;
+    if (!row.contains("samples") || row.contains("adaptive_tolerance")) continue;
+    rmse.push_back(row["rmse"].get<double>());
+    EXPECT_GT(row["seconds"].get<double>(), 0.0);
+    EXPECT_GT(row["efficiency"].get<double>(), 0.0);
+    EXPECT_LT(row["rmse_denoised"].get<double>(), row["rmse"].get<double>()) << row.dump();
+  }
+  ASSERT_EQ(rmse.size(), 3u);  // 16, 32, 64 samples
+  EXPECT_LT(rmse[1], rmse[0]);
+  EXPECT_LT(rmse[2], rmse[1]);
+  EXPECT_TRUE(sorted);
+}
+
 TEST(Cli, TexturesFromABakeFolderWriteTheWholePackage) {
   TempDir dir;
   const std::string bake = (dir / "bake").string(), out = (dir / "tex").string();

@@ -133,8 +133,8 @@ int bench_ao(const Args& args) {
     if (!reference) return report(reference.error());
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
     const float sigma = float(args.number("denoise", 0.7, 0.0, 8.0).value());
-    std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %12s\n", name.c_str(), ts.texel.size(),
-                atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw", "denoised");
+    std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %10s %12s\n", name.c_str(), ts.texel.size(),
+                atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw", "vs raw256", "denoised");
     const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
                                                            std::min<size_t>(ts.texel.size() * 256, 20000000), 0);
     // RMSE of a bake against the reference, over the reference's texels.
@@ -174,14 +174,19 @@ int bench_ao(const Args& args) {
       const double denoise_sec = ms_since(t1) / 1000.0;
       const double rmse_denoised = rmse_of(denoised);
       const double rps = double(ts.texel.size()) * double(n) / std::max(sec, 1e-9);
-      std::printf("%8ld %10.5f %10.3f %12.1f %10.2f %12.5f\n", n, rmse, sec, rps / 1e6, rps / raw, rmse_denoised);
+      // Embree alone on the same work: as many rays per texel as this row (up to 256), in surface order.
+      const double raw_row = n >= 256 ? raw
+                                      : bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
+                                                                            std::min<size_t>(ts.texel.size() * size_t(n), 20000000), 0, int(n));
+      std::printf("%8ld %10.5f %10.3f %12.1f %10.2f %10.2f %12.5f\n", n, rmse, sec, rps / 1e6, rps / raw_row, rps / raw, rmse_denoised);
       plain.row(n, rmse, sec);
       smooth.row(n, rmse_denoised, sec + denoise_sec);
       out.push_back({{"mesh", name}, {"samples", n}, {"rmse", rmse}, {"seconds", sec}, {"rays_per_second", rps},
-                     {"raw_rays_per_second", raw}, {"efficiency", rps / raw}, {"denoise_sigma", sigma},
+                     {"raw_rays_per_second", raw_row}, {"efficiency", rps / raw_row},
+                     {"raw_256_rays_per_second", raw}, {"efficiency_vs_256", rps / raw}, {"denoise_sigma", sigma},
                      {"rmse_denoised", rmse_denoised}, {"seconds_denoise", denoise_sec}});
     }
-    std::printf("raw Embree occlusion: %.1f Mrays/s\n", raw / 1e6);
+    std::printf("raw Embree occlusion, 256 rays per texel: %.1f Mrays/s (vs raw: against Embree alone with the row's rays per texel)\n", raw / 1e6);
     for (auto [label, c] : {std::pair{"", &plain}, std::pair{"denoised ", &smooth}}) {
       if (c->samples < 0) {
         std::printf("%sRMSE 1/255 not reached\n", label);

@@ -292,53 +292,71 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
 }
 
 double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::vec3>& points,
-                                     const std::vector<glm::vec3>& normals, size_t rays, int threads) {
-  if (points.empty() || rays == 0) return 0.0;
-  // Cosine-weighted rays from texels spread over the mesh, drawn beforehand so that only Embree is
-  // timed, traced as streams of 256 from one texel (rtcOccluded1M), each sorted by direction as
-  // the integrator sorts its packets: on the scans streams are faster than packets of 16 for
-  // scattered texels (the integrator's texels come in surface order, where packets do as well),
-  // so the ratio is against the faster of the two.
-  constexpr size_t kStream = 256;
-  const size_t streams = (rays + kStream - 1) / kStream;
-  std::vector<RTCRay> batch(streams * kStream);
+                                     const std::vector<glm::vec3>& normals, size_t rays, int threads, int rays_per_point) {
+  if (points.empty() || rays == 0 || rays_per_point < 1) return 0.0;
+  // Cosine-weighted rays, drawn beforehand so that only Embree is timed: `rays_per_point` from each
+  // of a subset of the points spread evenly along their order (the integrator's surface order),
+  // sorted by direction as the integrator sorts its packets.
+  const size_t per = size_t(rays_per_point);
+  const size_t streams = (rays + per - 1) / per;
+  std::vector<RTCRay> batch(streams * per);
+  std::vector<std::pair<int, RTCRay>> stream(per);
   const float eps = 1e-5f * rs.diagonal();
   for (size_t p = 0; p < streams; ++p) {
-    const size_t i = (p * 7919) % points.size();  // spread over the texels
+    const size_t i = streams > points.size() ? p % points.size() : p * points.size() / streams;
     glm::vec3 n = normals[i];
     n = glm::length(n) > 0 ? glm::normalize(n) : glm::vec3(0, 0, 1);
     glm::vec3 t, bt;
     basis(n, t, bt);
     const glm::vec3 o = points[i] + n * eps;
-    std::pair<int, RTCRay> stream[kStream];
-    for (size_t k = 0; k < kStream; ++k) {
-      const uint64_t h = mix64(p * kStream + k + 1);
+    for (size_t k = 0; k < per; ++k) {
+      const uint64_t h = mix64(p * per + k + 1);
       const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
       const glm::vec3 d = cosine_direction(u1, u2, t, bt, n);
       const float c = glm::dot(d, t), sn = glm::dot(d, bt);
       const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((sn + 1.0f) * (0.5f * kGrid)));
       stream[k] = {kHilbert.rank[cy * kGrid + cx], occlusion_ray(o, d, std::numeric_limits<float>::infinity())};
     }
-    // In the integrator's order (sorted by direction), so that the ratio compares like with like.
-    std::stable_sort(stream, stream + kStream, [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (size_t k = 0; k < kStream; ++k) batch[p * kStream + k] = stream[k].second;
+    std::stable_sort(stream.begin(), stream.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t k = 0; k < per; ++k) batch[p * per + k] = stream[k].second;
   }
-  std::atomic<size_t> next{0};
-  const auto t0 = std::chrono::steady_clock::now();
-  auto work = [&]() {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    for (size_t p; (p = next.fetch_add(16)) < streams;)
-      for (size_t q = p; q < std::min(streams, p + 16); ++q)
-        rtcOccluded1M(rs.impl().scene, &ctx, &batch[q * kStream], unsigned(kStream), sizeof(RTCRay));
+  const int nthreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  // Each point's rays as one stream (rtcOccluded1M), or in packets of 16 (rtcOccluded16) as the
+  // integrator traces them: the faster of the two is the ceiling.
+  auto rays_per_second = [&](bool packets) {
+    for (RTCRay& r : batch) r.tfar = std::numeric_limits<float>::infinity();
+    std::atomic<size_t> next{0};
+    const auto t0 = std::chrono::steady_clock::now();
+    auto work = [&]() {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      RTCRay16 packet;
+      int valid[16];
+      for (size_t p; (p = next.fetch_add(16)) < streams;)
+        for (size_t q = p; q < std::min(streams, p + 16); ++q) {
+          if (!packets) {
+            rtcOccluded1M(rs.impl().scene, &ctx, &batch[q * per], unsigned(per), sizeof(RTCRay));
+            continue;
+          }
+          for (size_t k0 = 0; k0 < per; k0 += 16) {
+            const size_t count = std::min<size_t>(16, per - k0);
+            for (size_t k = 0; k < 16; ++k) {
+              const RTCRay& r = batch[q * per + k0 + std::min(k, count - 1)];
+              valid[k] = k < count ? -1 : 0;
+              set_ray(packet, int(k), {r.org_x, r.org_y, r.org_z}, {r.dir_x, r.dir_y, r.dir_z}, r.tfar);
+            }
+            rtcOccluded16(valid, rs.impl().scene, &ctx, &packet);
+          }
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nthreads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return double(streams * per) / std::max(s, 1e-9);
   };
-  std::vector<std::thread> pool;
-  const int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
-  for (int t = 1; t < n; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return double(streams * kStream) / std::max(s, 1e-9);
+  return std::max(rays_per_second(false), rays_per_second(true));
 }
 
 }  // namespace lucent::bake

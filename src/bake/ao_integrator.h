@@ -61,10 +61,11 @@ struct AoOptions {
 Result<std::vector<float>> ambient_occlusion(const RayScene& scene, const std::vector<glm::vec3>& points,
                                              const std::vector<glm::vec3>& normals, const AoOptions& options);
 
-// The raw occlusion-ray throughput of `scene` (rays per second) for `rays` rays from the given
-// points in directions drawn beforehand, on `threads` threads: the ceiling the integrator's
-// rays/s is compared with.
+// The raw occlusion-ray throughput of `scene` (rays per second) for `rays` rays, `rays_per_point`
+// from each of points spread over the given ones, in directions drawn beforehand, on `threads`
+// threads: the ceiling the integrator's rays/s is compared with.
 double raw_occlusion_rays_per_second(const RayScene& scene, const std::vector<glm::vec3>& points,
-                                     const std::vector<glm::vec3>& normals, size_t rays, int threads);
+                                     const std::vector<glm::vec3>& normals, size_t rays, int threads,
+                                     int rays_per_point = 256);
 
 }  // namespace lucent::bake
