@@ -94,8 +94,14 @@ inline float sin_turns(float u) {
 // The 16 cosine-weighted directions of samples s0 .. s0 + 15 (s0 a multiple of 16) of the point
 // with seeds seed1, seed2 and basis (t, b, n). Built for AVX2 as well where the CPU has it (the
 // integer hashes vectorise there), chosen at load time; the results are the same bit for bit.
-// cell[k] is the direction's cell in a kGrid x kGrid grid over its projection on the tangent disk.
+// The cell of a direction in a kGrid x kGrid grid over the tangent disk, from its tangent-plane
+// coordinates (c, s) in [-1, 1].
 constexpr int kGrid = 16;
+inline int disk_cell(float c, float s) {
+  const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((s + 1.0f) * (0.5f * kGrid)));
+  return cy * kGrid + cx;
+}
+// cell[k] is the disk cell of direction k.
 __attribute__((target_clones("avx2", "default")))
 void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32_t* lane_sobol2, const float* t,
                        const float* b, const float* n, float* __restrict dx, float* __restrict dy, float* __restrict dz,
@@ -116,8 +122,7 @@ void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32
     dx[k] = c * t[0] + sn * b[0] + z * n[0];
     dy[k] = c * t[1] + sn * b[1] + z * n[1];
     dz[k] = c * t[2] + sn * b[2] + z * n[2];
-    const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((sn + 1.0f) * (0.5f * kGrid)));
-    cell[k] = uint8_t(cy * kGrid + cx);
+    cell[k] = uint8_t(disk_cell(c, sn));
   }
 }
 
@@ -208,10 +213,13 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
       const float *px = blk.x.data(), *py = blk.y.data(), *pz = blk.z.data();
       if (o.sort_directions && m > 16) {
         int start[kGrid * kGrid + 1] = {};
-        for (int k = 0; k < m; ++k) ++start[kHilbert.rank[blk.cell[k]] + 1];
+        for (int k = 0; k < m; ++k) {
+          blk.cell[k] = kHilbert.rank[blk.cell[k]];  // from here on, the place along the curve
+          ++start[blk.cell[k] + 1];
+        }
         for (int c = 0; c < kGrid * kGrid; ++c) start[c + 1] += start[c];
         for (int k = 0; k < m; ++k) {
-          const int d = start[kHilbert.rank[blk.cell[k]]]++;
+          const int d = start[blk.cell[k]]++;
           blk.sx[d] = blk.x[k];
           blk.sy[d] = blk.y[k];
           blk.sz[d] = blk.z[k];
@@ -313,9 +321,7 @@ double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::
       const uint64_t h = mix64(p * per + k + 1);
       const double u1 = double(h >> 40) * 0x1.0p-24, u2 = double((h >> 16) & 0xffffff) * 0x1.0p-24;
       const glm::vec3 d = cosine_direction(u1, u2, t, bt, n);
-      const float c = glm::dot(d, t), sn = glm::dot(d, bt);
-      const int cx = std::min(kGrid - 1, int((c + 1.0f) * (0.5f * kGrid))), cy = std::min(kGrid - 1, int((sn + 1.0f) * (0.5f * kGrid)));
-      stream[k] = {kHilbert.rank[cy * kGrid + cx], occlusion_ray(o, d, std::numeric_limits<float>::infinity())};
+      stream[k] = {kHilbert.rank[disk_cell(glm::dot(d, t), glm::dot(d, bt))], occlusion_ray(o, d, std::numeric_limits<float>::infinity())};
     }
     std::stable_sort(stream.begin(), stream.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (size_t k = 0; k < per; ++k) batch[p * per + k] = stream[k].second;

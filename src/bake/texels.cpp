@@ -117,10 +117,17 @@ std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values,
   if (!(spacing > 0.0f) || !std::isfinite(spacing)) return values;
   const int r = std::min(8, int(std::ceil(2.0f * sigma)));
   const float cos_limit = std::cos(25.0f * 3.14159265f / 180.0f);
-  std::vector<float> weight(size_t(2 * r + 1) * size_t(2 * r + 1));
+  // Per offset in the window: its Gaussian weight and how far away in 3D a neighbour there may lie.
+  struct Offset {
+    int dx, dy;
+    float weight, reach;
+  };
+  std::vector<Offset> offsets;
   for (int dy = -r; dy <= r; ++dy)
     for (int dx = -r; dx <= r; ++dx)
-      weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = std::exp(-0.5f * float(dx * dx + dy * dy) / (sigma * sigma));
+      if (dx || dy)
+        offsets.push_back({dx, dy, std::exp(-0.5f * float(dx * dx + dy * dy) / (sigma * sigma)),
+                           3.0f * spacing * std::sqrt(float(dx * dx + dy * dy))});
   // The expected error of a texel's estimate at `samples` scrambled-Sobol samples, squared:
   // 1.4 sqrt(A (1 - A)) samples^-0.75 (the bunny's measured RMSE at 256 samples; the estimator's
   // error falls as samples^-0.75), with A (1 - A) at least 1/(4 samples) so that a texel at 0 or 1
@@ -131,27 +138,21 @@ std::vector<float> denoise(const TexelSet& ts, const std::vector<float>& values,
   std::vector<float> out(values.size());
   for (size_t i = 0; i < ts.texel.size(); ++i) {
     const int x = int(ts.texel[i] % uint32_t(res)), y = int(ts.texel[i] / uint32_t(res));
-    double sum = 0, wsum = 0;
-    for (int dy = -r; dy <= r; ++dy) {
-      const int yy = y + dy;
-      if (yy < 0 || yy >= res) continue;
-      for (int dx = -r; dx <= r; ++dx) {
-        const int xx = x + dx;
-        if (xx < 0 || xx >= res) continue;
-        const int32_t j = at[size_t(yy) * size_t(res) + size_t(xx)];
-        if (j < 0) continue;
-        const size_t jj = size_t(j);
-        const float reach = 3.0f * spacing * std::sqrt(float(dx * dx + dy * dy));
-        if (glm::length(ts.position[jj] - ts.position[i]) > reach + 1e-30f && jj != i) continue;
-        if (glm::dot(ts.normal[jj], ts.normal[i]) < cos_limit && jj != i) continue;
-        if (samples > 0 && jj != i && std::abs(values[i] - values[jj]) > kRange * std::sqrt(noise2(values[i]) + noise2(values[jj])))
-          continue;
-        const double w = weight[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)];
-        sum += w * double(values[jj]);
-        wsum += w;
-      }
+    const double own_noise2 = noise2(values[i]);
+    double sum = values[i], wsum = 1;  // the texel itself, weight 1
+    for (const Offset& d : offsets) {
+      const int xx = x + d.dx, yy = y + d.dy;
+      if (xx < 0 || yy < 0 || xx >= res || yy >= res) continue;
+      const int32_t j = at[size_t(yy) * size_t(res) + size_t(xx)];
+      if (j < 0) continue;
+      const size_t jj = size_t(j);
+      if (glm::length(ts.position[jj] - ts.position[i]) > d.reach) continue;
+      if (glm::dot(ts.normal[jj], ts.normal[i]) < cos_limit) continue;
+      if (samples > 0 && std::abs(values[i] - values[jj]) > kRange * std::sqrt(own_noise2 + noise2(values[jj]))) continue;
+      sum += double(d.weight) * double(values[jj]);
+      wsum += d.weight;
     }
-    out[i] = float(sum / wsum);  // wsum >= 1: the texel itself
+    out[i] = float(sum / wsum);
   }
   return out;
 }
