@@ -206,7 +206,7 @@ int run_app(const Args& args) {
   std::vector<double> busy_ms, idle_ms;  // frame times while a job ran and otherwise
   bool bench_started = false;
   int res = int(*bake_res), samples = int(*bake_samples);
-  float denoise = 0.7f;  // the bake's denoiser, sigma in texels (bake --denoise)
+  float denoise = bake::BakeOptions{}.denoise;  // the bake's denoiser, sigma in texels
   Result<double> export_mm = args.number("export-mm", 100, 1, 10000);
   if (!export_mm) return report(export_mm.error());
   float size_mm = float(*export_mm);

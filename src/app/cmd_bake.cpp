@@ -25,7 +25,7 @@ int run_bake(const Args& args) {
   Result<double> adaptive = args.number("adaptive", 0.0, 0.0, 255.0);
   if (!adaptive) return report(adaptive.error());
   o.adaptive_tolerance = float(*adaptive / 255.0);
-  Result<double> denoise = args.number("denoise", 0.7, 0.0, 8.0);
+  Result<double> denoise = args.number("denoise", o.denoise, 0.0, 8.0);
   if (!denoise) return report(denoise.error());
   o.denoise = float(*denoise);
   o.resolution = int(*res);

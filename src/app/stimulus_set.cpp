@@ -115,7 +115,8 @@ Result<Keys> stage_keys(const SetSpec& s, const SetGeometry& g) {
   };
   Hasher bake_hash = Hasher().add("bake").add(kVersion).add(k.mesh_hash).add(num(s.bake_resolution)).add(num(s.bake_samples))
                         .add(num(double(s.seed))).add(std::string(1, g.up));
-  if (s.bake_denoise > 0) bake_hash.add("denoise").add(num(s.bake_denoise));  // off: the hash of the bake before the denoiser
+  // The sigma the bake uses (a float); off: the hash of the bake before the denoiser.
+  if (s.bake_denoise > 0) bake_hash.add("denoise").add(num(double(float(s.bake_denoise))));
   k.bake = bake_hash.hex();
   k.textures = Hasher().add("textures").add(k.bake).add(join(s.thresholds)).add(join(s.gammas)).add(env_hash)
                    .add(num(s.selection_size)).add(num(s.selection_spp)).hex();

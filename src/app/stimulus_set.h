@@ -34,7 +34,7 @@ struct SetSpec {
   std::string name;
   std::filesystem::path file;
   int bake_resolution = 1024, bake_samples = 128;
-  double bake_denoise = 0.7;  // sigma in texels (bake --denoise); 0: off
+  double bake_denoise = bake::BakeOptions{}.denoise;  // sigma in texels (bake --denoise); 0: off
   uint64_t seed = 1;
   std::vector<double> thresholds{1, 64, 128, 192}, gammas{0.5, 0.7, 1.0, 1.5, 2.0, 2.5, 3.0};
   std::optional<std::filesystem::path> environment;  // empty: procedural
