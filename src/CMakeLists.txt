@@ -21,7 +21,7 @@ target_link_libraries(lucent_io INTERFACE lucent_sanitizers)
 
 add_library(lucent_render STATIC
   render/camera.cpp render/egl_context.cpp render/environment.cpp render/gl_util.cpp
-  render/glfw_context.cpp render/lambert_renderer.cpp render/shading.cpp render/shading_glsl.cpp
+  render/glfw_context.cpp render/lambert_renderer.cpp render/medium.cpp render/shading.cpp render/shading_glsl.cpp
   render/stimulus_file.cpp render/stimulus_renderer.cpp)
 target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
@@ -42,6 +42,11 @@ target_link_libraries(lucent_textures PUBLIC lucent_core lucent_bake
   PRIVATE lucent_render lucent_io embree PkgConfig::FFTW3F Threads::Threads nlohmann_json::nlohmann_json lucent_warnings
   lucent_sanitizers)
 target_link_libraries(lucent_textures INTERFACE lucent_sanitizers)
+
+add_library(lucent_pathtrace STATIC pathtrace/path_tracer.cpp pathtrace/stimulus_reference.cpp)
+target_link_libraries(lucent_pathtrace PUBLIC lucent_core lucent_render
+  PRIVATE lucent_bake lucent_textures embree Threads::Threads lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_pathtrace INTERFACE lucent_sanitizers)
 
 add_library(lucent_print STATIC print/package.cpp print/preflight.cpp print/threemf.cpp)
 target_link_libraries(lucent_print PUBLIC lucent_core lucent_bake
@@ -65,7 +70,7 @@ target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/stimulus_set.cpp app/cmd_app.cpp app/key_queue.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/stimulus_set.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

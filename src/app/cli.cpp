@@ -222,6 +222,20 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
        0, 1000, run_render},
+      {"reference", "path-traced reference of a stimulus (volumetric, physically based)",
+       "lucent reference [STIMULUS.toml | MESH] --out IMAGE.exr|png [--spp N] [--medium PRESET] [options]",
+       "Renders the stimulus with the volumetric path tracer: the object filled with the medium of\n"
+       "the stimulus file's [medium] section (or --medium PRESET; marble when neither is given)\n"
+       "behind a dielectric boundary, under the same booth and camera as `lucent render`. Coefficients\n"
+       "are per mm at medium.size_mm. IMAGE.exr is linear radiance, IMAGE.png goes through the same\n"
+       "display transform as `lucent render`; IMAGE.json beside it records spp, seconds and the noise\n"
+       "(RMS standard error of the pixels' luminance). Ctrl-C stops without writing anything.",
+       with_stimulus_options({{"out", "IMAGE", "output image (.exr or .png)", ""},
+                              {"spp", "N", "samples per pixel", "64"},
+                              {"medium", "PRESET", "marble, skimmilk, wholemilk, skin1, skin2, cream, ketchup, apple", ""},
+                              {"seed", "S", "random seed", "1"},
+                              {"threads", "N", "threads (0: all cores)", "0"}}),
+       0, 1, run_reference},
       {"bench", "measure speed and accuracy (render, ao, textures, app)",
        "lucent bench render|ao|textures|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"

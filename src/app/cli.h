@@ -66,5 +66,6 @@ int run_textures(const Args&);
 int run_export(const Args&);
 int run_stimuli(const Args&);
 int run_app(const Args&);
+int run_reference(const Args&);
 
 }  // namespace lucent::cli

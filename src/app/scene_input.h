@@ -19,6 +19,10 @@ Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args);
 Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
                                const std::filesystem::path& out);
 
+// Writes a linear RGBA render: .exr as it is (float), anything else through the display transform
+// (exposure in stops) as 8-bit sRGB RGB. Atomic.
+Status write_stimulus_image(const std::filesystem::path& out, const Image& linear_rgba, float exposure);
+
 // A mesh file imported (inward meshes turned outward), or the built-in default scene for "".
 Result<Mesh> mesh_or_default_scene(const std::string& path);
 

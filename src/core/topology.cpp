@@ -46,11 +46,13 @@ Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options) {
 
   // Duplicate positions are always counted; welding them is optional.
   std::vector<uint32_t> weld(mesh.positions.size());
+  std::vector<uint32_t> original;  // welded vertex -> the first mesh vertex welded into it
   std::unordered_map<glm::vec3, uint32_t, PositionHash> first;
   first.reserve(mesh.positions.size());
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     auto [it, inserted] = first.try_emplace(mesh.positions[i], static_cast<uint32_t>(first.size()));
     weld[i] = options.weld_positions ? it->second : static_cast<uint32_t>(i);
+    if (inserted) original.push_back(static_cast<uint32_t>(i));
     if (!inserted) ++topo.duplicate_positions;
   }
   const size_t nw = options.weld_positions ? first.size() : mesh.positions.size();
@@ -97,6 +99,11 @@ Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options) {
     i = j;
   }
   topo.boundary_edges = boundary.size();
+  for (size_t e = 0; e < boundary.size() && e < 8; ++e) {
+    const uint32_t a = boundary[e].from(), b = boundary[e].to();
+    topo.boundary_edge_sample.emplace_back(options.weld_positions ? original[a] : a,
+                                           options.weld_positions ? original[b] : b);
+  }
 
   // Holes: walk the boundary half-edges in the direction their triangles give them, leaving
   // each vertex by an unused boundary half-edge, until the walk comes back to its start or

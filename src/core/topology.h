@@ -3,7 +3,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "core/mesh.h"
 
@@ -20,6 +23,9 @@ struct Topology {
   size_t components = 0;          // connected through shared edges
   long euler_characteristic = 0;  // V - E + F
   double signed_volume = 0.0;
+  // The first few boundary edges (up to 8), as the vertex indices of the mesh given: what an
+  // error message names.
+  std::vector<std::pair<uint32_t, uint32_t>> boundary_edge_sample;
 
   bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0; }
   bool consistently_oriented() const { return misoriented_edges == 0; }

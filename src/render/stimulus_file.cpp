@@ -24,10 +24,11 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   if (!parsed) return parsed.error();
   const toml_fields::Reader r(path.string(), *parsed);
   for (auto [table, keys] : std::initializer_list<std::pair<const char*, std::set<std::string>>>{
-           {"", {"stimulus", "material", "lighting", "camera", "image"}},
+           {"", {"stimulus", "material", "lighting", "camera", "image", "medium"}},
            {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
            {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
-           {"lighting", {"preset", "direction", "environment"}},
+           {"lighting", {"preset", "direction", "environment", "lamp_radius_deg"}},
+           {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
            {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target"}},
            {"image", {"width", "height", "exposure", "background"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
@@ -75,6 +76,32 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
     return Error::bad_input(r.where(r.node("lighting.direction"), "lighting.direction") + ": must not be zero");
   LUCENT_TRY(env, r.string("lighting.environment", ""));
   s.environment = rel(env);
+  LUCENT_TRY(lamp, r.number("lighting.lamp_radius_deg", s.lamp_radius_deg, 0.01, 45.0));
+  s.lamp_radius_deg = float(lamp);
+
+  if (r.node("medium")) {
+    Medium md;
+    LUCENT_TRY(mpreset, r.string("medium.preset", ""));
+    if (!mpreset.empty()) {
+      Result<Medium> p = medium_preset(mpreset);
+      if (!p) return Error::bad_input(r.where(r.node("medium.preset"), "medium.preset") + ": " + p.error().message);
+      md = *p;
+    }
+    LUCENT_TRY(ss, r.numbers("medium.sigma_s", {md.sigma_s.x, md.sigma_s.y, md.sigma_s.z}, 3, 0.0, 1e6));
+    LUCENT_TRY(sa, r.numbers("medium.sigma_a", {md.sigma_a.x, md.sigma_a.y, md.sigma_a.z}, 3, 0.0, 1e6));
+    LUCENT_TRY(g, r.number("medium.g", md.g, -0.9999, 0.9999));
+    LUCENT_TRY(ior, r.number("medium.ior", md.ior, 1.0, 4.0));
+    LUCENT_TRY(rough, r.number("medium.roughness", md.roughness, 0.0, 1.0));
+    LUCENT_TRY(size, r.number("medium.size_mm", md.size_mm, 1e-3, 1e5));
+    md.sigma_s = {float(ss[0]), float(ss[1]), float(ss[2])};
+    md.sigma_a = {float(sa[0]), float(sa[1]), float(sa[2])};
+    md.g = float(g);
+    md.ior = float(ior);
+    md.roughness = float(rough);
+    md.size_mm = float(size);
+    if (Status st = validate_medium(md, r.where(r.node("medium"), "medium")); !st) return st.error();
+    s.medium = md;
+  }
 
   LUCENT_TRY(az, r.number("camera.azimuth_deg", s.azimuth_deg, -360.0, 360.0));
   LUCENT_TRY(el, r.number("camera.elevation_deg", s.elevation_deg, -89.0, 89.0));

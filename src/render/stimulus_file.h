@@ -10,6 +10,7 @@
 #include "core/image.h"
 #include "core/mesh.h"
 #include "core/result.h"
+#include "render/medium.h"
 #include "render/shading.h"
 #include "render/stimulus_renderer.h"
 
@@ -29,6 +30,10 @@ struct StimulusSpec {
   int width = 800, height = 600;
   float exposure = 0.0f;
   glm::vec3 background{0.0f};
+  // The path-traced reference only (`lucent reference`): what fills the object, and the booth
+  // lamp's angular radius. The shader ignores both.
+  std::optional<Medium> medium;
+  float lamp_radius_deg = 1.0f;
 };
 
 Result<StimulusSpec> load_stimulus(const std::filesystem::path& path);

@@ -1,0 +1,111 @@
+// `lucent reference`: the path-traced reference of a stimulus file.
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "app/cli.h"
+#include "app/progress.h"
+#include "app/scene_input.h"
+#include "core/atomic_file.h"
+#include "pathtrace/stimulus_reference.h"
+
+namespace lucent::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+void on_interrupt(int) { g_interrupted = true; }
+
+nlohmann::json vec_json(const glm::vec3& v) { return {v.x, v.y, v.z}; }
+
+}  // namespace
+
+nlohmann::json medium_json(const Medium& m) {
+  return {{"preset", m.preset}, {"sigma_s_per_mm", vec_json(m.sigma_s)}, {"sigma_a_per_mm", vec_json(m.sigma_a)},
+          {"g", m.g}, {"ior", m.ior}, {"roughness", m.roughness}, {"size_mm", m.size_mm}};
+}
+
+int run_reference(const Args& args) {
+  auto out = args.value("out");
+  if (!out) {
+    std::cerr << "lucent reference: --out IMAGE.exr|png is required\n";
+    return kBadUsage;
+  }
+  const std::filesystem::path out_path(*out);
+  if (out_path.extension() != ".exr" && out_path.extension() != ".png")
+    return report(Error::bad_input("--out: " + *out + " must end in .exr (linear) or .png (display)"));
+  Result<long> spp = args.integer("spp", 64, 1, 1 << 20);
+  if (!spp) return report(spp.error());
+  Result<long> seed = args.integer("seed", 1, 0, 1L << 40);
+  if (!seed) return report(seed.error());
+  Result<long> threads = args.integer("threads", 0, 0, 1024);
+  if (!threads) return report(threads.error());
+  Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);
+  if (!specs) return report(specs.error());
+  StimulusSpec& spec = specs->front();
+  Medium fallback;
+  if (auto p = args.value("medium")) {
+    Result<Medium> m = medium_preset(*p);
+    if (!m) return report(Error::bad_input("--medium: " + m.error().message));
+    spec.medium = *m;
+  }
+  if (!spec.medium) spec.medium = medium_preset("marble").value();
+  Result<LoadedStimulus> stim = load_stimulus_files(spec);
+  if (!stim) return report(stim.error());
+  Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(*stim);
+  if (!ref) return report(ref.error());
+  ref->options.seed = uint64_t(*seed);
+  ref->options.threads = int(*threads);
+  const std::string source = spec.mesh ? spec.mesh->string() : "the default scene";
+  Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, source);
+  if (!pt) return report(pt.error());
+
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  ProgressBar bar;
+  pathtrace::Accumulator acc(ref->options.width, ref->options.height);
+  const auto t0 = std::chrono::steady_clock::now();
+  // Passes of doubling size, so that progress and the ETA move evenly from the start.
+  const int total = int(*spp);
+  for (int done = 0, pass = 1; done < total; pass = std::min(pass * 2, 64)) {
+    const int n = std::min(pass, total - done);
+    pathtrace::Control ctl;
+    ctl.cancel = &g_interrupted;
+    const int base = done;
+    ctl.progress = [&](double f) { bar("tracing", (base + f * n) / total); };
+    if (Status s = (*pt)->render(acc, done, n, ctl); !s) {
+      std::cerr << "\n";
+      return report(g_interrupted ? Error::runtime("reference: interrupted; nothing was written") : s.error());
+    }
+    done += n;
+  }
+  bar("done", 1.0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (bar.tty) std::fprintf(stderr, "\n");
+
+  if (Status s = write_stimulus_image(out_path, acc.image(), spec.exposure); !s) return report(s.error());
+  nlohmann::json j = {{"stimulus", spec.name},
+                      {"image", out_path.filename().string()},
+                      {"width", acc.width},
+                      {"height", acc.height},
+                      {"spp", acc.samples},
+                      {"seconds", seconds},
+                      {"noise_rms_standard_error", acc.noise()},
+                      {"seed", *seed},
+                      {"lighting", preset_name(spec.lighting)},
+                      {"medium", medium_json(ref->scene.medium)},
+                      {"events", acc.events},
+                      {"leaked_paths", acc.leaks},
+                      {"cut_paths", acc.cut}};
+  std::filesystem::path side = out_path;
+  side.replace_extension(".json");
+  if (Status s = write_text_file(side, j.dump(2) + "\n"); !s) return report(s.error());
+  std::printf("wrote %s (%dx%d, %d spp, %.1f s, noise %.4g) and %s\n", out_path.string().c_str(), acc.width,
+              acc.height, acc.samples, seconds, acc.noise(), side.filename().string().c_str());
+  return kOk;
+}
+
+}  // namespace lucent::cli
