@@ -61,6 +61,7 @@ lucent_test(test_analysis LABEL quick SOURCES test_analysis.cpp LIBS lucent_anal
 lucent_test(test_ao_integrator LABEL quick SOURCES test_ao_integrator.cpp LIBS lucent_bake)
 lucent_test(test_atlas LABEL quick SOURCES test_atlas.cpp LIBS lucent_bake)
 lucent_test(test_shared_bake LABEL full SOURCES test_shared_bake.cpp LIBS lucent_bake lucent_io)
+lucent_test(test_pathtrace LABEL quick SOURCES test_pathtrace.cpp LIBS lucent_pathtrace lucent_textures lucent_render lucent_core)
 lucent_test(test_textures LABEL quick SOURCES test_textures.cpp LIBS lucent_textures lucent_bake lucent_render)
 lucent_test(test_shared_textures LABEL full SOURCES test_shared_textures.cpp LIBS lucent_textures lucent_bake lucent_io)
 lucent_test(test_export LABEL quick SOURCES test_export.cpp LIBS lucent_print lucent_bake lucent_io assimp::assimp nlohmann_json::nlohmann_json)

@@ -56,7 +56,7 @@ struct PathTracer::Impl {
   std::vector<glm::vec3> pigment;  // per texel: sqrt(linear albedo), the transmittance of one crossing
   glm::vec3 sigma_s{0}, sigma_t{0};  // per world unit
   float g = 0.0f, ior = 1.0f, alpha = 0.0f;
-  bool volume = false, null_boundary = true;
+  bool volume = false, scattering = false, null_boundary = true;
   Physics physics;
   Light light;
   float cos_radius = 1.0f, cone_pdf = 0.0f;
@@ -69,10 +69,12 @@ struct PathTracer::Impl {
   float eps = 1e-5f;
   int max_events = 1 << 20;
 
-  bool intersect(const glm::vec3& o, const glm::vec3& d, Hit& h) const {
+  // tnear: where the ray starts counting (a ray leaving the surface starts at the hit point, so
+  // that lengths through the medium are measured from the surface itself).
+  bool intersect(const glm::vec3& o, const glm::vec3& d, Hit& h, float tnear = 0.0f) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    RTCRayHit rh = bake::ray_hit(o, d, 0.0f);
+    RTCRayHit rh = bake::ray_hit(o, d, tnear);
     rtcIntersect1(rays->impl().scene, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     const uint32_t* tri = &mesh.indices[size_t(rh.hit.primID) * 3];
@@ -152,15 +154,17 @@ struct PathTracer::Impl {
   // stands in the way (a leak: no boundary found while inside).
   glm::vec3 shadow_transmittance(glm::vec3 o, const glm::vec3& w, bool inside) const {
     glm::vec3 tr(1.0f);
+    float tnear = 0.0f;
     for (int k = 0; k < 256; ++k) {
       Hit h;
-      if (!intersect(o, w, h)) return inside ? glm::vec3(0.0f) : tr;
+      if (!intersect(o, w, h, tnear)) return inside ? glm::vec3(0.0f) : tr;
       if (inside) tr *= glm::exp(-sigma_t * h.t);
       tr *= pigment_at(h.uv);
       inside = glm::dot(w, h.ng) < 0.0f;
       if (!inside && !physics.shadows) return tr;
       if (max3(tr) < 1e-30f) return glm::vec3(0.0f);
-      o = h.p + (inside ? -h.ng : h.ng) * eps;
+      o = h.p;
+      tnear = leave(w, h.ng);
     }
     return glm::vec3(0.0f);
   }
@@ -193,8 +197,15 @@ struct PathTracer::Impl {
     return le * filt * (v.f_cos / pdf * power_heuristic(pdf, v.pdf));
   }
 
-  bool roulette(glm::vec3& beta, Rng& rng) const {
-    const float q = max3(beta);
+  // Russian roulette at scattering and reflection events, on the throughput without the
+  // radiance factor of refraction (eta_scale undoes it: it cancels between entry and exit).
+  // The distance along d at which a ray leaving a surface point starts: eps off the surface.
+  float leave(const glm::vec3& d, const glm::vec3& ng) const {
+    return eps / std::max(std::abs(glm::dot(d, ng)), 1e-2f);
+  }
+
+  bool roulette(glm::vec3& beta, float eta_scale, Rng& rng) const {
+    const float q = max3(beta) * eta_scale;
     if (!(q < 1.0f)) return true;
     if (!(q > 0.0f) || rng.next() >= q) return false;
     beta /= q;
@@ -209,7 +220,7 @@ struct PathTracer::Impl {
   glm::vec3 trace(glm::vec3 o, glm::vec3 d, Rng& rng, bool& hit_object, PathStats& stats) const {
     glm::vec3 L(0.0f), beta(1.0f);
     bool inside = false, specular = true, left = false;
-    float last_pdf = 0.0f;
+    float last_pdf = 0.0f, eta_scale = 1.0f, tnear = 0.0f;
     int scatters = 0;
     hit_object = false;
     for (int ev = 0;; ++ev) {
@@ -219,7 +230,8 @@ struct PathTracer::Impl {
       }
       ++stats.events;
       Hit h;
-      const bool found = (inside || !left || physics.interreflection) && intersect(o, d, h);
+      const bool found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear);
+      tnear = 0.0f;
       if (!inside && !found) {
         if (!hit_object) return background;
         L += beta * escaped(d, specular, last_pdf);
@@ -230,7 +242,9 @@ struct PathTracer::Impl {
           stats.leaked = true;
           break;
         }
-        if (volume) {
+        if (volume && !scattering) {  // absorption only: the transmittance in closed form
+          beta *= glm::exp(-sigma_t * h.t);
+        } else if (volume) {
           // The channel that draws the distance is chosen in proportion to the throughput, and
           // the distance's pdf is the mixture over the three (spectral MIS, one-sample).
           const float bsum = beta.x + beta.y + beta.z;
@@ -251,7 +265,7 @@ struct PathTracer::Impl {
             last_pdf = hg_phase(glm::dot(d, nd), g);
             specular = false;
             d = nd;
-            if (!roulette(beta, rng)) break;
+            if (!roulette(beta, eta_scale, rng)) break;
             continue;
           }
           const glm::vec3 tr = glm::exp(-sigma_t * h.t);
@@ -268,8 +282,8 @@ struct PathTracer::Impl {
         beta *= pig;
         inside = entering;
         left = left || !inside;
-        o = h.p + (inside ? -h.ng : h.ng) * eps;
-        if (!roulette(beta, rng)) break;
+        o = h.p;
+        tnear = leave(d, h.ng);
         continue;
       }
       const float eta_a = entering ? 1.0f : ior, eta_b = entering ? ior : 1.0f;
@@ -291,11 +305,13 @@ struct PathTracer::Impl {
         last_pdf = s.pdf;
         specular = false;
         transmitted = s.transmitted;
+        if (transmitted) eta_scale *= (eta_b / eta_a) * (eta_b / eta_a);
       } else {
         const float F = fresnel_dielectric(glm::dot(wo, n), eta_a, eta_b);
         transmitted = rng.next() >= F && refract(wo, n, eta_a / eta_b, wi);
         if (transmitted) {
           beta *= (eta_a / eta_b) * (eta_a / eta_b);
+          eta_scale *= (eta_b / eta_a) * (eta_b / eta_a);
         } else {
           wi = reflect(wo, n);
         }
@@ -304,9 +320,10 @@ struct PathTracer::Impl {
       if (transmitted) beta *= pig;
       inside = glm::dot(wi, h.ng) < 0.0f;
       left = left || !inside;
-      o = h.p + (inside ? -h.ng : h.ng) * eps;
+      o = h.p;
       d = wi;
-      if (!roulette(beta, rng)) break;
+      tnear = leave(d, h.ng);
+      if (!roulette(beta, eta_scale, rng)) break;
     }
     return finite_or_zero(L);
   }
@@ -412,6 +429,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   impl->sigma_s = m.sigma_s * mm_per_unit;
   impl->sigma_t = (m.sigma_s + m.sigma_a) * mm_per_unit;
   impl->volume = !m.empty();
+  impl->scattering = m.sigma_s.x > 0.0f || m.sigma_s.y > 0.0f || m.sigma_s.z > 0.0f;
   impl->g = m.g;
   impl->ior = m.ior;
   impl->alpha = std::max(m.roughness, 0.0f);

@@ -1,0 +1,598 @@
+// The volumetric path tracer against known answers: closed forms (Beer-Lambert, the white
+// furnace, energy through a lossless dielectric, the single-scattering limit of a thin slab), the
+// diffuse reflectance of a semi-infinite isotropic medium (Chandrasekhar's H-function), the local
+// models against their normalisations, and hard cases that must stay finite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include "core/topology.h"
+#include "pathtrace/path_tracer.h"
+#include "pathtrace/scattering.h"
+#include "render/stimulus_file.h"
+#include "test_support.h"
+#include "textures/selection_render.h"
+
+namespace lucent {
+namespace {
+
+using pathtrace::Accumulator;
+using pathtrace::Light;
+using pathtrace::PathTracer;
+using pathtrace::ReferenceOptions;
+using pathtrace::ReferenceScene;
+
+// An icosphere of radius r, outward, with exact normals.
+Mesh icosphere(float r, int level) {
+  const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
+  std::vector<glm::vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<uint32_t> f = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6,
+                             7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7,
+                             9, 8, 1};
+  for (glm::vec3& p : v) p = glm::normalize(p);
+  for (int l = 0; l < level; ++l) {
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+    auto midpoint = [&](uint32_t a, uint32_t b) {
+      auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back(glm::normalize(v[a] + v[b]));
+      return mid[key] = uint32_t(v.size() - 1);
+    };
+    std::vector<uint32_t> nf;
+    for (size_t i = 0; i < f.size(); i += 3) {
+      const uint32_t a = f[i], b = f[i + 1], c = f[i + 2];
+      const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+      nf.insert(nf.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
+    }
+    f = nf;
+  }
+  Mesh m;
+  m.normals = v;
+  for (glm::vec3& p : v) p *= r;
+  m.positions = v;
+  m.indices = f;
+  m.submeshes = {{"sphere", 0, uint32_t(f.size())}};
+  return m;
+}
+
+// An axis-aligned box, outward, flat normals (four vertices per face).
+Mesh box(const glm::vec3& lo, const glm::vec3& hi) {
+  Mesh m;
+  auto quad = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n) {
+    const uint32_t base = uint32_t(m.positions.size());
+    m.positions.insert(m.positions.end(), {a, b, c, d});
+    m.normals.insert(m.normals.end(), {n, n, n, n});
+    m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+  };
+  const glm::vec3 l = lo, h = hi;
+  quad({l.x, l.y, h.z}, {h.x, l.y, h.z}, {h.x, h.y, h.z}, {l.x, h.y, h.z}, {0, 0, 1});
+  quad({h.x, l.y, l.z}, {l.x, l.y, l.z}, {l.x, h.y, l.z}, {h.x, h.y, l.z}, {0, 0, -1});
+  quad({h.x, l.y, h.z}, {h.x, l.y, l.z}, {h.x, h.y, l.z}, {h.x, h.y, h.z}, {1, 0, 0});
+  quad({l.x, l.y, l.z}, {l.x, l.y, h.z}, {l.x, h.y, h.z}, {l.x, h.y, l.z}, {-1, 0, 0});
+  quad({l.x, h.y, h.z}, {h.x, h.y, h.z}, {h.x, h.y, l.z}, {l.x, h.y, l.z}, {0, 1, 0});
+  quad({l.x, l.y, l.z}, {h.x, l.y, l.z}, {h.x, l.y, h.z}, {l.x, l.y, h.z}, {0, -1, 0});
+  m.submeshes = {{"box", 0, uint32_t(m.indices.size())}};
+  return m;
+}
+
+// A constant environment (radiance `value` everywhere), or only above the horizon.
+textures::EnvironmentSampler environment(float value, bool upper_only = false) {
+  Image img(64, 32, 3, value);
+  if (upper_only)
+    for (int y = 16; y < 32; ++y)
+      for (int x = 0; x < 64; ++x)
+        for (int c = 0; c < 3; ++c) img.at(x, y, c) = 0.0f;
+  return textures::EnvironmentSampler::make(img, "test").value();
+}
+
+// The medium's coefficients in mesh units: size_mm equal to the mesh's largest extent.
+float extent_of(const Mesh& m) {
+  const glm::vec3 e = compute_bounds(m).extent();
+  return std::max(e.x, std::max(e.y, e.z));
+}
+
+Medium medium(const Mesh& mesh, glm::vec3 ss, glm::vec3 sa, float g, float ior, float rough = 0.0f) {
+  Medium md;
+  md.sigma_s = ss;
+  md.sigma_a = sa;
+  md.g = g;
+  md.ior = ior;
+  md.roughness = rough;
+  md.size_mm = extent_of(mesh);
+  return md;
+}
+
+std::unique_ptr<PathTracer> build(const ReferenceScene& s, ReferenceOptions o = {}) {
+  auto r = PathTracer::build(s, o, "test");
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  return r.ok() ? std::move(r).value() : nullptr;
+}
+
+// Möller-Trumbore: the distances along the ray to every triangle it crosses, sorted.
+std::vector<double> crossings(const Mesh& m, const glm::dvec3& o, const glm::dvec3& d) {
+  std::vector<double> ts;
+  for (size_t i = 0; i < m.indices.size(); i += 3) {
+    const glm::dvec3 a(m.positions[m.indices[i]]), b(m.positions[m.indices[i + 1]]), c(m.positions[m.indices[i + 2]]);
+    const glm::dvec3 e1 = b - a, e2 = c - a, p = glm::cross(d, e2);
+    const double det = glm::dot(e1, p);
+    if (std::abs(det) < 1e-15) continue;
+    const glm::dvec3 tv = o - a;
+    const double u = glm::dot(tv, p) / det;
+    if (u < 0 || u > 1) continue;
+    const glm::dvec3 q = glm::cross(tv, e1);
+    const double v = glm::dot(d, q) / det;
+    if (v < 0 || u + v > 1) continue;
+    const double t = glm::dot(e2, q) / det;
+    if (t > 0) ts.push_back(t);
+  }
+  std::sort(ts.begin(), ts.end());
+  return ts;
+}
+
+struct Stats {
+  double mean = 0, se = 0;
+};
+Stats stats(const std::vector<double>& x) {
+  Stats s;
+  for (double v : x) s.mean += v;
+  s.mean /= double(x.size());
+  double var = 0;
+  for (double v : x) var += (v - s.mean) * (v - s.mean);
+  s.se = std::sqrt(var / double(x.size() - 1) / double(x.size()));
+  return s;
+}
+
+// --- local models ----------------------------------------------------------------------------------
+
+TEST(Scattering, FresnelMatchesItsClosedFormsAndTotalInternalReflection) {
+  // Normal incidence: ((n1 - n2) / (n1 + n2))^2, from either side.
+  EXPECT_NEAR(pathtrace::fresnel_dielectric(1.0f, 1.0f, 1.5f), 0.04f, 1e-6f);
+  EXPECT_NEAR(pathtrace::fresnel_dielectric(1.0f, 1.5f, 1.0f), 0.04f, 1e-6f);
+  // Beyond the critical angle (41.8 degrees for 1.5) everything is reflected; grazing from outside too.
+  EXPECT_EQ(pathtrace::fresnel_dielectric(std::cos(0.8f), 1.5f, 1.0f), 1.0f);
+  EXPECT_NEAR(pathtrace::fresnel_dielectric(0.0f, 1.0f, 1.5f), 1.0f, 1e-6f);
+  EXPECT_EQ(pathtrace::fresnel_dielectric(0.7f, 1.0f, 1.0f), 0.0f);  // index-matched: nothing reflected
+  // Brewster's angle, tan(theta) = 1.5: the p-polarised part vanishes, so F = rs^2 / 2.
+  const float tb = std::atan(1.5f), ct = std::cos(tb), st = std::sqrt(1 - (std::sin(tb) / 1.5f) * (std::sin(tb) / 1.5f));
+  const float rs = (ct - 1.5f * st) / (ct + 1.5f * st);
+  EXPECT_NEAR(pathtrace::fresnel_dielectric(ct, 1.0f, 1.5f), 0.5f * rs * rs, 1e-5f);
+}
+
+TEST(Scattering, HenyeyGreensteinIntegratesToOneWithMeanCosineG) {
+  for (float g : {-0.9f, 0.0f, 0.5f, 0.95f}) {
+    double total = 0, mean = 0;
+    const int n = 200000;
+    for (int i = 0; i < n; ++i) {
+      const double mu = -1.0 + 2.0 * (i + 0.5) / n;
+      const double p = pathtrace::hg_phase(float(mu), g) * 2.0 * M_PI * (2.0 / n);
+      total += p;
+      mean += mu * p;
+    }
+    EXPECT_NEAR(total, 1.0, 2e-3) << g;
+    EXPECT_NEAR(mean, g, 2e-3) << g;
+    // Sampling reproduces the mean cosine (within 4 standard errors).
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<double> c;
+    const glm::vec3 fwd = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
+    for (int i = 0; i < 20000; ++i) c.push_back(glm::dot(fwd, pathtrace::hg_sample(fwd, g, u(rng), u(rng))));
+    const Stats s = stats(c);
+    EXPECT_NEAR(s.mean, g, 4 * s.se + 1e-4) << g;
+  }
+}
+
+TEST(Scattering, GgxNormalsProjectToTheUnitDiskAndTheBsdfIsReciprocal) {
+  for (float a : {0.05f, 0.3f, 1.0f}) {
+    // Integral of D(m) cos(theta_m) over the hemisphere is 1.
+    double total = 0;
+    const int nt = 4000;
+    for (int i = 0; i < nt; ++i) {
+      const double th = (i + 0.5) / nt * M_PI / 2;
+      const glm::vec3 m(float(std::sin(th)), 0.0f, float(std::cos(th)));
+      total += pathtrace::ggx_d(m, a) * std::cos(th) * std::sin(th) * (M_PI / 2 / nt) * 2 * M_PI;
+    }
+    EXPECT_NEAR(total, 1.0, 5e-3) << a;
+  }
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (int k = 0; k < 200; ++k) {
+    glm::vec3 wo = glm::normalize(glm::vec3(u(rng), u(rng), std::abs(u(rng)) + 0.05f));
+    glm::vec3 wi = glm::normalize(glm::vec3(u(rng), u(rng), std::abs(u(rng)) + 0.05f));
+    const float a = 0.4f;
+    // Reflection: f(wo, wi) = f(wi, wo).
+    const auto f1 = pathtrace::rough_dielectric_eval(wo, wi, a, 1.0f, 1.5f);
+    const auto f2 = pathtrace::rough_dielectric_eval(wi, wo, a, 1.0f, 1.5f);
+    EXPECT_NEAR(f1.f_cos / wi.z, f2.f_cos / wo.z, 1e-4f * (1 + f1.f_cos / wi.z));
+    // Transmission (radiance form): f(o, i) / eta_o^2 = f(i, o) / eta_i^2.
+    const glm::vec3 wt(wi.x, wi.y, -wi.z);
+    const auto t1 = pathtrace::rough_dielectric_eval(wo, wt, a, 1.0f, 1.5f);
+    const auto t2 = pathtrace::rough_dielectric_eval(-wt, -wo, a, 1.5f, 1.0f);
+    EXPECT_NEAR(t1.f_cos / std::abs(wt.z) / 1.0f, t2.f_cos / std::abs(wo.z) / 2.25f, 1e-4f * (1 + t1.f_cos));
+  }
+  // Sampling: the weights are f/pdf of the same direction, and a lossless interface returns at
+  // most the energy it receives (the single-scattering microfacet model loses a little).
+  std::uniform_real_distribution<float> v(0, 1);
+  for (float a : {0.01f, 0.3f, 0.8f}) {
+    const glm::vec3 wo = glm::normalize(glm::vec3(0.5f, 0.1f, 0.7f));
+    double energy = 0;
+    const int n = 40000;
+    for (int i = 0; i < n; ++i) {
+      pathtrace::BsdfSample s;
+      if (!pathtrace::rough_dielectric_sample(wo, a, 1.0f, 1.5f, v(rng), v(rng), v(rng), s)) continue;
+      // Undo the radiance factor for the energy balance.
+      energy += s.weight * (s.transmitted ? 2.25 : 1.0);
+    }
+    energy /= n;
+    EXPECT_LE(energy, 1.0 + 1e-3) << a;
+    EXPECT_GT(energy, a < 0.5f ? 0.97 : 0.85) << a;
+  }
+}
+
+// --- the path tracer against closed forms ------------------------------------------------------------
+
+TEST(PathTracer, BeerLambertThroughAnAbsorbingSphereIsExact) {
+  const Mesh sphere = icosphere(1.0f, 3);
+  const auto env = environment(1.0f);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.medium = medium(sphere, glm::vec3(0.0f), {0.3f, 0.9f, 2.0f}, 0.0f, 1.0f);
+  s.light.kind = Light::Kind::Environment;
+  s.light.environment = &env;
+  auto pt = build(s);
+  ASSERT_TRUE(pt);
+  const float mm = s.medium.size_mm / extent_of(sphere);  // 1
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-0.95f, 0.95f);
+  for (int i = 0; i < 200; ++i) {
+    const glm::vec3 o(u(rng), u(rng), 5.0f);
+    const glm::vec3 d = glm::normalize(glm::vec3(u(rng) * 0.1f, u(rng) * 0.1f, -1.0f));
+    const std::vector<double> ts = crossings(sphere, o, d);
+    if (ts.size() != 2) continue;
+    const double len = (ts[1] - ts[0]) * mm;
+    bool hit = false;
+    const glm::vec3 L = pt->trace_path(o, d, uint64_t(i), hit);
+    ASSERT_TRUE(hit);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(L[c], std::exp(-s.medium.sigma_a[c] * len), 2e-5) << i << " " << c;
+  }
+}
+
+TEST(PathTracer, WhiteFurnaceEveryPixelEqualsTheEnvironment) {
+  const Mesh sphere = icosphere(1.0f, 3);
+  const auto env = environment(1.0f);
+  for (float g : {0.0f, 0.8f}) {
+    ReferenceScene s;
+    s.mesh = &sphere;
+    s.medium = medium(sphere, glm::vec3(3.0f), glm::vec3(0.0f), g, 1.0f);
+    s.light.kind = Light::Kind::Environment;
+    s.light.environment = &env;
+    s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.3f);
+    ReferenceOptions o;
+    o.width = o.height = 24;
+    auto pt = build(s, o);
+    ASSERT_TRUE(pt);
+    Accumulator acc(24, 24);
+    ASSERT_TRUE(pt->render(acc, 0, 64).ok());
+    const Image img = acc.image();
+    std::vector<double> lum;
+    for (int i = 0; i < 24 * 24; ++i)
+      if (img.pixels[size_t(i) * 4 + 3] == 1.0f)
+        lum.push_back(pathtrace::luminance({img.pixels[size_t(i) * 4], img.pixels[size_t(i) * 4 + 1], img.pixels[size_t(i) * 4 + 2]}));
+    ASSERT_GT(lum.size(), 50u);
+    const Stats st = stats(lum);
+    EXPECT_NEAR(st.mean, 1.0, 4 * st.se + 1e-3) << "g " << g;
+    EXPECT_LT(st.se, 0.02);
+  }
+}
+
+TEST(PathTracer, ASmoothDielectricWithoutAbsorptionKeepsTheEnergy) {
+  const Mesh sphere = icosphere(1.0f, 3);
+  const auto env = environment(1.0f);
+  for (float ior : {1.5f, 2.5f}) {
+    // Clear glass: every path only reflects and refracts, so every pixel is exactly 1.
+    ReferenceScene s;
+    s.mesh = &sphere;
+    s.medium = medium(sphere, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, ior);
+    s.light.kind = Light::Kind::Environment;
+    s.light.environment = &env;
+    s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.3f);
+    ReferenceOptions o;
+    o.width = o.height = 16;
+    auto pt = build(s, o);
+    ASSERT_TRUE(pt);
+    Accumulator acc(16, 16);
+    ASSERT_TRUE(pt->render(acc, 0, 8).ok());
+    const Image img = acc.image();
+    for (int i = 0; i < 16 * 16; ++i) {
+      if (img.pixels[size_t(i) * 4 + 3] != 1.0f) continue;
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixels[size_t(i) * 4 + size_t(c)], 1.0f, 1e-4f) << ior;
+    }
+    // A scattering, non-absorbing medium inside the same boundary: energy kept on average.
+    s.medium.sigma_s = glm::vec3(2.0f);
+    auto pt2 = build(s, o);
+    ASSERT_TRUE(pt2);
+    Accumulator acc2(16, 16);
+    ASSERT_TRUE(pt2->render(acc2, 0, 64).ok());
+    const Image img2 = acc2.image();
+    std::vector<double> lum;
+    for (int i = 0; i < 16 * 16; ++i)
+      if (img2.pixels[size_t(i) * 4 + 3] == 1.0f) lum.push_back(img2.pixels[size_t(i) * 4 + 1]);
+    const Stats st = stats(lum);
+    EXPECT_NEAR(st.mean, 1.0, 4 * st.se + 1e-3) << ior;
+  }
+}
+
+TEST(PathTracer, ThinSlabMatchesTheSingleScatteringLimit) {
+  const float d = 0.2f;
+  const Mesh slab = box({-20, -20, 0}, {20, 20, d});
+  for (float g : {0.0f, 0.6f}) {
+    ReferenceScene s;
+    s.mesh = &slab;
+    const float sig_s = 0.05f, sig_a = 0.02f;
+    s.medium = medium(slab, glm::vec3(sig_s), glm::vec3(sig_a), g, 1.0f);
+    s.light.kind = Light::Kind::Directional;
+    s.light.direction = {0, 0, -1};  // the lamp is behind the slab
+    s.light.radius_deg = 0.2f;
+    s.light.irradiance = glm::vec3(1.0f);
+    const float theta = 0.5f;  // radians from the normal, on the viewer's side
+    const glm::vec3 to_eye(std::sin(theta), 0.0f, std::cos(theta));
+    const double mu = std::cos(theta), st = sig_s + sig_a;
+    const double p = pathtrace::hg_phase(float(glm::dot(glm::vec3(0, 0, 1), to_eye)), g);
+    // L = sigma_s p E e^{-st d} (e^{st d (mu - 1) / mu} - 1) / (st (mu - 1))
+    const double single = sig_s * p * std::exp(-st * d) * (std::exp(st * d * (mu - 1) / mu) - 1) / (st * (mu - 1));
+    for (int orders : {1, -1}) {
+      ReferenceOptions o;
+      o.physics.max_scatter = orders;
+      auto pt = build(s, o);
+      ASSERT_TRUE(pt);
+      std::vector<double> v;
+      std::mt19937 rng(5);
+      std::uniform_real_distribution<float> u(-2, 2);
+      for (int i = 0; i < 100000; ++i) {
+        bool hit = false;
+        const glm::vec3 L = pt->trace_path(glm::vec3(u(rng), u(rng), 0.0f) + 3.0f * to_eye, -to_eye, uint64_t(i), hit);
+        v.push_back(L.g);
+      }
+      const Stats sv = stats(v);
+      if (orders == 1)
+        EXPECT_NEAR(sv.mean, single, 4 * sv.se) << "g " << g;
+      else  // all orders at optical thickness 0.014: within 3 % of single scattering
+        EXPECT_NEAR(sv.mean, single, 0.03 * single + 4 * sv.se) << "g " << g;
+    }
+  }
+}
+
+// Chandrasekhar's H-function for isotropic scattering of albedo w, by fixed-point iteration on
+// a Gauss-Legendre rule (64 nodes on [0, 1]).
+double chandrasekhar_h(double w, double mu) {
+  const int n = 64;
+  std::vector<double> x(n), wt(n);
+  for (int i = 0; i < n; ++i) {  // Legendre roots by Newton's method, mapped to [0, 1]
+    double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-15) break;
+    }
+    x[size_t(i)] = 0.5 * (1 - z);
+    wt[size_t(i)] = 1.0 / ((1 - z * z) * dp * dp);  // 2 / ((1 - z^2) P'^2), halved for [0, 1]
+  }
+  std::vector<double> h(n, 1.0);
+  // Below w = 1 the second form, 1 / H(mu) = sqrt(1 - w) + (w / 2) int mu' H(mu') / (mu + mu') dmu',
+  // converges fast; for conservative scattering only the first, H(mu) = 1 / (1 - (w / 2) mu
+  // int H(mu') / (mu + mu') dmu'), converges to the right root (slowly).
+  auto eval = [&](double m) {
+    double s = 0;
+    if (w >= 1.0) {
+      for (int j = 0; j < n; ++j) s += wt[size_t(j)] * h[size_t(j)] / (m + x[size_t(j)]);
+      return 1.0 / (1.0 - 0.5 * w * m * s);
+    }
+    for (int j = 0; j < n; ++j) s += wt[size_t(j)] * x[size_t(j)] * h[size_t(j)] / (m + x[size_t(j)]);
+    return 1.0 / (std::sqrt(1.0 - w) + 0.5 * w * s);
+  };
+  for (int it = 0; it < (w >= 1.0 ? 4000 : 300); ++it) {
+    std::vector<double> nh(n);
+    for (int i = 0; i < n; ++i) nh[size_t(i)] = eval(x[size_t(i)]);
+    h = nh;
+  }
+  return eval(mu);
+}
+
+TEST(PathTracer, SemiInfiniteIsotropicMediumReflectsAsChandrasekharSays) {
+  // The solver first reproduces Chandrasekhar's table (Radiative Transfer, 1960): H(1) = 2.9078
+  // for conservative scattering.
+  EXPECT_NEAR(chandrasekhar_h(1.0, 1.0), 2.9078, 3e-3);
+  // Under a uniform sky, the radiance seen along the normal is the directional-hemispherical
+  // reflectance for normal incidence (reciprocity): R(1) = 1 - H(1) sqrt(1 - w).
+  const Mesh half = box({-1000, -2000, -1000}, {1000, 0, 1000});
+  const auto sky = environment(1.0f, true);
+  for (double w : {0.5, 0.9, 0.99}) {
+    ReferenceScene s;
+    s.mesh = &half;
+    s.medium = medium(half, glm::vec3(float(w)), glm::vec3(float(1 - w)), 0.0f, 1.0f);
+    s.light.kind = Light::Kind::Environment;
+    s.light.environment = &sky;
+    auto pt = build(s);
+    ASSERT_TRUE(pt);
+    std::vector<double> v;
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u(-1, 1);
+    for (int i = 0; i < 40000; ++i) {
+      bool hit = false;
+      v.push_back(pt->trace_path({u(rng), 1.0f, u(rng)}, {0, -1, 0}, uint64_t(i), hit).g);
+    }
+    const Stats st = stats(v);
+    const double expected = 1.0 - chandrasekhar_h(w, 1.0) * std::sqrt(1.0 - w);
+    {  // the same with single scattering only
+      ReferenceOptions o1;
+      o1.physics.max_scatter = 1;
+      auto p1 = build(s, o1);
+      std::vector<double> v1;
+      for (int i = 0; i < 100000; ++i) {
+        bool hit = false;
+        v1.push_back(p1->trace_path({u(rng), 1.0f, u(rng)}, {0, -1, 0}, uint64_t(i), hit).g);
+      }
+      const Stats s1 = stats(v1);
+      // Single scattering alone has a closed form: (w / 2)(1 - ln 2).
+      EXPECT_NEAR(s1.mean, 0.5 * w * (1 - std::log(2.0)), 4 * s1.se) << "albedo " << w;
+    }
+    EXPECT_NEAR(st.mean, expected, 4 * st.se + 2e-3) << "albedo " << w << " expected " << expected;
+  }
+}
+
+// --- hard cases, determinism, refusals -----------------------------------------------------------
+
+bool all_finite(const Image& img) {
+  for (float v : img.pixels)
+    if (!std::isfinite(v) || v < 0.0f) return false;
+  return true;
+}
+
+TEST(PathTracer, HardCasesStayFinite) {
+  Mesh sphere = icosphere(1.0f, 2);
+  // A zero-area triangle: one corner moved onto the middle of the opposite edge (the topology
+  // stays closed).
+  sphere.positions[sphere.indices[2]] = 0.5f * (sphere.positions[sphere.indices[0]] + sphere.positions[sphere.indices[1]]);
+  const auto env = environment(1.0f);
+  struct Case {
+    glm::vec3 ss, sa;
+    float g, ior, rough;
+  } cases[] = {{glm::vec3(2), glm::vec3(0.1f), 0.9999f, 1.5f, 0.0f},  {glm::vec3(2), glm::vec3(0.1f), -0.9999f, 1.5f, 0.3f},
+               {glm::vec3(1e-9f), glm::vec3(1e-9f), 0.0f, 1.0f, 0.0f}, {glm::vec3(1e4f), glm::vec3(10.0f), 0.0f, 1.5f, 0.2f},
+               {glm::vec3(1e4f), glm::vec3(1e4f), 0.5f, 2.5f, 0.0f},  {glm::vec3(1), glm::vec3(0.1f), 0.3f, 2.5f, 1.0f},
+               {glm::vec3(1), glm::vec3(0.1f), 0.3f, 1.0f, 0.5f},     {glm::vec3(0), glm::vec3(0), 0.0f, 1.0f, 0.0f}};
+  for (const Case& c : cases) {
+    for (bool directional : {false, true}) {
+      ReferenceScene s;
+      s.mesh = &sphere;
+      s.medium = medium(sphere, c.ss, c.sa, c.g, c.ior, c.rough);
+      s.light.kind = directional ? Light::Kind::Directional : Light::Kind::Environment;
+      s.light.environment = &env;
+      s.light.direction = {0.3f, 1.0f, -0.5f};
+      s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.1f);
+      ReferenceOptions o;
+      o.width = o.height = 12;
+      o.max_events = 20000;
+      auto pt = build(s, o);
+      ASSERT_TRUE(pt);
+      Accumulator acc(12, 12);
+      ASSERT_TRUE(pt->render(acc, 0, 2).ok());
+      EXPECT_TRUE(all_finite(acc.image())) << c.g << " " << c.ior << " " << c.ss.x;
+      EXPECT_TRUE(std::isfinite(acc.noise()));
+      // Grazing rays and rays that start on the boundary.
+      bool hit;
+      for (const auto& [o2, d2] : std::initializer_list<std::pair<glm::vec3, glm::vec3>>{
+               {{1.0f, 0.0f, 5.0f}, {0, 0, -1}}, {{0.99999f, 0.0f, 5.0f}, {0, 0, -1}},
+               {sphere.positions[5], -sphere.normals[5]}, {sphere.positions[5], sphere.normals[5]},
+               {sphere.positions[7], glm::normalize(glm::cross(sphere.normals[7], glm::vec3(0, 1, 0)))}}) {
+        const glm::vec3 L = pt->trace_path(o2, d2, 3, hit);
+        for (int k = 0; k < 3; ++k) EXPECT_TRUE(std::isfinite(L[k]) && L[k] >= 0.0f);
+      }
+    }
+  }
+}
+
+TEST(PathTracer, SameImageWhateverTheThreadCount) {
+  const Mesh sphere = icosphere(1.0f, 2);
+  const auto env = environment(1.0f);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.medium = medium(sphere, {2, 1, 0.5f}, {0.1f, 0.2f, 0.3f}, 0.4f, 1.4f, 0.2f);
+  s.light.kind = Light::Kind::Environment;
+  s.light.environment = &env;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0.2f, 0.3f, 1}, 1.2f);
+  Image images[2];
+  for (int t = 1; t <= 2; ++t) {
+    ReferenceOptions o;
+    o.width = o.height = 20;
+    o.threads = t;
+    auto pt = build(s, o);
+    ASSERT_TRUE(pt);
+    Accumulator acc(20, 20);
+    ASSERT_TRUE(pt->render(acc, 0, 3).ok());
+    ASSERT_TRUE(pt->render(acc, 3, 2).ok());  // in two passes
+    images[t - 1] = acc.image();
+  }
+  EXPECT_EQ(images[0].pixels, images[1].pixels);
+}
+
+TEST(PathTracer, RefusesAnOpenMeshNamingItsBoundaryEdges) {
+  Mesh sphere = icosphere(1.0f, 1);
+  sphere.indices.resize(sphere.indices.size() - 3);  // one triangle gone
+  sphere.submeshes[0].index_count -= 3;
+  ReferenceScene s;
+  s.mesh = &sphere;
+  auto r = PathTracer::build(s, {}, "open.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().kind, Error::Kind::BadInput);
+  EXPECT_NE(r.error().message.find("open.obj"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("3 boundary edges"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("between vertices"), std::string::npos) << r.error().message;
+}
+
+TEST(PathTracer, ACancelledRenderLeavesTheSumsAsTheyWere) {
+  const Mesh sphere = icosphere(1.0f, 2);
+  const auto env = environment(1.0f);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.medium = medium(sphere, glm::vec3(1), glm::vec3(0.1f), 0.0f, 1.3f);
+  s.light.kind = Light::Kind::Environment;
+  s.light.environment = &env;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f);
+  ReferenceOptions o;
+  o.width = o.height = 16;
+  auto pt = build(s, o);
+  ASSERT_TRUE(pt);
+  Accumulator acc(16, 16);
+  ASSERT_TRUE(pt->render(acc, 0, 2).ok());
+  const Image before = acc.image();
+  std::atomic<bool> cancel{true};
+  pathtrace::Control ctl;
+  ctl.cancel = &cancel;
+  EXPECT_FALSE(pt->render(acc, 2, 4, ctl).ok());
+  EXPECT_EQ(acc.samples, 2);
+  EXPECT_EQ(acc.image().pixels, before.pixels);
+}
+
+TEST(MediumFile, ParsesPresetsAndRefusesImpossibleMedia) {
+  const test::TempDir dir;
+  test::write_file(dir / "ok.toml", "[medium]\npreset = \"skin1\"\nroughness = 0.2\nsize_mm = 40\n");
+  Result<StimulusSpec> ok = load_stimulus(dir / "ok.toml");
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  ASSERT_TRUE(ok->medium.has_value());
+  EXPECT_FLOAT_EQ(ok->medium->sigma_a.z, 0.48f);  // Jensen et al. 2001: skin1 sigma_a (blue)
+  EXPECT_FLOAT_EQ(ok->medium->roughness, 0.2f);
+  EXPECT_FLOAT_EQ(ok->medium->size_mm, 40.0f);
+  struct Bad {
+    const char* text;
+    const char* key;
+  } bad[] = {{"[medium]\nsigma_s = [1, -0.5, 1]\n", "medium.sigma_s"},
+             {"[medium]\ng = 1.0\n", "medium.g"},
+             {"[medium]\ng = -1.0\n", "medium.g"},
+             {"[medium]\nior = 0.9\n", "medium.ior"},
+             {"[medium]\npreset = \"jelly\"\n", "medium.preset"},
+             {"[medium]\nsigma = 3\n", "medium.sigma"},
+             {"[lighting]\nlamp_radius_deg = 0\n", "lighting.lamp_radius_deg"}};
+  for (const Bad& b : bad) {
+    test::write_file(dir / "bad.toml", std::string("\n") + b.text);
+    Result<StimulusSpec> r = load_stimulus(dir / "bad.toml");
+    ASSERT_FALSE(r.ok()) << b.text;
+    EXPECT_NE(r.error().message.find("bad.toml:"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find(b.key), std::string::npos) << r.error().message;
+  }
+}
+
+}  // namespace
+}  // namespace lucent
