@@ -380,3 +380,78 @@ TEST(Cli, DemoWritesEveryOutput) {
 
 }  // namespace
 }  // namespace lucent
+
+namespace lucent {
+namespace {
+
+using test::TempDir;
+
+CliRun lucent_run(const std::string& args) { return test::run_command(std::string("'") + LUCENT_BINARY + "' " + args); }
+
+TEST(CliReference, WritesTheImageAndItsSidecar) {
+  TempDir dir;
+  test::write_file(dir / "s.toml", "[medium]\npreset = \"skin1\"\nsize_mm = 30\n[lighting]\npreset = \"front\"\n");
+  CliRun r = lucent_run("reference '" + (dir / "s.toml").string() + "' --out '" + (dir / "r.exr").string() +
+                        "' --spp 3 --width 40 --height 30");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<Image> img = read_image(dir / "r.exr");
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  EXPECT_EQ(img->width, 40);
+  EXPECT_EQ(img->height, 30);
+  double lit = 0, covered = 0;
+  for (size_t i = 0; i + 3 < img->pixels.size(); i += 4) {
+    for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(img->pixels[i + size_t(c)]));
+    covered += img->pixels[i + 3] > 0.5f;
+    lit += img->pixels[i + 1] > 0.0f;
+  }
+  EXPECT_GT(covered, 100);  // the default scene fills part of the frame
+  EXPECT_GT(lit, 0.5 * covered);  // front light reaches most of what the camera sees
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "r.json"));
+  EXPECT_EQ(j["spp"], 3);
+  EXPECT_EQ(j["medium"]["preset"], "skin1");
+  EXPECT_FLOAT_EQ(j["medium"]["size_mm"].get<float>(), 30.0f);
+  EXPECT_GT(j["noise_rms_standard_error"].get<double>(), 0.0);
+  EXPECT_GT(j["seconds"].get<double>(), 0.0);
+}
+
+TEST(CliReference, RefusesBadInputBeforeAnyWork) {
+  TempDir dir;
+  const std::string out = " --out '" + (dir / "r.png").string() + "'";
+  CliRun zero = lucent_run("reference --spp 0" + out);
+  EXPECT_EQ(zero.code, 2);
+  EXPECT_TRUE(has(zero, "--spp")) << zero.output;
+  test::write_file(dir / "g.toml", "\n[medium]\ng = 1\n");
+  CliRun g = lucent_run("reference '" + (dir / "g.toml").string() + "'" + out);
+  EXPECT_EQ(g.code, 2);
+  EXPECT_TRUE(has(g, "g.toml:3: medium.g")) << g.output;
+  // An open mesh: named, with its boundary edges.
+  test::write_file(dir / "open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n");
+  CliRun open = lucent_run("reference '" + (dir / "open.obj").string() + "'" + out);
+  EXPECT_EQ(open.code, 2);
+  EXPECT_TRUE(has(open, "open.obj")) << open.output;
+  EXPECT_TRUE(has(open, "3 boundary edges")) << open.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.json"));
+}
+
+TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
+  TempDir dir;
+  CliRun r = lucent_run("bench translucency --lighting diffused --media skin1 --width 48 --height 36 "
+                        "--reference-spp 64 --max-spp 16 --frames 2 --out '" + dir.path().string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "table.json"));
+  std::map<std::string, nlohmann::json> row;
+  for (const auto& x : j["rows"]) row[x["method"].get<std::string>()] = x;
+  ASSERT_TRUE(row.count("shader opaque (Eq. 6)"));
+  ASSERT_TRUE(row.count("shader reversed (Eq. 7)"));
+  ASSERT_TRUE(row.count("path tracer 1 spp") && row.count("path tracer 16 spp"));
+  // The path tracer converges towards its reference: 16 spp is closer than 1 spp.
+  EXPECT_LT(row["path tracer 16 spp"]["relative_rmse"].get<double>(), row["path tracer 1 spp"]["relative_rmse"].get<double>());
+  // The shader and the path tracer see the same object through the same camera.
+  EXPECT_GT(row["shader opaque (Eq. 6)"]["mask_iou"].get<double>(), 0.9);
+  EXPECT_GT(row["shader opaque (Eq. 6)"]["ms_per_frame"].get<double>(), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "sheet.png"));
+}
+
+}  // namespace
+}  // namespace lucent

@@ -236,8 +236,8 @@ const std::vector<Command>& commands() {
                               {"seed", "S", "random seed", "1"},
                               {"threads", "N", "threads (0: all cores)", "0"}}),
        0, 1, run_reference},
-      {"bench", "measure speed and accuracy (render, ao, textures, app)",
-       "lucent bench render|ao|textures|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
+      {"bench", "measure speed and accuracy (render, ao, textures, translucency, app)",
+       "lucent bench render|ao|textures|translucency|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"
        "1920 x 1080 offscreen (frames alternate between the two, so their ratio is fair on a busy\n"
        "machine), the C++ twin's time for the same pixels, and frames per second. One row per mesh\n"
@@ -249,6 +249,11 @@ const std::vector<Command>& commands() {
        "--reference-spp render and whether texture 1 and 2 change, the seconds of the irradiance pass\n"
        "and per candidate; then the factorised render against full path tracing with 1-3 bounces at\n"
        "--bounce-width (row 0: the factorised render reseeded, the noise floor). --environment FILE.hdr.\n"
+       "translucency: per mesh x --lighting x --media, a --reference-spp path-traced reference, then\n"
+       "each shader variant (opaque Eq. 6, reversed Eq. 7, with and without specular; ms per frame) and\n"
+       "the path tracer at 1, 4, 16 .. --max-spp spp (seconds): relative RMSE after the best exposure\n"
+       "scale, mean sub-band Michelson contrast, shading-pattern index against the reference, the\n"
+       "silhouette-edge profile's RMS difference; --out DIR gets table.json and sheet.png.\n"
        "app: opens `lucent app` (needs a display: xvfb-run), bakes MESH (or the default scene) with\n"
        "--bake-res/--bake-samples on its job thread from frame 10, quits when the bake ends, and prints\n"
        "the frame times during the bake and otherwise (median, p95, p99, worst) against the 33 ms budget.",
@@ -259,11 +264,13 @@ const std::vector<Command>& commands() {
                               {"max-samples", "N", "largest sample count (ao)", "4096"},
                               {"adaptive", "G", "adaptive tolerance in gray levels (ao)", "0.5"},
                               {"denoise", "S", "sigma in texels of the denoised column (ao)", "0.7"},
-                              {"reference-spp", "N", "irradiance spp of the reference (textures)", "512"},
+                              {"reference-spp", "N", "irradiance spp of the reference (textures; 512), spp of the reference (translucency; 256)", ""},
                               {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"},
                               {"bake-res", "N", "AO resolution of the bake (app)", "1024"},
                               {"bake-samples", "N", "AO samples of the bake (app)", "128"},
-                              {"out", "DIR", "working folder (app)", "results/bench-app"}}),
+                              {"out", "DIR", "working folder (app), output folder (translucency)", "results/bench-app"},
+                              {"media", "LIST", "medium presets (translucency)", "marble,skin1"},
+                              {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"}}),
        1, 1000, run_bench},
       {"session", "run a 7-level rating session (window, or headless)",
        "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",

@@ -361,7 +361,7 @@ int bench_textures(const Args& args) {
 
 int run_bench(const Args& args) {
   if (args.positional.empty()) {
-    std::cerr << "lucent bench: name a benchmark: render, ao, textures or app\n";
+    std::cerr << "lucent bench: name a benchmark: render, ao, textures, translucency or app\n";
     return kBadUsage;
   }
   const std::string what = args.positional[0];
@@ -370,6 +370,7 @@ int run_bench(const Args& args) {
   if (what == "render") return bench_render(rest);
   if (what == "ao") return bench_ao(rest);
   if (what == "textures") return bench_textures(rest);
+  if (what == "translucency") return bench_translucency(rest);
   if (what == "app") {
     // The application's frame times while a bake runs on its job thread: needs a display.
     const char* display = std::getenv("DISPLAY");
@@ -382,7 +383,7 @@ int run_bench(const Args& args) {
     if (!rest.value("out")) rest.values_["out"] = "results/bench-app";
     return run_app(rest);
   }
-  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures, app\n";
+  std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures, translucency, app\n";
   return kBadUsage;
 }
 

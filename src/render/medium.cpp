@@ -35,6 +35,7 @@ Result<Medium> medium_preset(const std::string& name) {
       m.sigma_a = p.sigma_a;
       m.g = 0.0f;
       m.ior = p.ior;
+      m.roughness = kPresetRoughness;
       m.preset = p.name;
       return m;
     }

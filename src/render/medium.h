@@ -38,6 +38,9 @@ struct MediumPreset {
 // coefficients of marble, milks, skins, cream, ketchup, apple), isotropic (g = 0, so sigma_s is
 // the published sigma_s').
 const std::vector<MediumPreset>& medium_presets();
+// The boundary roughness a preset gets: the tables give none, and a printed part's surface is
+// matte; a rough boundary also lets next-event estimation reach a booth lamp through it.
+inline constexpr float kPresetRoughness = 0.2f;
 Result<Medium> medium_preset(const std::string& name);
 
 // Refuses what the path tracer cannot render: a negative or non-finite coefficient, |g| >= 1,

@@ -1,0 +1,233 @@
+// `lucent bench translucency`: what each real-time approximation costs against the path-traced
+// reference, and what the reference itself costs per sample count.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "app/cli.h"
+#include "app/progress.h"
+#include "app/scene_input.h"
+#include "core/atomic_file.h"
+#include "io/image_io.h"
+#include "pathtrace/compare.h"
+#include "pathtrace/stimulus_reference.h"
+#include "render/gl.h"
+#include "render/gl_context.h"
+#include "render/gl_util.h"
+
+namespace lucent::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// The image scaled by s, then through the display transform at the reference's exposure, RGB.
+Image display_rgb(const Image& rgba, double s, float exposure_stops) {
+  Image scaled = rgba;
+  for (size_t i = 0; i < scaled.pixels.size(); ++i)
+    if (i % 4 != 3) scaled.pixels[i] *= float(s);
+  const Image d = display_transform(scaled, exposure_stops);
+  Image rgb(d.width, d.height, 3);
+  for (size_t i = 0, j = 0; i < d.pixels.size(); ++i)
+    if (i % 4 != 3) rgb.pixels[j++] = d.pixels[i];
+  return rgb;
+}
+
+float reference_exposure(const Image& r) {
+  std::vector<float> y;
+  for (size_t i = 0; i + 3 < r.pixels.size(); i += 4)
+    if (r.pixels[i + 3] > 0.5f) y.push_back(0.2126f * r.pixels[i] + 0.7152f * r.pixels[i + 1] + 0.0722f * r.pixels[i + 2]);
+  if (y.empty()) return 0.0f;
+  const size_t k = std::min(y.size() - 1, size_t(0.99 * double(y.size())));
+  std::nth_element(y.begin(), y.begin() + std::ptrdiff_t(k), y.end());
+  return y[k] > 0.0f ? -std::log2(y[k]) : 0.0f;
+}
+
+double mask_iou(const Image& a, const Image& b) {
+  double inter = 0, uni = 0;
+  for (size_t i = 3; i < a.pixels.size(); i += 4) {
+    const bool x = a.pixels[i] > 0.5f, y = b.pixels[i] > 0.5f;
+    inter += x && y;
+    uni += x || y;
+  }
+  return uni > 0 ? inter / uni : 1.0;
+}
+
+void paste(Image& sheet, const Image& tile, int x0, int y0) {
+  for (int y = 0; y < tile.height; ++y)
+    for (int x = 0; x < tile.width; ++x)
+      for (int c = 0; c < 3; ++c) sheet.at(x0 + x, y0 + y, c) = tile.at(x, y, c);
+}
+
+}  // namespace
+
+int bench_translucency(const Args& args) {
+  Args stim_args = args;  // --lighting is a list here, not one preset
+  stim_args.values_.erase("lighting");
+  Result<std::vector<StimulusSpec>> specs = stimuli_from_args(stim_args);
+  if (!specs) return report(specs.error());
+  Result<long> ref_spp = args.integer("reference-spp", 256, 4, 1 << 20);
+  if (!ref_spp) return report(ref_spp.error());
+  Result<long> max_spp = args.integer("max-spp", 64, 1, 1 << 20);
+  if (!max_spp) return report(max_spp.error());
+  Result<long> frames = args.integer("frames", 10, 1, 10000);
+  if (!frames) return report(frames.error());
+  const std::vector<std::string> lightings = split_list(args.value_or("lighting", "front,back,top,diffused"));
+  const std::vector<std::string> media = split_list(args.value_or("media", "marble,skin1"));
+  for (const std::string& l : lightings)
+    if (Result<LightingPreset> p = parse_preset(l); !p) return report(Error::bad_input("--lighting: " + p.error().message));
+  for (const std::string& m : media)
+    if (Result<Medium> p = medium_preset(m); !p) return report(Error::bad_input("--media: " + p.error().message));
+  const std::filesystem::path out = args.value_or("out", "results/bench-translucency");
+  if (Status s = ensure_directory(out); !s) return report(s.error());
+
+  Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();
+  if (!ctx) return report(ctx.error());
+  const GlContextInfo info = (*ctx)->info();
+  StimulusRenderer renderer;
+  std::printf("lucent bench translucency: reference %ld spp; real-time on %s\n", *ref_spp, info.renderer.c_str());
+  std::printf("%-16s %-9s %-10s %-26s %9s %10s %8s %8s %8s %8s\n", "mesh", "lighting", "medium", "method", "time",
+              "rel RMSE", "scale", "Mich.", "SPI", "edge");
+
+  nlohmann::json rows = nlohmann::json::array();
+  std::vector<std::vector<Image>> sheet_rows;
+  std::vector<std::string> sheet_labels;
+  for (const StimulusSpec& base : *specs) {
+    for (const std::string& lname : lightings) {
+      for (const std::string& mname : media) {
+        StimulusSpec spec = base;
+        spec.lighting = parse_preset(lname).value();
+        spec.medium = medium_preset(mname).value();
+        if (base.medium) spec.medium->size_mm = base.medium->size_mm;
+        if (!args.value("width")) spec.width = 160;
+        if (!args.value("height")) spec.height = 120;
+        Result<LoadedStimulus> stim = load_stimulus_files(spec);
+        if (!stim) return report(stim.error());
+        Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(*stim);
+        if (!ref) return report(ref.error());
+        const std::string mesh_name = spec.mesh ? spec.mesh->stem().string() : "default";
+        // The reference: its own seed, never one of the rows'.
+        ref->options.seed = 1000003;
+        Result<std::unique_ptr<pathtrace::PathTracer>> rpt = pathtrace::PathTracer::build(ref->scene, ref->options, mesh_name);
+        if (!rpt) return report(rpt.error());
+        pathtrace::Accumulator racc(spec.width, spec.height);
+        ProgressBar bar;
+        pathtrace::Control ctl;
+        const auto tr0 = Clock::now();
+        ctl.progress = [&](double f) { bar("reference", f); };
+        if (Status s = (*rpt)->render(racc, 0, int(*ref_spp), ctl); !s) return report(s.error());
+        bar("done", 1.0);
+        if (bar.tty) std::fprintf(stderr, "\n");
+        const double ref_seconds = std::chrono::duration<double>(Clock::now() - tr0).count();
+        const Image R = racc.image();
+        const float exposure = reference_exposure(R);
+        std::vector<Image> tiles = {display_rgb(R, 1.0, exposure)};
+        std::vector<Image> errors;
+        auto add_row = [&](const std::string& method, int spp, double seconds, double ms, const Image& x) -> Status {
+          Result<pathtrace::Comparison> c = pathtrace::compare_images(R, x);
+          if (!c) return c.error();
+          char t[32];
+          if (ms >= 0) std::snprintf(t, sizeof t, "%.2f ms", ms);
+          else std::snprintf(t, sizeof t, "%.2f s", seconds);
+          std::printf("%-16s %-9s %-10s %-26s %9s %10.4f %8.3f %8.3f %8.3f %8.4f\n", mesh_name.c_str(), lname.c_str(),
+                      mname.c_str(), method.c_str(), t, c->relative_rmse, c->scale, c->michelson_approx,
+                      c->shading_pattern_index, c->edge_rmse);
+          rows.push_back({{"mesh", mesh_name}, {"lighting", lname}, {"medium", mname}, {"method", method}, {"spp", spp},
+                          {"seconds", seconds}, {"ms_per_frame", ms}, {"relative_rmse", c->relative_rmse},
+                          {"rmse", c->rmse}, {"scale", c->scale}, {"michelson", c->michelson_approx},
+                          {"michelson_reference", c->michelson_reference}, {"shading_pattern_index", c->shading_pattern_index},
+                          {"edge_profile", c->edge_approx}, {"edge_profile_reference", c->edge_reference},
+                          {"edge_rmse", c->edge_rmse}, {"reference_spp", *ref_spp}, {"reference_seconds", ref_seconds},
+                          {"reference_noise", racc.noise()}, {"mask_iou", mask_iou(R, x)}});
+          tiles.push_back(display_rgb(x, c->scale, exposure));
+          errors.push_back(pathtrace::error_map(R, x, c->scale));
+          return {};
+        };
+        // The real-time variants: the shader as the stimulus sets it, opaque (Eq. 6) and reversed
+        // (Eq. 7), with and without the specular lobe.
+        struct Variant {
+          const char* name;
+          ward::Mode mode;
+          bool specular;
+        } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
+                        {"shader reversed (Eq. 7)", ward::Mode::Reversed, true},
+                        {"shader opaque, no specular", ward::Mode::Opaque, false},
+                        {"shader reversed, no spec.", ward::Mode::Reversed, false}};
+        const RenderSize size{spec.width, spec.height};
+        Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
+        if (Status s = fb.check(); !s) return report(s.error());
+        for (const Variant& v : variants) {
+          StimulusScene sc = stim->scene();
+          sc.material.mode = v.mode;
+          if (!v.specular) sc.material.rho_s = 0.0f;
+          std::vector<double> ms;
+          for (long f = -2; f < *frames; ++f) {
+            fb.bind();
+            glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+            const auto t0 = Clock::now();
+            if (Status s = renderer.draw(sc, size); !s) return report(s.error());
+            glFinish();
+            if (f >= 0) ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          }
+          std::sort(ms.begin(), ms.end());
+          Result<RenderOutput> img = renderer.render(sc, size);
+          if (!img) return report(img.error());
+          if (Status s = add_row(v.name, 0, ms[ms.size() / 2] / 1000.0, ms[ms.size() / 2], img->color); !s)
+            return report(s.error());
+        }
+        // The path tracer itself at 1, 4, 16, ... spp (a seed of its own per row).
+        for (long spp = 1; spp <= *max_spp; spp *= 4) {
+          pathtrace::ReferenceOptions o = ref->options;
+          o.seed = uint64_t(spp) * 7919u;
+          Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, o, mesh_name);
+          if (!pt) return report(pt.error());
+          pathtrace::Accumulator acc(spec.width, spec.height);
+          const auto t0 = Clock::now();
+          if (Status s = (*pt)->render(acc, 0, int(spp)); !s) return report(s.error());
+          const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
+          if (Status s = add_row("path tracer " + std::to_string(spp) + " spp", int(spp), sec, -1, acc.image()); !s)
+            return report(s.error());
+        }
+        for (Image& e : errors) tiles.push_back(std::move(e));
+        sheet_rows.push_back(std::move(tiles));
+        sheet_labels.push_back(mesh_name + " / " + lname + " / " + mname);
+      }
+    }
+  }
+  // The contact sheet: per case the reference, each approximation at its best scale, then each
+  // one's error map (black 0, white = half the reference's RMS).
+  if (!sheet_rows.empty()) {
+    const int tw = sheet_rows[0][0].width, th = sheet_rows[0][0].height, label = 18;
+    size_t cols = 0;
+    for (const auto& r : sheet_rows) cols = std::max(cols, r.size());
+    Image sheet(int(cols) * tw, int(sheet_rows.size()) * (th + label), 3, 0.12f);
+    for (size_t r = 0; r < sheet_rows.size(); ++r) {
+      const int y0 = int(r) * (th + label);
+      for (size_t c = 0; c < sheet_rows[r].size(); ++c)
+        if (sheet_rows[r][c].width == tw && sheet_rows[r][c].height == th) paste(sheet, sheet_rows[r][c], int(c) * tw, y0 + label);
+      if (Status s = draw_text(sheet, 4, y0 + label - 4, sheet_labels[r] + ": reference | the approximations | their errors",
+                               12, 1, 1, 1);
+          !s)
+        return report(s.error());
+    }
+    if (Status s = write_image(out / "sheet.png", sheet); !s) return report(s.error());
+  }
+  nlohmann::json j = {{"renderer", info.renderer}, {"reference_spp", *ref_spp}, {"rows", rows}};
+  if (Status s = write_text_file(out / "table.json", j.dump(2) + "\n"); !s) return report(s.error());
+  std::printf("wrote %s and %s\n", (out / "table.json").string().c_str(), (out / "sheet.png").string().c_str());
+  return kOk;
+}
+
+}  // namespace lucent::cli

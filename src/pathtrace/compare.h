@@ -1,0 +1,31 @@
+// How far an image is from the reference, in the two ways that matter here: linear RMSE after
+// the best exposure scale, and the translucency cues of the printing paper (sub-band Michelson
+// contrast, the shading-pattern index of src/textures) and the luminance profile across the
+// silhouette edge, each taken on both images.
+#pragma once
+
+#include <vector>
+
+#include "core/image.h"
+#include "core/result.h"
+
+namespace lucent::pathtrace {
+
+struct Comparison {
+  double scale = 1;           // the exposure scale s that minimises |s x - r| over the object
+  double rmse = 0;            // linear RGB RMSE after the scale, over the reference's object pixels
+  double relative_rmse = 0;   // rmse / RMS of the reference there
+  double michelson_reference = 0, michelson_approx = 0;  // mean sub-band Michelson contrast
+  double shading_pattern_index = 0;  // share of object pixels whose light/dark class differs
+  std::vector<double> edge_reference, edge_approx;  // mean luminance at 1..8 px inside the silhouette / object mean
+  double edge_rmse = 0;       // RMS difference of the two profiles
+};
+
+// Both images linear RGBA of the same size; the reference's alpha (> 0.5) is the object. Refused
+// when the sizes differ or the reference covers no pixel.
+Result<Comparison> compare_images(const Image& reference, const Image& approx);
+
+// |s x - r| per pixel as an RGB heat map (black 0, white at `full_scale` of the reference's RMS).
+Image error_map(const Image& reference, const Image& approx, double scale, double full_scale = 0.5);
+
+}  // namespace lucent::pathtrace
