@@ -148,6 +148,34 @@ Stats stats(const std::vector<double>& x) {
   return s;
 }
 
+// A size x size render of `mesh` filled with `m` under a uniform environment, looked at along -z.
+Image render_in_furnace(const Mesh& mesh, const Medium& m, const textures::EnvironmentSampler& env, int size, int spp) {
+  ReferenceScene s;
+  s.mesh = &mesh;
+  s.medium = m;
+  s.light.kind = Light::Kind::Environment;
+  s.light.environment = &env;
+  s.camera = frame_bounds(compute_bounds(mesh), 1.0f, {0, 0, 1}, 1.3f);
+  ReferenceOptions o;
+  o.width = o.height = size;
+  auto pt = build(s, o);
+  if (!pt) return {};
+  Accumulator acc(size, size);
+  EXPECT_TRUE(pt->render(acc, 0, spp).ok());
+  return acc.image();
+}
+
+// Channel c (or luminance for c < 0) of the pixels the object covers in every sample.
+std::vector<double> covered(const Image& img, int c) {
+  std::vector<double> v;
+  for (size_t i = 0; i + 3 < img.pixels.size(); i += 4) {
+    if (img.pixels[i + 3] != 1.0f) continue;
+    v.push_back(c >= 0 ? img.pixels[i + size_t(c)]
+                       : pathtrace::luminance({img.pixels[i], img.pixels[i + 1], img.pixels[i + 2]}));
+  }
+  return v;
+}
+
 // --- local models ----------------------------------------------------------------------------------
 
 TEST(Scattering, FresnelMatchesItsClosedFormsAndTotalInternalReflection) {
@@ -266,23 +294,8 @@ TEST(PathTracer, WhiteFurnaceEveryPixelEqualsTheEnvironment) {
   const Mesh sphere = icosphere(1.0f, 3);
   const auto env = environment(1.0f);
   for (float g : {0.0f, 0.8f}) {
-    ReferenceScene s;
-    s.mesh = &sphere;
-    s.medium = medium(sphere, glm::vec3(3.0f), glm::vec3(0.0f), g, 1.0f);
-    s.light.kind = Light::Kind::Environment;
-    s.light.environment = &env;
-    s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.3f);
-    ReferenceOptions o;
-    o.width = o.height = 24;
-    auto pt = build(s, o);
-    ASSERT_TRUE(pt);
-    Accumulator acc(24, 24);
-    ASSERT_TRUE(pt->render(acc, 0, 64).ok());
-    const Image img = acc.image();
-    std::vector<double> lum;
-    for (int i = 0; i < 24 * 24; ++i)
-      if (img.pixels[size_t(i) * 4 + 3] == 1.0f)
-        lum.push_back(pathtrace::luminance({img.pixels[size_t(i) * 4], img.pixels[size_t(i) * 4 + 1], img.pixels[size_t(i) * 4 + 2]}));
+    const std::vector<double> lum =
+        covered(render_in_furnace(sphere, medium(sphere, glm::vec3(3.0f), glm::vec3(0.0f), g, 1.0f), env, 24, 64), -1);
     ASSERT_GT(lum.size(), 50u);
     const Stats st = stats(lum);
     EXPECT_NEAR(st.mean, 1.0, 4 * st.se + 1e-3) << "g " << g;
@@ -295,33 +308,15 @@ TEST(PathTracer, ASmoothDielectricWithoutAbsorptionKeepsTheEnergy) {
   const auto env = environment(1.0f);
   for (float ior : {1.5f, 2.5f}) {
     // Clear glass: every path only reflects and refracts, so every pixel is exactly 1.
-    ReferenceScene s;
-    s.mesh = &sphere;
-    s.medium = medium(sphere, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, ior);
-    s.light.kind = Light::Kind::Environment;
-    s.light.environment = &env;
-    s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.3f);
-    ReferenceOptions o;
-    o.width = o.height = 16;
-    auto pt = build(s, o);
-    ASSERT_TRUE(pt);
-    Accumulator acc(16, 16);
-    ASSERT_TRUE(pt->render(acc, 0, 8).ok());
-    const Image img = acc.image();
-    for (int i = 0; i < 16 * 16; ++i) {
-      if (img.pixels[size_t(i) * 4 + 3] != 1.0f) continue;
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixels[size_t(i) * 4 + size_t(c)], 1.0f, 1e-4f) << ior;
+    const Image glass = render_in_furnace(sphere, medium(sphere, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, ior), env, 16, 8);
+    for (int c = 0; c < 3; ++c) {
+      const std::vector<double> v = covered(glass, c);
+      ASSERT_GT(v.size(), 20u);
+      for (double x : v) EXPECT_NEAR(x, 1.0, 1e-4) << ior;
     }
     // A scattering, non-absorbing medium inside the same boundary: energy kept on average.
-    s.medium.sigma_s = glm::vec3(2.0f);
-    auto pt2 = build(s, o);
-    ASSERT_TRUE(pt2);
-    Accumulator acc2(16, 16);
-    ASSERT_TRUE(pt2->render(acc2, 0, 64).ok());
-    const Image img2 = acc2.image();
-    std::vector<double> lum;
-    for (int i = 0; i < 16 * 16; ++i)
-      if (img2.pixels[size_t(i) * 4 + 3] == 1.0f) lum.push_back(img2.pixels[size_t(i) * 4 + 1]);
+    const std::vector<double> lum =
+        covered(render_in_furnace(sphere, medium(sphere, glm::vec3(2.0f), glm::vec3(0.0f), 0.0f, ior), env, 16, 64), 1);
     const Stats st = stats(lum);
     EXPECT_NEAR(st.mean, 1.0, 4 * st.se + 1e-3) << ior;
   }
