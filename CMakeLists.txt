@@ -43,6 +43,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 # lib3MF's pkg-config file asks for -lzip -lz, which only a static link needs (and libzip has no
 # -dev package installed for it): the shared library and its header folder are all Lucent uses.
 find_library(LIB3MF_LIBRARY 3MF REQUIRED)

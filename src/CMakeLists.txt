@@ -43,9 +43,9 @@ target_link_libraries(lucent_textures PUBLIC lucent_core lucent_bake
   lucent_sanitizers)
 target_link_libraries(lucent_textures INTERFACE lucent_sanitizers)
 
-add_library(lucent_pathtrace STATIC pathtrace/compare.cpp pathtrace/path_tracer.cpp pathtrace/stimulus_reference.cpp)
+add_library(lucent_pathtrace STATIC pathtrace/compare.cpp pathtrace/fit.cpp pathtrace/path_tracer.cpp pathtrace/stimulus_reference.cpp)
 target_link_libraries(lucent_pathtrace PUBLIC lucent_core lucent_render
-  PRIVATE lucent_bake lucent_textures embree Threads::Threads lucent_warnings lucent_sanitizers)
+  PRIVATE lucent_bake lucent_textures embree PkgConfig::NLOPT Threads::Threads lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_pathtrace INTERFACE lucent_sanitizers)
 
 add_library(lucent_print STATIC print/package.cpp print/preflight.cpp print/threemf.cpp)
@@ -70,7 +70,7 @@ target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/stimulus_set.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp)
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/stimulus_set.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
 target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

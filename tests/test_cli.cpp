@@ -11,6 +11,7 @@
 
 #include "io/image_io.h"
 #include "io/mesh_import.h"
+#include "render/stimulus_file.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -39,7 +40,7 @@ TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: app, demo, info, bake, textures, export, stimuli, render, reference, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: app, demo, info, bake, textures, export, stimuli, render, reference, fit, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
@@ -432,6 +433,23 @@ TEST(CliReference, RefusesBadInputBeforeAnyWork) {
   EXPECT_TRUE(has(open, "3 boundary edges")) << open.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "r.png"));
   EXPECT_FALSE(std::filesystem::exists(dir / "r.json"));
+}
+
+TEST(CliFit, FitsBothModesAndWritesALoadableStimulus) {
+  TempDir dir;
+  CliRun r = lucent_run("fit --lighting top --medium skin1 --spp 8 --width 48 --height 36 --max-evaluations 120 --write '" +
+                        (dir / "fitted.toml").string() + "' --json '" + (dir / "fit.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "fit.json"));
+  ASSERT_EQ(j["fits"].size(), 2u);
+  for (const auto& f : j["fits"]) {
+    EXPECT_LE(f["error_fitted"].get<double>(), f["error_start"].get<double>());
+    EXPECT_LE(f["evaluations"].get<int>(), 120);
+  }
+  Result<StimulusSpec> fitted = load_stimulus(dir / "fitted.toml");
+  ASSERT_TRUE(fitted.ok()) << fitted.error().message;
+  EXPECT_EQ(fitted->lighting, LightingPreset::Top);
+  EXPECT_EQ(lucent_run("fit --fit-mode sideways").code, 2);
 }
 
 TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {

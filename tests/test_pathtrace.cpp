@@ -10,7 +10,11 @@
 
 #include <glm/geometric.hpp>
 
+#include "core/default_scene.h"
 #include "core/topology.h"
+#include "pathtrace/compare.h"
+#include "pathtrace/fit.h"
+#include "render/gl_context.h"
 #include "pathtrace/path_tracer.h"
 #include "pathtrace/scattering.h"
 #include "render/stimulus_file.h"
@@ -587,6 +591,102 @@ TEST(MediumFile, ParsesPresetsAndRefusesImpossibleMedia) {
     EXPECT_NE(r.error().message.find("bad.toml:"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find(b.key), std::string::npos) << r.error().message;
   }
+}
+
+// --- comparison and fitting ------------------------------------------------------------------------
+
+TEST(Compare, BestScaleAndCuesOnKnownImages) {
+  Image r(32, 24, 4, 0.0f), x(32, 24, 4, 0.0f);
+  for (int y = 4; y < 20; ++y)
+    for (int xx = 6; xx < 26; ++xx) {
+      const float v = 0.2f + 0.03f * float(xx);
+      for (int c = 0; c < 3; ++c) {
+        r.at(xx, y, c) = v;
+        x.at(xx, y, c) = 0.5f * v;  // the same picture at half the exposure
+      }
+      r.at(xx, y, 3) = x.at(xx, y, 3) = 1.0f;
+    }
+  Result<pathtrace::Comparison> c = pathtrace::compare_images(r, x);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->scale, 2.0, 1e-6);
+  EXPECT_NEAR(c->relative_rmse, 0.0, 1e-6);
+  EXPECT_NEAR(c->shading_pattern_index, 0.0, 1e-9);
+  EXPECT_NEAR(c->michelson_approx, c->michelson_reference, 1e-6);
+  EXPECT_NEAR(c->edge_rmse, 0.0, 1e-6);
+  // A constant image against the ramp: RMSE after the best scale is the ramp's own spread.
+  double mean = 0, sq = 0, n = 0;
+  for (int xx = 6; xx < 26; ++xx) {
+    const double v = 0.2 + 0.03 * xx;
+    mean += v;
+    sq += v * v;
+    ++n;
+  }
+  for (int y = 4; y < 20; ++y)
+    for (int xx = 6; xx < 26; ++xx)
+      for (int k = 0; k < 3; ++k) x.at(xx, y, k) = 1.0f;
+  const pathtrace::ScaledError e = pathtrace::scaled_error(r, x);
+  mean /= n;
+  EXPECT_NEAR(e.scale, mean, 1e-6);
+  EXPECT_NEAR(e.rmse, std::sqrt(sq / n - mean * mean), 1e-6);
+  EXPECT_NEAR(e.relative_rmse, e.rmse / std::sqrt(sq / n), 1e-6);  // the image holds floats
+}
+
+TEST(Fit, RecoversAShaderImageUpToItsExposure) {
+  auto ctx = create_offscreen_context();
+  ASSERT_TRUE(ctx.ok()) << ctx.error().message;
+  StimulusRenderer renderer;
+  const Mesh mesh = make_default_scene({.subdivisions = 4});
+  for (ward::Mode mode : {ward::Mode::Reversed, ward::Mode::Opaque}) {
+    StimulusScene truth;
+    truth.mesh = &mesh;
+    truth.lighting.preset = LightingPreset::Top;
+    truth.camera = frame_bounds(compute_bounds(mesh), 4.0f / 3.0f);
+    truth.material = {0.5f, 0.15f, 0.25f, 0.3f, 1.4f, 0.1f, glm::vec3(1.0f), mode};
+    truth.effects_override = Effects{}.with(Effects::ReversedDiffuse, mode == ward::Mode::Reversed)
+                                 .with(Effects::Specular).with(Effects::Ambient);
+    Result<RenderOutput> g = renderer.render(truth, {96, 72}, true);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    const Image reference = shade_gbuffer(*g, truth);
+    StimulusScene start = truth;
+    start.material = ward::Material{};
+    start.material.mode = mode;
+    Result<pathtrace::FitResult> r = pathtrace::fit_shader(reference, *g, start);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_GT(r->error_start, 0.05);
+    EXPECT_LT(r->error_fitted, 0.01) << r->stopped;
+    EXPECT_LE(r->evaluations, 400);
+  }
+}
+
+TEST(StimulusFile, WrittenSpecReadsBackTheSame) {
+  const test::TempDir dir;
+  StimulusSpec s;
+  s.name = "round \"trip\"";
+  s.material = {0.31f, 0.07f, 0.2f, 0.15f, 1.3f, 0.02f, glm::vec3(0.9f, 0.5f, 0.25f), ward::Mode::Opaque};
+  s.lighting = LightingPreset::Back;
+  s.lamp_radius_deg = 2.5f;
+  s.azimuth_deg = -35;
+  s.width = 321;
+  s.exposure = -0.75f;
+  s.medium = medium_preset("ketchup").value();
+  s.medium->g = 0.45f;
+  test::write_file(dir / "s.toml", stimulus_to_toml(s));
+  Result<StimulusSpec> r = load_stimulus(dir / "s.toml");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->name, s.name);
+  EXPECT_EQ(r->material.mode, ward::Mode::Opaque);
+  EXPECT_FLOAT_EQ(r->material.rho_d, 0.31f);
+  EXPECT_FLOAT_EQ(r->material.incident, 1.3f);
+  EXPECT_FLOAT_EQ(r->material.base_color.z, 0.25f);
+  EXPECT_EQ(r->lighting, LightingPreset::Back);
+  EXPECT_FLOAT_EQ(r->lamp_radius_deg, 2.5f);
+  EXPECT_FLOAT_EQ(r->azimuth_deg, -35.0f);
+  EXPECT_EQ(r->width, 321);
+  EXPECT_FLOAT_EQ(r->exposure, -0.75f);
+  ASSERT_TRUE(r->medium.has_value());
+  EXPECT_FLOAT_EQ(r->medium->sigma_a.y, 0.97f);
+  EXPECT_FLOAT_EQ(r->medium->g, 0.45f);
+  EXPECT_FLOAT_EQ(r->medium->roughness, kPresetRoughness);
 }
 
 }  // namespace

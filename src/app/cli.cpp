@@ -236,6 +236,21 @@ const std::vector<Command>& commands() {
                               {"seed", "S", "random seed", "1"},
                               {"threads", "N", "threads (0: all cores)", "0"}}),
        0, 1, run_reference},
+      {"fit", "fit the shader's parameters to the path-traced reference",
+       "lucent fit [STIMULUS.toml | MESH] [--spp N | --reference IMG.exr] [--fit-mode both|reversed|opaque] [--write FITTED.toml]",
+       "Renders the stimulus's path-traced reference (or reads one written by lucent reference), then\n"
+       "fits rho_d, rho_s, alpha, a, L_i and k_a of the shader (Ward with reversed diffuse, Eq. 3/7, and\n"
+       "opaque, Eq. 6) to it with NLopt's BOBYQA, minimising the relative RMSE after the best exposure\n"
+       "scale. Prints the error before and after per mode; --write saves the better fit as a stimulus\n"
+       "file (the scale folded into image.exposure); --json the numbers.",
+       with_stimulus_options({{"spp", "N", "samples per pixel of the reference", "128"},
+                              {"reference", "IMG.exr", "a reference from lucent reference (RGBA EXR)", ""},
+                              {"medium", "PRESET", "the medium when the stimulus has no [medium]", "marble"},
+                              {"fit-mode", "MODE", "both, reversed or opaque", "both"},
+                              {"max-evaluations", "N", "optimiser budget per mode", "400"},
+                              {"write", "FILE.toml", "the fitted stimulus", ""},
+                              {"json", "FILE", "the fits as JSON", ""}}),
+       0, 1, run_fit},
       {"bench", "measure speed and accuracy (render, ao, textures, translucency, app)",
        "lucent bench render|ao|textures|translucency|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"

@@ -67,6 +67,7 @@ int run_export(const Args&);
 int run_stimuli(const Args&);
 int run_app(const Args&);
 int run_reference(const Args&);
+int run_fit(const Args&);
 int bench_translucency(const Args&);
 
 }  // namespace lucent::cli

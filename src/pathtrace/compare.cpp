@@ -102,16 +102,14 @@ std::vector<double> edge_profile(const Image& im, const std::vector<uint8_t>& ma
 
 }  // namespace
 
-Result<Comparison> compare_images(const Image& r, const Image& x) {
-  if (r.width != x.width || r.height != x.height || r.channels != 4 || x.channels != 4)
-    return Error::bad_input("compare: the images differ in size or are not RGBA");
+ScaledError scaled_error(const Image& r, const Image& x) {
+  ScaledError e;
   const size_t n = size_t(r.width) * size_t(r.height);
-  std::vector<uint8_t> mask(n, 0);
+  if (r.channels != 4 || x.channels != 4 || x.pixels.size() != r.pixels.size()) return e;
   double rx = 0, xx = 0, rr = 0;
   size_t count = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!(r.pixels[i * 4 + 3] > 0.5f)) continue;
-    mask[i] = 1;
     ++count;
     for (size_t c = 0; c < 3; ++c) {
       const double a = r.pixels[i * 4 + c], b = x.pixels[i * 4 + c];
@@ -120,19 +118,28 @@ Result<Comparison> compare_images(const Image& r, const Image& x) {
       rr += a * a;
     }
   }
-  if (count == 0) return Error::bad_input("compare: the reference shows no object");
-  Comparison c;
-  c.scale = xx > 0 ? rx / xx : 1.0;
-  double se = 0;
-  for (size_t i = 0; i < n; ++i)
-    if (mask[i])
-      for (size_t k = 0; k < 3; ++k) {
-        const double d = c.scale * x.pixels[i * 4 + k] - r.pixels[i * 4 + k];
-        se += d * d;
-      }
-  c.rmse = std::sqrt(se / double(3 * count));
+  if (count == 0) return e;
+  e.scale = xx > 0 ? rx / xx : 1.0;
+  // |s x - r|^2 summed = rr - 2 s rx + s^2 xx, with s = rx / xx: rr - rx^2 / xx.
+  const double se = std::max(0.0, xx > 0 ? rr - rx * rx / xx : rr);
+  e.rmse = std::sqrt(se / double(3 * count));
   const double rms = std::sqrt(rr / double(3 * count));
-  c.relative_rmse = rms > 0 ? c.rmse / rms : 0.0;
+  e.relative_rmse = rms > 0 ? e.rmse / rms : 0.0;
+  return e;
+}
+
+Result<Comparison> compare_images(const Image& r, const Image& x) {
+  if (r.width != x.width || r.height != x.height || r.channels != 4 || x.channels != 4)
+    return Error::bad_input("compare: the images differ in size or are not RGBA");
+  const size_t n = size_t(r.width) * size_t(r.height);
+  std::vector<uint8_t> mask(n, 0);
+  for (size_t i = 0; i < n; ++i) mask[i] = r.pixels[i * 4 + 3] > 0.5f;
+  if (std::find(mask.begin(), mask.end(), 1) == mask.end()) return Error::bad_input("compare: the reference shows no object");
+  const ScaledError se = scaled_error(r, x);
+  Comparison c;
+  c.scale = se.scale;
+  c.rmse = se.rmse;
+  c.relative_rmse = se.relative_rmse;
   // Cues on display values, both at the reference's exposure (its 99th percentile luminance -> 1).
   std::vector<double> y;
   for (size_t i = 0; i < n; ++i)

@@ -21,6 +21,14 @@ struct Comparison {
   double edge_rmse = 0;       // RMS difference of the two profiles
 };
 
+// The best exposure scale of `approx` against `reference` over the reference's object (alpha >
+// 0.5), and the relative linear RMSE after it (RMSE over the reference's RMS): the fast part of
+// compare_images, for optimisers. 1 (and scale 1) when the reference covers nothing.
+struct ScaledError {
+  double scale = 1, rmse = 0, relative_rmse = 1;
+};
+ScaledError scaled_error(const Image& reference, const Image& approx);
+
 // Both images linear RGBA of the same size; the reference's alpha (> 0.5) is the object. Refused
 // when the sizes differ or the reference covers no pixel.
 Result<Comparison> compare_images(const Image& reference, const Image& approx);

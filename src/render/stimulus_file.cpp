@@ -1,6 +1,7 @@
 #include "render/stimulus_file.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/default_scene.h"
 #include "io/detail/toml_fields.h"
@@ -123,6 +124,52 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   s.exposure = float(exposure);
   s.background = {float(bg[0]), float(bg[1]), float(bg[2])};
   return s;
+}
+
+namespace {
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  std::string s = buf;
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // a float, not an integer
+  return s;
+}
+std::string vec(const glm::vec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+std::string quoted(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') q += '\\';
+    q += c;
+  }
+  return q + "\"";
+}
+
+}  // namespace
+
+std::string stimulus_to_toml(const StimulusSpec& s) {
+  std::string t = "[stimulus]\nname = " + quoted(s.name) + "\n";
+  if (s.mesh) t += "mesh = " + quoted(std::filesystem::absolute(*s.mesh).string()) + "\n";
+  if (s.texture) t += "texture = " + quoted(std::filesystem::absolute(*s.texture).string()) + "\n";
+  t += std::string("flip_inward = ") + (s.flip_inward ? "true" : "false") + "\n";
+  const ward::Material& m = s.material;
+  t += "\n[material]\nmode = " + quoted(m.mode == ward::Mode::Opaque ? "opaque" : "reversed") +
+       "\nrho_d = " + num(m.rho_d) + "\nrho_s = " + num(m.rho_s) + "\nalpha = " + num(m.alpha) +
+       "\nabsorption = " + num(m.absorption) + "\nincident = " + num(m.incident) + "\nambient = " + num(m.ambient) +
+       "\nbase_color = " + vec(m.base_color) + "\n";
+  t += "\n[lighting]\npreset = " + quoted(preset_name(s.lighting)) + "\ndirection = " + vec(s.light_direction) +
+       "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\n";
+  if (s.environment) t += "environment = " + quoted(std::filesystem::absolute(*s.environment).string()) + "\n";
+  t += "\n[camera]\nazimuth_deg = " + num(s.azimuth_deg) + "\nelevation_deg = " + num(s.elevation_deg) +
+       "\nfov_deg = " + num(s.fov_deg) + "\nmargin = " + num(s.margin) + "\ntarget = " + vec(s.target) + "\n";
+  t += "\n[image]\nwidth = " + std::to_string(s.width) + "\nheight = " + std::to_string(s.height) +
+       "\nexposure = " + num(s.exposure) + "\nbackground = " + vec(s.background) + "\n";
+  if (s.medium) {
+    const Medium& md = *s.medium;
+    t += "\n[medium]\nsigma_s = " + vec(md.sigma_s) + "\nsigma_a = " + vec(md.sigma_a) + "\ng = " + num(md.g) +
+         "\nior = " + num(md.ior) + "\nroughness = " + num(md.roughness) + "\nsize_mm = " + num(md.size_mm) + "\n";
+  }
+  return t;
 }
 
 StimulusScene LoadedStimulus::scene() const {

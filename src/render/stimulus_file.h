@@ -38,6 +38,10 @@ struct StimulusSpec {
 
 Result<StimulusSpec> load_stimulus(const std::filesystem::path& path);
 
+// The spec as a stimulus file that load_stimulus reads back to the same values (paths written as
+// made absolute, so that the file can be written anywhere).
+std::string stimulus_to_toml(const StimulusSpec& spec);
+
 // The camera direction (object to eye) of azimuth and elevation: azimuth 0 looks from +z.
 glm::vec3 view_direction(float azimuth_deg, float elevation_deg);
 
