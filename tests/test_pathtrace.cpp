@@ -503,6 +503,40 @@ TEST(PathTracer, HardCasesStayFinite) {
   }
 }
 
+TEST(PathTracer, TheGuidedLampConnectionChangesOnlyTheNoise) {
+  // A rough dielectric sphere of a scattering medium under a top lamp: the mean over the object
+  // with and without the guided connection agree within four standard errors, and the guided
+  // render is the less noisy at equal samples.
+  const Mesh sphere = icosphere(1.0f, 3);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.medium = medium(sphere, {2.0f, 1.5f, 1.0f}, glm::vec3(0.05f), 0.3f, 1.5f, 0.25f);
+  s.medium.size_mm = 10.0f;
+  s.light.kind = Light::Kind::Directional;
+  s.light.direction = {0.2f, 1.0f, 0.3f};
+  s.light.radius_deg = 2.0f;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0.3f, 1}, 0.7f);
+  double mean[2], se[2], noise[2];
+  for (int guided = 0; guided < 2; ++guided) {
+    ReferenceOptions o;
+    o.width = o.height = 20;
+    o.guide = guided == 1;
+    o.seed = 5 + uint64_t(guided);
+    auto pt = build(s, o);
+    ASSERT_TRUE(pt);
+    Accumulator acc(20, 20);
+    ASSERT_TRUE(pt->render(acc, 0, 256).ok());
+    const std::vector<double> lum = covered(acc.image(), -1);
+    ASSERT_GT(lum.size(), 100u);
+    const Stats st = stats(lum);
+    mean[guided] = st.mean;
+    noise[guided] = acc.noise();
+    se[guided] = acc.noise() / std::sqrt(double(lum.size()));
+  }
+  EXPECT_NEAR(mean[0], mean[1], 4 * std::hypot(se[0], se[1])) << "unguided " << mean[0] << " guided " << mean[1];
+  EXPECT_LT(noise[1], noise[0]);
+}
+
 TEST(PathTracer, SameImageWhateverTheThreadCount) {
   const Mesh sphere = icosphere(1.0f, 2);
   const auto env = environment(1.0f);

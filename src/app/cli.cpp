@@ -229,12 +229,19 @@ const std::vector<Command>& commands() {
        "behind a dielectric boundary, under the same booth and camera as `lucent render`. Coefficients\n"
        "are per mm at medium.size_mm. IMAGE.exr is linear radiance, IMAGE.png goes through the same\n"
        "display transform as `lucent render`; IMAGE.json beside it records spp, seconds and the noise\n"
-       "(RMS standard error of the pixels' luminance). Ctrl-C stops without writing anything.",
+       "(RMS standard error of the pixels' luminance). Ctrl-C stops without writing anything.\n"
+       "--effects report measures, on a quarter-size pilot, what each effect the scene has changes in\n"
+       "the image when left out (scattering beyond 1, 2, 4 events, the boundary, the anisotropic phase,\n"
+       "shadows, interreflection, the environment's detail) and its time; --effects auto then leaves\n"
+       "out those that contribute at most --tolerance (relative RMSE, the pilot's noise taken out).",
        with_stimulus_options({{"out", "IMAGE", "output image (.exr or .png)", ""},
                               {"spp", "N", "samples per pixel", "64"},
                               {"medium", "PRESET", "marble, skimmilk, wholemilk, skin1, skin2, cream, ketchup, apple", ""},
                               {"seed", "S", "random seed", "1"},
-                              {"threads", "N", "threads (0: all cores)", "0"}}),
+                              {"threads", "N", "threads (0: all cores)", "0"},
+                              {"effects", "WHAT", "all; report (measure each effect's contribution); auto (leave out those under --tolerance); or orders=N,no-boundary,no-anisotropy,no-shadows,no-interreflection,no-environment-detail", "all"},
+                              {"tolerance", "E", "relative RMSE an effect may contribute (noise taken out) to be left out (auto)", "0.01"},
+                              {"pilot-spp", "N", "spp of the effect measurements (at a quarter of the size)", "64"}}),
        0, 1, run_reference},
       {"fit", "fit the shader's parameters to the path-traced reference",
        "lucent fit [STIMULUS.toml | MESH] [--spp N | --reference IMG.exr] [--fit-mode both|reversed|opaque] [--write FITTED.toml]",

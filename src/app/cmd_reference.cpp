@@ -10,6 +10,7 @@
 #include "app/progress.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
+#include "pathtrace/effects.h"
 #include "pathtrace/stimulus_reference.h"
 
 namespace lucent::cli {
@@ -20,6 +21,11 @@ std::atomic<bool> g_interrupted{false};
 void on_interrupt(int) { g_interrupted = true; }
 
 nlohmann::json vec_json(const glm::vec3& v) { return {v.x, v.y, v.z}; }
+
+nlohmann::json physics_json(const pathtrace::Physics& p) {
+  return {{"max_scatter", p.max_scatter}, {"boundary", p.boundary}, {"anisotropy", p.anisotropy},
+          {"shadows", p.shadows}, {"interreflection", p.interreflection}, {"environment_detail", p.environment_detail}};
+}
 
 }  // namespace
 
@@ -60,12 +66,54 @@ int run_reference(const Args& args) {
   ref->options.seed = uint64_t(*seed);
   ref->options.threads = int(*threads);
   const std::string source = spec.mesh ? spec.mesh->string() : "the default scene";
+  const std::string effects = args.value_or("effects", "all");
+  Result<double> tolerance = args.number("tolerance", 0.01, 0.0, 10.0);
+  if (!tolerance) return report(tolerance.error());
+  Result<long> pilot_spp = args.integer("pilot-spp", 64, 2, 1 << 16);
+  if (!pilot_spp) return report(pilot_spp.error());
+  if (effects != "auto" && effects != "report") {
+    Result<pathtrace::Physics> ph = pathtrace::parse_physics(effects);
+    if (!ph) return report(ph.error());
+    ref->options.physics = *ph;
+  }
   Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, source);
   if (!pt) return report(pt.error());
 
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
   ProgressBar bar;
+  nlohmann::json effects_json;
+  if (effects == "auto" || effects == "report") {
+    // A pilot at a quarter of the size: what each effect changes, and what it costs.
+    pathtrace::ReferenceOptions pilot = ref->options;
+    pilot.width = std::max(16, pilot.width / 4);
+    pilot.height = std::max(16, pilot.height / 4);
+    pathtrace::Control ctl;
+    ctl.cancel = &g_interrupted;
+    ctl.progress = [&](double f) { bar("effects", f); };
+    Result<pathtrace::EffectReport> rep = pathtrace::measure_effects(ref->scene, pilot, int(*pilot_spp), source, ctl);
+    if (!rep) return report(g_interrupted ? Error::runtime("reference: interrupted; nothing was written") : rep.error());
+    const pathtrace::Physics chosen = pathtrace::choose_physics(*rep, *tolerance);
+    if (bar.tty) std::fprintf(stderr, "\n");
+    std::printf("effects (pilot %dx%d, %ld spp; noise floor %.4f, full render %.2f s):\n", pilot.width, pilot.height,
+                *pilot_spp, rep->noise_floor, rep->full_seconds);
+    std::printf("  %-32s %10s %13s %9s %s\n", "left out", "error", "contribution", "time", effects == "auto" ? "kept?" : "");
+    nlohmann::json rows = nlohmann::json::array();
+    for (const pathtrace::EffectCost& e : rep->effects) {
+      const bool dropped = effects == "auto" && e.contribution <= *tolerance;
+      std::printf("  %-32s %10.4f %13.4f %8.2fs %s\n", e.name.c_str(), e.error, e.contribution, e.seconds,
+                  effects == "auto" ? (dropped ? "left out" : "kept") : "");
+      rows.push_back({{"effect", e.name}, {"error", e.error}, {"contribution", e.contribution}, {"seconds", e.seconds},
+                      {"left_out", dropped}});
+    }
+    effects_json = {{"mode", effects}, {"tolerance", *tolerance}, {"pilot_spp", *pilot_spp},
+                    {"noise_floor", rep->noise_floor}, {"full_seconds", rep->full_seconds}, {"effects", rows}};
+    if (effects == "auto") {
+      ref->options.physics = chosen;
+      pt = pathtrace::PathTracer::build(ref->scene, ref->options, source);
+      if (!pt) return report(pt.error());
+    }
+  }
   pathtrace::Accumulator acc(ref->options.width, ref->options.height);
   const auto t0 = std::chrono::steady_clock::now();
   // Passes of doubling size, so that progress and the ETA move evenly from the start.
@@ -99,7 +147,9 @@ int run_reference(const Args& args) {
                       {"medium", medium_json(ref->scene.medium)},
                       {"events", acc.events},
                       {"leaked_paths", acc.leaks},
-                      {"cut_paths", acc.cut}};
+                      {"cut_paths", acc.cut},
+                      {"physics", physics_json(ref->options.physics)}};
+  if (!effects_json.is_null()) j["effects"] = effects_json;
   std::filesystem::path side = out_path;
   side.replace_extension(".json");
   if (Status s = write_text_file(side, j.dump(2) + "\n"); !s) return report(s.error());

@@ -56,10 +56,12 @@ struct PathTracer::Impl {
   std::vector<glm::vec3> pigment;  // per texel: sqrt(linear albedo), the transmittance of one crossing
   glm::vec3 sigma_s{0}, sigma_t{0};  // per world unit
   float g = 0.0f, ior = 1.0f, alpha = 0.0f;
-  bool volume = false, scattering = false, null_boundary = true;
+  bool volume = false, scattering = false, chromatic = false, null_boundary = true;
   Physics physics;
   Light light;
   float cos_radius = 1.0f, cone_pdf = 0.0f;
+  bool guided = false;       // the guided connection through a rough boundary to a lamp
+  float guide_cos = 1.0f;    // its cone's half-angle cosine
   glm::vec3 lamp_radiance{0.0f};
   std::unique_ptr<textures::EnvironmentSampler> mean_environment;  // environment_detail off
   const textures::EnvironmentSampler* env = nullptr;
@@ -143,10 +145,86 @@ struct PathTracer::Impl {
 
   // Radiance arriving along a ray that leaves the scene; `specular`: its direction was not drawn
   // from a density that light sampling shares.
-  glm::vec3 escaped(const glm::vec3& d, bool specular, float last_pdf) const {
+  // The pdfs, at the last scattering vertex, of the direction that led straight to the boundary
+  // vertex now in hand: by the phase function, and by the guided cone (0: no cone there). The
+  // path scatter -> boundary -> lamp has three strategies: phase then the lamp sampled at the
+  // boundary, phase then the BSDF sampled, the cone then the lamp sampled.
+  struct Chain {
+    float phase_pdf = 0.0f, cone_pdf = 0.0f;
+    bool active() const { return cone_pdf > 0.0f; }
+  };
+
+  static float weight3(float a, float b, float c) {
+    const double a2 = double(a) * a, b2 = double(b) * b, c2 = double(c) * c;
+    const double sum = a2 + b2 + c2;
+    return sum > 0.0 && std::isfinite(sum) ? float(a2 / sum) : 0.0f;
+  }
+
+  glm::vec3 escaped(const glm::vec3& d, bool specular, float last_pdf, const Chain& chain) const {
     const glm::vec3 le = light_radiance(d);
     if (specular || le == glm::vec3(0.0f)) return le;
-    return le * power_heuristic(last_pdf, light_pdf(d));
+    const float pl = light_pdf(d);
+    if (chain.active() && pl > 0.0f)
+      return le * weight3(chain.phase_pdf * last_pdf, chain.phase_pdf * pl, chain.cone_pdf * pl);
+    return le * power_heuristic(last_pdf, pl);
+  }
+
+  // The guide at a scattering point x: where the lamp's light refracted into the medium comes
+  // from, found by a probe towards the lamp: the boundary point y0 there, and the direction from x
+  // that meets the refracted ray (travel inside towards y0). Inactive where the boundary is far
+  // (transmittance below e^-12), faces away from the lamp, or is not found.
+  struct Guide {
+    bool active = false;
+    glm::vec3 axis{0.0f};
+    float cos_cone = 1.0f, pdf = 0.0f;
+    float pdf_of(const glm::vec3& w) const { return active && glm::dot(w, axis) >= cos_cone ? pdf : 0.0f; }
+  };
+
+  Guide guide_at(const glm::vec3& x) const {
+    Guide gd;
+    if (!guided) return gd;
+    Hit y;
+    if (!intersect(x, light.direction, y)) return gd;
+    const float smin = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));
+    if (!(smin * y.t < 12.0f) || !(glm::dot(light.direction, y.ns) > 0.0f)) return gd;
+    glm::vec3 inward;
+    if (!refract(light.direction, y.ns, 1.0f / ior, inward)) return gd;
+    gd.active = true;
+    gd.axis = -inward;
+    gd.cos_cone = guide_cos;
+    gd.pdf = 1.0f / (2.0f * kPi * (1.0f - guide_cos));
+    return gd;
+  }
+
+  // Strategy three: a direction from x drawn in the guide's cone, straight to the boundary, and
+  // the lamp through the boundary's BSDF there; its MIS weight against the other two.
+  glm::vec3 connect_guided(const glm::vec3& x, const glm::vec3& d_in, const Guide& gd, Rng& rng) const {
+    const float u1 = rng.next(), u2 = rng.next();
+    const float ct = 1.0f - u1 * (1.0f - gd.cos_cone), st = std::sqrt(std::max(0.0f, 1.0f - ct * ct));
+    glm::vec3 t, b;
+    basis(gd.axis, t, b);
+    const glm::vec3 w = glm::normalize(st * std::cos(2.0f * kPi * u2) * t + st * std::sin(2.0f * kPi * u2) * b + ct * gd.axis);
+    Hit y;
+    if (!intersect(x, w, y) || !(glm::dot(w, y.ng) > 0.0f)) return glm::vec3(0.0f);
+    const glm::vec3 tr = glm::exp(-sigma_t * y.t);
+    if (!(max3(tr) > 1e-12f)) return glm::vec3(0.0f);
+    const glm::vec3 wo = -w;
+    glm::vec3 n = -y.ns;
+    if (!(glm::dot(wo, n) > 1e-4f)) n = -y.ng;
+    glm::vec3 tn, bn;
+    basis(n, tn, bn);
+    const glm::vec3 wo_l(glm::dot(wo, tn), glm::dot(wo, bn), std::max(glm::dot(wo, n), 1e-6f));
+    glm::vec3 wl, le;
+    float pl;
+    if (!sample_light(rng, wl, pl, le) || !(pl > 0.0f) || !(glm::dot(wl, y.ng) > 0.0f)) return glm::vec3(0.0f);
+    const glm::vec3 wi_l(glm::dot(wl, tn), glm::dot(wl, bn), glm::dot(wl, n));
+    if (!(wi_l.z < 0.0f)) return glm::vec3(0.0f);
+    const BsdfValue v = rough_dielectric_eval(wo_l, wi_l, alpha, ior, 1.0f);
+    if (!(v.f_cos > 0.0f)) return glm::vec3(0.0f);
+    if (physics.shadows && occluded(y.p + y.ng * eps, wl)) return glm::vec3(0.0f);
+    const float pp = hg_phase(glm::dot(d_in, w), g);
+    const float wt = weight3(gd.pdf * pl, pp * pl, pp * v.pdf);
+    return le * tr * pigment_at(y.uv) * (pp * v.f_cos / (pl * gd.pdf) * wt);
   }
 
   // Transmittance from a point inside the medium to the light along w, through index-matched
@@ -183,7 +261,7 @@ struct PathTracer::Impl {
   // path arrived from outside, transmitted when from inside).
   glm::vec3 direct_from_surface(const Hit& h, const glm::vec3& wo_l, const glm::vec3& t, const glm::vec3& b,
                                 const glm::vec3& n, bool entering, float eta_a, float eta_b,
-                                const glm::vec3& pig, Rng& rng) const {
+                                const glm::vec3& pig, const Chain& chain, Rng& rng) const {
     glm::vec3 wl, le;
     float pdf;
     if (!sample_light(rng, wl, pdf, le) || !(pdf > 0.0f)) return glm::vec3(0.0f);
@@ -194,7 +272,9 @@ struct PathTracer::Impl {
     if (!(v.f_cos > 0.0f)) return glm::vec3(0.0f);
     if (physics.shadows && occluded(h.p + h.ng * eps, wl)) return glm::vec3(0.0f);
     const glm::vec3 filt = entering ? glm::vec3(1.0f) : pig;
-    return le * filt * (v.f_cos / pdf * power_heuristic(pdf, v.pdf));
+    const float w = chain.active() && !entering ? weight3(chain.phase_pdf * pdf, chain.phase_pdf * v.pdf, chain.cone_pdf * pdf)
+                                                : power_heuristic(pdf, v.pdf);
+    return le * filt * (v.f_cos / pdf * w);
   }
 
   // Russian roulette at scattering and reflection events, on the throughput without the
@@ -202,6 +282,19 @@ struct PathTracer::Impl {
   // The distance along d at which a ray leaving a surface point starts: eps off the surface.
   float leave(const glm::vec3& d, const glm::vec3& ng) const {
     return eps / std::max(std::abs(glm::dot(d, ng)), 1e-2f);
+  }
+
+  // On entering a chromatic medium the path keeps one channel, chosen in proportion to the
+  // throughput (beta becomes e_c sum(beta): unbiased). Across hundreds of scattering events the
+  // three channels' weights would otherwise drift apart without bound; with one the spectral MIS
+  // of the free flights reduces to plain tracking in that channel (weight: the albedo).
+  void collapse(glm::vec3& beta, Rng& rng) const {
+    const float sum = beta.x + beta.y + beta.z;
+    if (!chromatic || !(sum > 0.0f)) return;
+    const float u = rng.next() * sum;
+    const int c = u < beta.x ? 0 : (u < beta.x + beta.y ? 1 : 2);
+    beta = glm::vec3(0.0f);
+    beta[c] = sum;
   }
 
   bool roulette(glm::vec3& beta, float eta_scale, Rng& rng) const {
@@ -221,6 +314,7 @@ struct PathTracer::Impl {
     glm::vec3 L(0.0f), beta(1.0f);
     bool inside = false, specular = true, left = false;
     float last_pdf = 0.0f, eta_scale = 1.0f, tnear = 0.0f;
+    Chain chain, next_chain;  // next_chain: set by a scattering vertex for the segment it starts
     int scatters = 0;
     hit_object = false;
     for (int ev = 0;; ++ev) {
@@ -229,12 +323,14 @@ struct PathTracer::Impl {
         break;
       }
       ++stats.events;
+      chain = next_chain;  // valid only for the segment straight from the scattering vertex
+      next_chain = {};
       Hit h;
       const bool found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear);
       tnear = 0.0f;
       if (!inside && !found) {
         if (!hit_object) return background;
-        L += beta * escaped(d, specular, last_pdf);
+        L += beta * escaped(d, specular, last_pdf, chain);
         break;
       }
       if (inside) {
@@ -261,9 +357,12 @@ struct PathTracer::Impl {
             o += t * d;
             if (physics.max_scatter >= 0 && ++scatters > physics.max_scatter) break;
             if (null_boundary) L += beta * direct_from_medium(o, d, rng);
+            const Guide gd = guide_at(o);
+            if (gd.active) L += beta * connect_guided(o, d, gd, rng);
             const glm::vec3 nd = hg_sample(d, g, rng.next(), rng.next());
             last_pdf = hg_phase(glm::dot(d, nd), g);
             specular = false;
+            next_chain = {last_pdf, gd.pdf_of(nd)};
             d = nd;
             if (!roulette(beta, eta_scale, rng)) break;
             continue;
@@ -280,6 +379,7 @@ struct PathTracer::Impl {
       const glm::vec3 pig = pigment_at(h.uv);
       if (null_boundary) {
         beta *= pig;
+        if (entering) collapse(beta, rng);
         inside = entering;
         left = left || !inside;
         o = h.p;
@@ -296,7 +396,7 @@ struct PathTracer::Impl {
         glm::vec3 t, b;
         basis(n, t, b);
         const glm::vec3 wo_l(glm::dot(wo, t), glm::dot(wo, b), std::max(glm::dot(wo, n), 1e-6f));
-        L += beta * direct_from_surface(h, wo_l, t, b, n, entering, eta_a, eta_b, pig, rng);
+        L += beta * direct_from_surface(h, wo_l, t, b, n, entering, eta_a, eta_b, pig, chain, rng);
         BsdfSample s;
         const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
         if (!rough_dielectric_sample(wo_l, alpha, eta_a, eta_b, uc, u1, u2, s)) break;
@@ -318,6 +418,8 @@ struct PathTracer::Impl {
         specular = true;
       }
       if (transmitted) beta *= pig;
+      if (inside && transmitted && alpha > 0.0f) next_chain = chain;  // scatter -> boundary -> escape
+      if (!inside && glm::dot(wi, h.ng) < 0.0f) collapse(beta, rng);
       inside = glm::dot(wi, h.ng) < 0.0f;
       left = left || !inside;
       o = h.p;
@@ -430,6 +532,8 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   impl->sigma_t = (m.sigma_s + m.sigma_a) * mm_per_unit;
   impl->volume = !m.empty();
   impl->scattering = m.sigma_s.x > 0.0f || m.sigma_s.y > 0.0f || m.sigma_s.z > 0.0f;
+  impl->chromatic = impl->scattering && (impl->sigma_s.x != impl->sigma_s.y || impl->sigma_s.y != impl->sigma_s.z ||
+                                         impl->sigma_t.x != impl->sigma_t.y || impl->sigma_t.y != impl->sigma_t.z);
   impl->g = m.g;
   impl->ior = m.ior;
   impl->alpha = std::max(m.roughness, 0.0f);
@@ -481,6 +585,9 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
         impl->pigment[size_t(y) * size_t(t.width) + size_t(x)] = c;
       }
   }
+  impl->guided = options.guide && impl->volume && impl->scattering && !impl->null_boundary && impl->alpha > 0.0f &&
+                 scene.light.kind == Light::Kind::Directional;
+  impl->guide_cos = std::cos(std::clamp(1.5f * impl->alpha, 0.05f, 1.0f));
   impl->camera = scene.camera;
   impl->background = scene.background;
   impl->max_events = std::max(1, options.max_events);

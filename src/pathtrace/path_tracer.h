@@ -9,8 +9,9 @@
 // three channels (one distance for all, each channel weighted by its own transmittance), so a
 // coloured medium is unbiased; Henyey-Greenstein scattering; next-event estimation from inside
 // the medium where the boundary lets a straight shadow ray through (index-matched), and at rough
-// boundary vertices through the GGX BSDF; light found by escaping paths is weighted against it by
-// the power heuristic. Paths end by Russian roulette on their throughput, not at a fixed depth.
+// boundary vertices through the GGX BSDF, and, under a lamp behind a rough boundary, a connection
+// from each scattering point through a cone of directions around where the lamp's refracted light
+// enters; every way of finding the light is weighted against the others by the power heuristic. Paths end by Russian roulette on their throughput, not at a fixed depth.
 // A printed texture is a thin pigment layer at the boundary: each crossing transmits sqrt(albedo),
 // so light that enters and leaves is filtered by the albedo once.
 #pragma once
@@ -76,6 +77,10 @@ struct ReferenceOptions {
   int threads = 0;                  // 0: all cores
   Physics physics;
   int max_events = 1 << 20;         // a safety net per path (counted as cut), never reached by roulette in practice
+  // Under a lamp, behind a rough boundary: at each scattering point also connect through a cone
+  // of directions around where the lamp's refracted light comes from (MIS with the other ways;
+  // off only to test that it changes nothing but the noise).
+  bool guide = true;
 };
 
 // The running sums of a render; samples can be added in passes (progressive rendering).
