@@ -435,6 +435,20 @@ TEST(CliReference, RefusesBadInputBeforeAnyWork) {
   EXPECT_FALSE(std::filesystem::exists(dir / "r.json"));
 }
 
+TEST(CliReference, EffectsAutoRecordsWhatItLeftOut) {
+  TempDir dir;
+  CliRun r = lucent_run("reference --effects auto --tolerance 0.05 --pilot-spp 4 --spp 2 --width 64 --height 48 --out '" +
+                        (dir / "r.exr").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "r.json"));
+  ASSERT_TRUE(j.contains("effects"));
+  EXPECT_EQ(j["effects"]["mode"], "auto");
+  EXPECT_GE(j["effects"]["effects"].size(), 5u);  // orders 1, 2, 4, boundary, shadows, interreflection, environment
+  for (const auto& e : j["effects"]["effects"])
+    EXPECT_EQ(e["left_out"].get<bool>(), e["contribution"].get<double>() <= 0.05) << e["effect"];
+  EXPECT_EQ(lucent_run("reference --effects no-gravity --out '" + (dir / "x.exr").string() + "'").code, 2);
+}
+
 TEST(CliFit, FitsBothModesAndWritesALoadableStimulus) {
   TempDir dir;
   CliRun r = lucent_run("fit --lighting top --medium skin1 --spp 8 --width 48 --height 36 --max-evaluations 120 --write '" +

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 #include <random>
 
 #include <glm/geometric.hpp>
@@ -13,6 +14,7 @@
 #include "core/default_scene.h"
 #include "core/topology.h"
 #include "pathtrace/compare.h"
+#include "pathtrace/effects.h"
 #include "pathtrace/fit.h"
 #include "render/gl_context.h"
 #include "pathtrace/path_tracer.h"
@@ -535,6 +537,54 @@ TEST(PathTracer, TheGuidedLampConnectionChangesOnlyTheNoise) {
   }
   EXPECT_NEAR(mean[0], mean[1], 4 * std::hypot(se[0], se[1])) << "unguided " << mean[0] << " guided " << mean[1];
   EXPECT_LT(noise[1], noise[0]);
+}
+
+TEST(Effects, OnlyWhatTheSceneHasIsListedAndWhatDoesNothingIsLeftOut) {
+  const Mesh sphere = icosphere(1.0f, 2);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.light.kind = Light::Kind::Directional;
+  s.light.direction = {0.3f, 1.0f, 0.2f};
+  s.light.radius_deg = 3.0f;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0.2f, 1}, 0.7f);
+  auto names = [&]() {
+    std::set<std::string> n;
+    for (const auto& e : pathtrace::scene_effects(s)) n.insert(e.name);
+    return n;
+  };
+  // An absorbing, index-matched, isotropic medium under a lamp: no orders, boundary, anisotropy
+  // or environment to leave out.
+  s.medium = medium(sphere, glm::vec3(0.0f), glm::vec3(0.5f), 0.0f, 1.0f);
+  EXPECT_EQ(names(), (std::set<std::string>{"shadows", "interreflection"}));
+  s.medium = medium(sphere, glm::vec3(3.0f), glm::vec3(0.05f), 0.5f, 1.5f, 0.3f);
+  s.medium.size_mm = 4.0f;
+  EXPECT_EQ(names().size(), 7u);  // 1, 2, 4 orders, boundary, anisotropy, shadows, interreflection
+
+  // A convex sphere neither shadows nor meets itself: those two contribute nothing (the same
+  // random streams give the same image), while cutting the scattering at one event does.
+  ReferenceOptions o;
+  o.width = o.height = 16;
+  Result<pathtrace::EffectReport> rep = pathtrace::measure_effects(s, o, 16, "sphere");
+  ASSERT_TRUE(rep.ok()) << rep.error().message;
+  EXPECT_GT(rep->noise_floor, 0.0);
+  std::map<std::string, double> c;
+  for (const auto& e : rep->effects) c[e.name] = e.contribution;
+  EXPECT_EQ(c["shadows"], 0.0);
+  EXPECT_EQ(c["interreflection"], 0.0);
+  EXPECT_GT(c["scattering beyond 1"], 0.2);
+  const pathtrace::Physics p = pathtrace::choose_physics(*rep, 0.01);
+  EXPECT_FALSE(p.shadows);
+  EXPECT_FALSE(p.interreflection);
+  EXPECT_TRUE(p.boundary);
+  EXPECT_EQ(p.max_scatter, -1);
+  // Parsing the explicit list.
+  Result<pathtrace::Physics> q = pathtrace::parse_physics("orders=2,no-shadows,no-environment-detail");
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ(q->max_scatter, 2);
+  EXPECT_FALSE(q->shadows);
+  EXPECT_FALSE(q->environment_detail);
+  EXPECT_TRUE(q->boundary);
+  EXPECT_FALSE(pathtrace::parse_physics("no-gravity").ok());
 }
 
 TEST(PathTracer, SameImageWhateverTheThreadCount) {
