@@ -150,6 +150,20 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   EXPECT_TRUE(std::filesystem::exists(out / "sets" / "tiny" / "scene" / "renders" / "texture1_diffused_whole.png"));
   std::this_thread::sleep_for(1000ms);
   keys("p");
+  // The path-traced reference beside the shader in the Stimulus workspace: G starts it on the job
+  // thread, passes appear as they finish, C stops it (the log says at how many spp).
+  keys("F1 g");
+  bool stopped = false;
+  for (int i = 0; i < 100 && test::read_file(dir / "app.log").find("reference: ") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(100ms);
+    if (i == 50) keys("p c");  // five seconds in: a screenshot with the reference shown, then cancel
+  }
+  {
+    const std::string log = test::read_file(dir / "app.log");
+    const size_t at = log.find("reference: stopped at ");
+    stopped = at != std::string::npos && std::atoi(log.c_str() + at + 22) >= 1;
+    EXPECT_TRUE(stopped) << log;
+  }
   keys("F1 n p F4 s");
   // The participant's window: instructions, the rating of two trials, done.
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
@@ -198,7 +212,7 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   size_t shots = 0;
   for (const auto& e : std::filesystem::directory_iterator(out / "screenshots")) shots += e.path().extension() == ".png";
-  EXPECT_EQ(shots, 7u);  // Bake & textures, Export, the set, Stimulus, the paused session, Sessions, Results
+  EXPECT_EQ(shots, 8u);  // Bake & textures, Export, the set, the reference, Stimulus, the paused session, Sessions, Results
   // The Export workspace showed texture 1's package with the pre-flight's places marked on it: at
   // 20 mm the default scene's fins are thinner than the printers' 0.5 mm (up to 10 places listed).
   const std::string log = test::read_file(dir / "app.log");

@@ -43,6 +43,7 @@
 #include "core/default_scene.h"
 #include "io/image_io.h"
 #include "io/mesh_import.h"
+#include "pathtrace/stimulus_reference.h"
 #include "print/package.h"
 #include "render/gl_context.h"
 
@@ -148,7 +149,7 @@ const char* kWorkspaces[] = {"Stimulus", "Bake & textures", "Export", "Sessions"
 // The Stimulus workspace's keys, as shown on screen (those of `lucent view`, in one window).
 const char* kStimulusKeys =
     "Q/A rho_d up/down   W/S rho_s up/down   E/D alpha up/down (x1.25)   M mode   L lighting   N texture   "
-    "arrows or mouse drag: orbit";
+    "arrows or mouse drag: orbit   G path-traced reference (C cancels)";
 
 // A print package's mesh is Z up in millimetres; shown Y up (a quarter turn about x), like the bake.
 glm::vec3 z_up_to_y_up(const glm::vec3& p) { return {p.x, p.z, -p.y}; }
@@ -241,6 +242,54 @@ int run_app(const Args& args) {
   nlohmann::json session_view;  // the session's last status
   std::filesystem::file_time_type status_stamp{};
   int shot = 0;
+
+  // The Stimulus workspace's path-traced reference of what the shader shows: rendered in passes
+  // on the job thread, each finished pass published here for the window to show beside it.
+  struct ReferenceView {
+    std::mutex m;
+    Image display;  // RGB, display-encoded
+    int version = 0, spp = 0;
+    double noise = 0;
+    std::string label;
+  } refview;
+  GLuint ref_texture = 0;
+  int ref_shown = -1, ref_w = 0, ref_h = 0;
+  int medium_pick = 0;
+  auto start_reference = [&] {
+    if (!stim || job.running) return;
+    LoadedStimulus copy = *stim;
+    copy.spec.width = 320;
+    copy.spec.height = std::max(16, int(320.0f * float(stim->spec.height) / float(std::max(1, stim->spec.width))));
+    copy.spec.medium = medium_preset(medium_presets()[size_t(medium_pick)].name).value();
+    const float ev = exposure;
+    job.start("reference", [&, copy, ev]() -> Status {
+      Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(copy);
+      if (!ref) return ref.error();
+      Result<std::unique_ptr<pathtrace::PathTracer>> pt =
+          pathtrace::PathTracer::build(ref->scene, ref->options, copy.spec.mesh ? copy.spec.mesh->string() : "the default scene");
+      if (!pt) return pt.error();
+      pathtrace::Accumulator acc(copy.spec.width, copy.spec.height);
+      const int total = 1024;
+      for (int done = 0, pass = 1; done < total; done += pass, pass = std::min(pass * 2, 64)) {
+        pathtrace::Control ctl;
+        ctl.cancel = &job.cancel;
+        ctl.progress = [&](double f) { job.progress("reference", (done + f * pass) / total); };
+        if (Status st = (*pt)->render(acc, done, pass, ctl); !st)
+          return Error::runtime("stopped at " + std::to_string(acc.samples) + " spp");
+        const Image d = display_transform(acc.image(), ev);
+        Image rgb(d.width, d.height, 3);
+        for (size_t i = 0, j = 0; i < d.pixels.size(); ++i)
+          if (i % 4 != 3) rgb.pixels[j++] = d.pixels[i];
+        std::lock_guard<std::mutex> lock(refview.m);
+        refview.display = std::move(rgb);
+        refview.spp = acc.samples;
+        refview.noise = acc.noise();
+        refview.label = copy.spec.medium->preset + ", " + preset_name(copy.spec.lighting);
+        ++refview.version;
+      }
+      return {};
+    });
+  };
 
   auto start_bake = [&] {
     job.start("bake", [&, mesh = std::string(mesh_path), res, samples, denoise]() -> Status {
@@ -415,6 +464,7 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_U && workspace == 1) start_set();
       else if (workspace == 0 && apply_viewer_key(key, m, azimuth, elevation)) {}
       else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 5;
+      else if (key == GLFW_KEY_G && workspace == 0) start_reference();
       else if (workspace == 2 && (key == GLFW_KEY_LEFT || key == GLFW_KEY_RIGHT || key == GLFW_KEY_UP || key == GLFW_KEY_DOWN)) {
         ward::Material unused;  // only the orbit keys here
         apply_viewer_key(key, unused, export_az, export_el);
@@ -597,6 +647,12 @@ int run_app(const Args& args) {
           ImGui::SliderFloat("exposure (EV)", &exposure, -6.0f, 6.0f);
           if (lighting == 4) ImGui::SliderFloat3("light direction", &light_direction.x, -1.0f, 1.0f);
           ImGui::Columns(1);
+          std::vector<const char*> media;
+          for (const MediumPreset& mp : medium_presets()) media.push_back(mp.name);
+          ImGui::SetNextItemWidth(200);
+          ImGui::Combo("medium", &medium_pick, media.data(), int(media.size()));
+          ImGui::SameLine();
+          if (ImGui::Button("Path-traced reference (G)")) start_reference();
         }
         break;
       case 1:
@@ -746,6 +802,28 @@ int run_app(const Args& args) {
       default: break;
     }
     ImGui::End();
+    // The reference beside the real-time view, bottom right of the Stimulus workspace.
+    if (workspace == 0) {
+      {
+        std::lock_guard<std::mutex> lock(refview.m);
+        if (refview.version != ref_shown && !refview.display.empty()) {
+          ref_texture = upload_image(refview.display, ref_texture);
+          ref_w = refview.display.width;
+          ref_h = refview.display.height;
+          ref_shown = refview.version;
+        }
+      }
+      if (ref_texture) {
+        ImGui::SetNextWindowPos(ImVec2(float(fw) - 10.0f, float(fh) - 10.0f), ImGuiCond_Always, ImVec2(1.0f, 1.0f));
+        ImGui::Begin("Path-traced reference", nullptr, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoCollapse);
+        {
+          std::lock_guard<std::mutex> lock(refview.m);
+          ImGui::Text("%s: %d spp, noise %.4f", refview.label.c_str(), refview.spp, refview.noise);
+        }
+        ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(ref_texture)), ImVec2(float(ref_w), float(ref_h)));
+        ImGui::End();
+      }
+    }
     for (const auto& [at, colour] : marks) {
       ImGui::GetForegroundDrawList()->AddCircle(at, 9.0f, colour, 16, 2.5f);
       ImGui::GetForegroundDrawList()->AddCircleFilled(at, 3.0f, colour);
