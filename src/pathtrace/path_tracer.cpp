@@ -38,6 +38,30 @@ struct Hit {
 
 float max3(const glm::vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 
+// The point of triangle abc nearest to p (Ericson, Real-Time Collision Detection, 5.1.5: by the
+// Voronoi region of p among the corners, edges and face).
+glm::vec3 closest_point_on_triangle(const glm::vec3& p, const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+  const glm::vec3 ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0.0f && d2 <= 0.0f) return a;
+  const glm::vec3 bp = p - b;
+  const float d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0.0f && d4 <= d3) return b;
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0f && d1 >= 0.0f && d3 <= 0.0f) return a + (d1 / (d1 - d3)) * ab;
+  const glm::vec3 cp = p - c;
+  const float d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0.0f && d5 <= d6) return c;
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0f && d2 >= 0.0f && d6 <= 0.0f) return a + (d2 / (d2 - d6)) * ac;
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0.0f && (d4 - d3) >= 0.0f && (d5 - d6) >= 0.0f) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const float den = va + vb + vc;
+  if (!(std::abs(den) > 0.0f)) return a;  // a degenerate triangle: its first corner
+  const float v = vb / den, w = vc / den;
+  return a + ab * v + ac * w;
+}
+
 float power_heuristic(float a, float b) {
   const float a2 = a * a, b2 = b * b;
   return a2 + b2 > 0.0f && std::isfinite(a2 + b2) ? a2 / (a2 + b2) : (a > b ? 1.0f : 0.0f);
@@ -57,6 +81,12 @@ struct PathTracer::Impl {
   glm::vec3 sigma_s{0}, sigma_t{0};  // per world unit
   float g = 0.0f, ior = 1.0f, alpha = 0.0f;
   bool volume = false, scattering = false, chromatic = false, null_boundary = true;
+  float mfp = 0.0f, sigma_min = 0.0f;  // the longest mean free path, the smallest extinction (world units)
+  // The free-flight shortcut: after a scattering event whose known free radius fell below
+  // query_below mean free paths, the distance to the nearest surface is asked for (up to
+  // query_limit of them). Measured on the back-lit bunny in marble: (1, 8) is the fastest of
+  // (0: never), (1, 8), (2, 16), (4, 32), (1, 32); most events happen near the surface.
+  float query_below = 1.0f, query_limit = 8.0f;
   Physics physics;
   Light light;
   float cos_radius = 1.0f, cone_pdf = 0.0f;
@@ -94,6 +124,32 @@ struct PathTracer::Impl {
     h.ng = ng;
     h.ns = ns;
     if (!mesh.uvs.empty()) h.uv = w * mesh.uvs[tri[0]] + u * mesh.uvs[tri[1]] + v * mesh.uvs[tri[2]];
+    return true;
+  }
+
+  // The distance from p to the nearest triangle, or `limit` when none is nearer (Embree's point
+  // query with the closest point on each candidate triangle).
+  float surface_distance(const glm::vec3& p, float limit) const {
+    if (!(limit > 0.0f)) return 0.0f;
+    RTCPointQuery q;
+    q.x = p.x;
+    q.y = p.y;
+    q.z = p.z;
+    q.time = 0.0f;
+    q.radius = limit;
+    RTCPointQueryContext ctx;
+    rtcInitPointQueryContext(&ctx);
+    rtcPointQuery(rays->impl().scene, &q, &ctx, &Impl::closest_triangle, const_cast<Impl*>(this));
+    return std::max(0.0f, q.radius * 0.999f - eps);
+  }
+  static bool closest_triangle(RTCPointQueryFunctionArguments* a) {
+    const Impl& im = *static_cast<const Impl*>(a->userPtr);
+    const uint32_t* tri = &im.mesh.indices[size_t(a->primID) * 3];
+    const glm::vec3 p(a->query->x, a->query->y, a->query->z);
+    const float dist = glm::length(p - closest_point_on_triangle(p, im.mesh.positions[tri[0]], im.mesh.positions[tri[1]],
+                                                                  im.mesh.positions[tri[2]]));
+    if (!(dist < a->query->radius)) return false;
+    a->query->radius = dist;
     return true;
   }
 
@@ -180,13 +236,14 @@ struct PathTracer::Impl {
     float pdf_of(const glm::vec3& w) const { return active && glm::dot(w, axis) >= cos_cone ? pdf : 0.0f; }
   };
 
-  Guide guide_at(const glm::vec3& x) const {
+  Guide guide_at(const glm::vec3& x, float free_radius) const {
     Guide gd;
     if (!guided) return gd;
+    // Every boundary point is at least free_radius away: the probe would find it too far.
+    if (!(sigma_min * free_radius < 12.0f)) return gd;
     Hit y;
     if (!intersect(x, light.direction, y)) return gd;
-    const float smin = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));
-    if (!(smin * y.t < 12.0f) || !(glm::dot(light.direction, y.ns) > 0.0f)) return gd;
+    if (!(sigma_min * y.t < 12.0f) || !(glm::dot(light.direction, y.ns) > 0.0f)) return gd;
     glm::vec3 inward;
     if (!refract(light.direction, y.ns, 1.0f / ior, inward)) return gd;
     gd.active = true;
@@ -315,6 +372,7 @@ struct PathTracer::Impl {
     bool inside = false, specular = true, left = false;
     float last_pdf = 0.0f, eta_scale = 1.0f, tnear = 0.0f;
     Chain chain, next_chain;  // next_chain: set by a scattering vertex for the segment it starts
+    float free_radius = 0.0f;  // no surface is nearer to o than this (0: unknown)
     int scatters = 0;
     hit_object = false;
     for (int ev = 0;; ++ev) {
@@ -325,53 +383,63 @@ struct PathTracer::Impl {
       ++stats.events;
       chain = next_chain;  // valid only for the segment straight from the scattering vertex
       next_chain = {};
-      Hit h;
-      const bool found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear);
-      tnear = 0.0f;
-      if (!inside && !found) {
-        if (!hit_object) return background;
-        L += beta * escaped(d, specular, last_pdf, chain);
-        break;
+      // Inside a scattering medium the flight is drawn first: the channel that draws it is chosen
+      // in proportion to the throughput, and its pdf is the mixture over the three (spectral MIS,
+      // one-sample). A flight shorter than the distance known to be free of any surface needs no ray.
+      float tf = std::numeric_limits<float>::infinity();
+      glm::vec3 wsel(1.0f / 3.0f);
+      const bool walk = inside && volume && scattering;
+      if (walk) {
+        const float bsum = beta.x + beta.y + beta.z;
+        if (bsum > 0.0f && std::isfinite(bsum)) wsel = beta / bsum;
+        const float uc = rng.next(), ud = rng.next();
+        const int c = uc < wsel.x ? 0 : (uc < wsel.x + wsel.y ? 1 : 2);
+        if (sigma_t[c] > 0.0f) tf = -std::log1p(-ud) / sigma_t[c];
       }
-      if (inside) {
-        if (!found) {
+      Hit h;
+      bool found = false;
+      if (!(walk && tf < free_radius)) {
+        found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear);
+        tnear = 0.0f;
+        free_radius = 0.0f;
+        if (!inside && !found) {
+          if (!hit_object) return background;
+          L += beta * escaped(d, specular, last_pdf, chain);
+          break;
+        }
+        if (inside && !found) {
           stats.leaked = true;
           break;
         }
-        if (volume && !scattering) {  // absorption only: the transmittance in closed form
-          beta *= glm::exp(-sigma_t * h.t);
-        } else if (volume) {
-          // The channel that draws the distance is chosen in proportion to the throughput, and
-          // the distance's pdf is the mixture over the three (spectral MIS, one-sample).
-          const float bsum = beta.x + beta.y + beta.z;
-          const glm::vec3 wsel = bsum > 0.0f && std::isfinite(bsum) ? beta / bsum : glm::vec3(1.0f / 3.0f);
-          const float uc = rng.next(), ud = rng.next();
-          const int c = uc < wsel.x ? 0 : (uc < wsel.x + wsel.y ? 1 : 2);
-          const float st = sigma_t[c];
-          const float t = st > 0.0f ? -std::log1p(-ud) / st : std::numeric_limits<float>::infinity();
-          if (t < h.t) {
-            const glm::vec3 tr = glm::exp(-sigma_t * t);
-            const float pdf = glm::dot(wsel, sigma_t * tr);
-            if (!(pdf > 0.0f)) break;
-            beta *= sigma_s * tr / pdf;
-            o += t * d;
-            if (physics.max_scatter >= 0 && ++scatters > physics.max_scatter) break;
-            if (null_boundary) L += beta * direct_from_medium(o, d, rng);
-            const Guide gd = guide_at(o);
-            if (gd.active) L += beta * connect_guided(o, d, gd, rng);
-            const glm::vec3 nd = hg_sample(d, g, rng.next(), rng.next());
-            last_pdf = hg_phase(glm::dot(d, nd), g);
-            specular = false;
-            next_chain = {last_pdf, gd.pdf_of(nd)};
-            d = nd;
-            if (!roulette(beta, eta_scale, rng)) break;
-            continue;
-          }
-          const glm::vec3 tr = glm::exp(-sigma_t * h.t);
-          const float pdf = glm::dot(wsel, tr);
-          if (!(pdf > 0.0f)) break;
-          beta *= tr / pdf;
-        }
+      }
+      if (walk && (!found || tf < h.t)) {  // a scattering event at o + tf d
+        const glm::vec3 tr = glm::exp(-sigma_t * tf);
+        const float pdf = glm::dot(wsel, sigma_t * tr);
+        if (!(pdf > 0.0f)) break;
+        beta *= sigma_s * tr / pdf;
+        o += tf * d;
+        // Any surface is at least free_radius - tf away; below a few mean free paths, ask again.
+        free_radius = std::max(0.0f, free_radius - tf);
+        if (free_radius < query_below * mfp) free_radius = surface_distance(o, query_limit * mfp);
+        if (physics.max_scatter >= 0 && ++scatters > physics.max_scatter) break;
+        if (null_boundary) L += beta * direct_from_medium(o, d, rng);
+        const Guide gd = guide_at(o, free_radius);
+        if (gd.active) L += beta * connect_guided(o, d, gd, rng);
+        const glm::vec3 nd = hg_sample(d, g, rng.next(), rng.next());
+        last_pdf = hg_phase(glm::dot(d, nd), g);
+        specular = false;
+        next_chain = {last_pdf, gd.pdf_of(nd)};
+        d = nd;
+        if (!roulette(beta, eta_scale, rng)) break;
+        continue;
+      }
+      if (walk) {  // the flight reached the boundary
+        const glm::vec3 tr = glm::exp(-sigma_t * h.t);
+        const float pdf = glm::dot(wsel, tr);
+        if (!(pdf > 0.0f)) break;
+        beta *= tr / pdf;
+      } else if (inside && volume) {  // absorption only: the transmittance in closed form
+        beta *= glm::exp(-sigma_t * h.t);
       }
       // At the boundary. Geometry decides the side.
       hit_object = true;
@@ -532,6 +600,8 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   impl->sigma_t = (m.sigma_s + m.sigma_a) * mm_per_unit;
   impl->volume = !m.empty();
   impl->scattering = m.sigma_s.x > 0.0f || m.sigma_s.y > 0.0f || m.sigma_s.z > 0.0f;
+  impl->sigma_min = std::min(impl->sigma_t.x, std::min(impl->sigma_t.y, impl->sigma_t.z));
+  impl->mfp = impl->sigma_min > 0.0f ? 1.0f / impl->sigma_min : 0.0f;
   impl->chromatic = impl->scattering && (impl->sigma_s.x != impl->sigma_s.y || impl->sigma_s.y != impl->sigma_s.z ||
                                          impl->sigma_t.x != impl->sigma_t.y || impl->sigma_t.y != impl->sigma_t.z);
   impl->g = m.g;
