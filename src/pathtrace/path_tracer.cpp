@@ -80,7 +80,7 @@ struct PathTracer::Impl {
   std::vector<glm::vec3> pigment;  // per texel: sqrt(linear albedo), the transmittance of one crossing
   glm::vec3 sigma_s{0}, sigma_t{0};  // per world unit
   float g = 0.0f, ior = 1.0f, alpha = 0.0f;
-  bool volume = false, scattering = false, chromatic = false, null_boundary = true;
+  bool volume = false, scattering = false, null_boundary = true;
   float mfp = 0.0f, sigma_min = 0.0f;  // the longest mean free path, the smallest extinction (world units)
   // The free-flight shortcut: after a scattering event whose known free radius fell below
   // query_below mean free paths, the distance to the nearest surface is asked for (up to
@@ -341,19 +341,6 @@ struct PathTracer::Impl {
     return eps / std::max(std::abs(glm::dot(d, ng)), 1e-2f);
   }
 
-  // On entering a chromatic medium the path keeps one channel, chosen in proportion to the
-  // throughput (beta becomes e_c sum(beta): unbiased). Across hundreds of scattering events the
-  // three channels' weights would otherwise drift apart without bound; with one the spectral MIS
-  // of the free flights reduces to plain tracking in that channel (weight: the albedo).
-  void collapse(glm::vec3& beta, Rng& rng) const {
-    const float sum = beta.x + beta.y + beta.z;
-    if (!chromatic || !(sum > 0.0f)) return;
-    const float u = rng.next() * sum;
-    const int c = u < beta.x ? 0 : (u < beta.x + beta.y ? 1 : 2);
-    beta = glm::vec3(0.0f);
-    beta[c] = sum;
-  }
-
   bool roulette(glm::vec3& beta, float eta_scale, Rng& rng) const {
     const float q = max3(beta) * eta_scale;
     if (!(q < 1.0f)) return true;
@@ -447,7 +434,6 @@ struct PathTracer::Impl {
       const glm::vec3 pig = pigment_at(h.uv);
       if (null_boundary) {
         beta *= pig;
-        if (entering) collapse(beta, rng);
         inside = entering;
         left = left || !inside;
         o = h.p;
@@ -487,7 +473,6 @@ struct PathTracer::Impl {
       }
       if (transmitted) beta *= pig;
       if (inside && transmitted && alpha > 0.0f) next_chain = chain;  // scatter -> boundary -> escape
-      if (!inside && glm::dot(wi, h.ng) < 0.0f) collapse(beta, rng);
       inside = glm::dot(wi, h.ng) < 0.0f;
       left = left || !inside;
       o = h.p;
@@ -602,8 +587,6 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   impl->scattering = m.sigma_s.x > 0.0f || m.sigma_s.y > 0.0f || m.sigma_s.z > 0.0f;
   impl->sigma_min = std::min(impl->sigma_t.x, std::min(impl->sigma_t.y, impl->sigma_t.z));
   impl->mfp = impl->sigma_min > 0.0f ? 1.0f / impl->sigma_min : 0.0f;
-  impl->chromatic = impl->scattering && (impl->sigma_s.x != impl->sigma_s.y || impl->sigma_s.y != impl->sigma_s.z ||
-                                         impl->sigma_t.x != impl->sigma_t.y || impl->sigma_t.y != impl->sigma_t.z);
   impl->g = m.g;
   impl->ior = m.ior;
   impl->alpha = std::max(m.roughness, 0.0f);
