@@ -236,7 +236,7 @@ const std::vector<Command>& commands() {
        "out those that contribute at most --tolerance (relative RMSE, the pilot's noise taken out).",
        with_stimulus_options({{"out", "IMAGE", "output image (.exr or .png)", ""},
                               {"spp", "N", "samples per pixel", "64"},
-                              {"medium", "PRESET", "marble, skimmilk, wholemilk, skin1, skin2, cream, ketchup, apple", ""},
+                              {"medium", "PRESET", "marble, skimmilk, wholemilk, skin1, skin2, cream, ketchup, apple, jade", ""},
                               {"seed", "S", "random seed", "1"},
                               {"threads", "N", "threads (0: all cores)", "0"},
                               {"effects", "WHAT", "all; report (measure each effect's contribution); auto (leave out those under --tolerance); or orders=N,no-boundary,no-anisotropy,no-shadows,no-interreflection,no-environment-detail", "all"},

@@ -34,6 +34,9 @@ struct Hit {
   float t = 0.0f;
   glm::vec3 p{0}, ng{0}, ns{0};  // ng, ns: outward (the mesh's winding)
   glm::vec2 uv{0};
+  uint32_t prim = 0;
+  float u = 0.0f, v = 0.0f;
+  bool complete = false;  // p, ng, ns, uv filled in
 };
 
 float max3(const glm::vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
@@ -84,9 +87,10 @@ struct PathTracer::Impl {
   float mfp = 0.0f, sigma_min = 0.0f;  // the longest mean free path, the smallest extinction (world units)
   // The free-flight shortcut: after a scattering event whose known free radius fell below
   // query_below mean free paths, the distance to the nearest surface is asked for (up to
-  // query_limit of them). Measured on the back-lit bunny in marble: (1, 8) is the fastest of
-  // (0: never), (1, 8), (2, 16), (4, 32), (1, 32); most events happen near the surface.
-  float query_below = 1.0f, query_limit = 8.0f;
+  // query_limit of them; a larger query visits more triangles). On the back-lit bunny in marble
+  // (128 x 128, 16 spp, one thread): 3.0 s with (1, 2), against 3.9 s never asking, 3.4 s with
+  // (1, 8) and 3.1-3.3 s with (0.5, 1), (1, 1.5), (1.5, 2), (2, 4), (1, 3).
+  float query_below = 1.0f, query_limit = 2.0f;
   Physics physics;
   Light light;
   float cos_radius = 1.0f, cone_pdf = 0.0f;
@@ -103,16 +107,28 @@ struct PathTracer::Impl {
 
   // tnear: where the ray starts counting (a ray leaving the surface starts at the hit point, so
   // that lengths through the medium are measured from the surface itself).
-  bool intersect(const glm::vec3& o, const glm::vec3& d, Hit& h, float tnear = 0.0f) const {
+  bool intersect(const glm::vec3& o, const glm::vec3& d, Hit& h, float tnear = 0.0f, bool complete = true) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh = bake::ray_hit(o, d, tnear);
     rtcIntersect1(rays->impl().scene, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-    const uint32_t* tri = &mesh.indices[size_t(rh.hit.primID) * 3];
-    const float u = rh.hit.u, v = rh.hit.v, w = 1.0f - u - v;
-    const glm::vec3 &p0 = mesh.positions[tri[0]], &p1 = mesh.positions[tri[1]], &p2 = mesh.positions[tri[2]];
     h.t = rh.ray.tfar;
+    h.prim = rh.hit.primID;
+    h.u = rh.hit.u;
+    h.v = rh.hit.v;
+    h.complete = false;
+    if (complete) complete_hit(o, d, h);
+    return true;
+  }
+
+  // The hit point's position, normals and UV: only for hits the path actually reaches (a flight
+  // that scatters first needs the distance alone).
+  void complete_hit(const glm::vec3& o, const glm::vec3& d, Hit& h) const {
+    if (h.complete) return;
+    const uint32_t* tri = &mesh.indices[size_t(h.prim) * 3];
+    const float u = h.u, v = h.v, w = 1.0f - u - v;
+    const glm::vec3 &p0 = mesh.positions[tri[0]], &p1 = mesh.positions[tri[1]], &p2 = mesh.positions[tri[2]];
     h.p = o + h.t * d;
     glm::vec3 ng = glm::cross(p1 - p0, p2 - p0);
     const float nl = glm::length(ng);
@@ -124,8 +140,9 @@ struct PathTracer::Impl {
     h.ng = ng;
     h.ns = ns;
     if (!mesh.uvs.empty()) h.uv = w * mesh.uvs[tri[0]] + u * mesh.uvs[tri[1]] + v * mesh.uvs[tri[2]];
-    return true;
+    h.complete = true;
   }
+
 
   // The distance from p to the nearest triangle, or `limit` when none is nearer (Embree's point
   // query with the closest point on each candidate triangle).
@@ -386,7 +403,7 @@ struct PathTracer::Impl {
       Hit h;
       bool found = false;
       if (!(walk && tf < free_radius)) {
-        found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear);
+        found = (inside || !left || physics.interreflection) && intersect(o, d, h, tnear, !walk);
         tnear = 0.0f;
         free_radius = 0.0f;
         if (!inside && !found) {
@@ -421,6 +438,7 @@ struct PathTracer::Impl {
         continue;
       }
       if (walk) {  // the flight reached the boundary
+        complete_hit(o, d, h);
         const glm::vec3 tr = glm::exp(-sigma_t * h.t);
         const float pdf = glm::dot(wsel, tr);
         if (!(pdf > 0.0f)) break;

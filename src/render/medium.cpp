@@ -22,6 +22,9 @@ const std::vector<MediumPreset>& medium_presets() {
       {"cream", {7.38f, 5.47f, 3.15f}, {0.0002f, 0.0028f, 0.0163f}, 1.3f, kJensen},
       {"ketchup", {0.18f, 0.07f, 0.03f}, {0.061f, 0.97f, 1.45f}, 1.3f, kJensen},
       {"apple", {2.29f, 2.39f, 1.97f}, {0.0030f, 0.0034f, 0.046f}, 1.3f, kJensen},
+      {"jade", {0.657f, 0.786f, 0.9f}, {0.00053f, 0.00123f, 0.00213f}, 1.3f,
+       "NVIDIA mental ray misss_physical shader documentation (Autodesk Softimage 2012 / Maya 2011 help), "
+       "'suggested coefficients based on empirical data'"},
   };
   return presets;
 }

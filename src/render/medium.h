@@ -35,8 +35,9 @@ struct MediumPreset {
 };
 
 // The shipped presets (Jensen et al. 2001, Table 2: measured reduced scattering and absorption
-// coefficients of marble, milks, skins, cream, ketchup, apple), isotropic (g = 0, so sigma_s is
-// the published sigma_s').
+// coefficients of marble, milks, skins, cream, ketchup, apple; jade from the mental ray
+// documentation's table, which extends Jensen's), isotropic (g = 0, so sigma_s is the published
+// sigma_s'). Each carries its source.
 const std::vector<MediumPreset>& medium_presets();
 // The boundary roughness a preset gets: the tables give none, and a printed part's surface is
 // matte; a rough boundary also lets next-event estimation reach a booth lamp through it.
