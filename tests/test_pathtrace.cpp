@@ -296,6 +296,37 @@ TEST(PathTracer, BeerLambertThroughAnAbsorbingSphereIsExact) {
   }
 }
 
+TEST(PathTracer, APrintedTextureFiltersLightOncePerEntryAndExit) {
+  // A clear, index-matched sphere printed with a uniform texture of sRGB value 0.6 in a uniform
+  // environment: every camera path crosses the pigment twice, so each pixel is the texture's
+  // linear albedo exactly.
+  Mesh sphere = icosphere(1.0f, 2);
+  sphere.uvs.assign(sphere.positions.size(), glm::vec2(0.5f));
+  const Image texture(4, 4, 3, 0.6f);
+  const auto env = environment(1.0f);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.texture = &texture;
+  s.medium = medium(sphere, glm::vec3(0.0f), glm::vec3(0.0f), 0.0f, 1.0f);
+  s.light.kind = Light::Kind::Environment;
+  s.light.environment = &env;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0, 1}, 1.3f);
+  ReferenceOptions o;
+  o.width = o.height = 16;
+  auto pt = build(s, o);
+  ASSERT_TRUE(pt);
+  Accumulator acc(16, 16);
+  ASSERT_TRUE(pt->render(acc, 0, 4).ok());
+  const double albedo = std::pow((0.6 + 0.055) / 1.055, 2.4);  // the sRGB decoding of 0.6
+  const std::vector<double> v = covered(acc.image(), 1);
+  ASSERT_GT(v.size(), 20u);
+  for (double x : v) EXPECT_NEAR(x, albedo, 1e-5);
+  // Without UVs a texture is refused.
+  Mesh bare = icosphere(1.0f, 1);
+  s.mesh = &bare;
+  EXPECT_FALSE(PathTracer::build(s, o, "bare").ok());
+}
+
 TEST(PathTracer, WhiteFurnaceEveryPixelEqualsTheEnvironment) {
   const Mesh sphere = icosphere(1.0f, 3);
   const auto env = environment(1.0f);
