@@ -27,8 +27,12 @@ target_link_libraries(lucent_render PUBLIC lucent_core lucent_io
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 
+add_library(lucent_raytrace STATIC raytrace/ray_scene.cpp)
+target_link_libraries(lucent_raytrace PUBLIC lucent_core embree PRIVATE lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_raytrace INTERFACE lucent_sanitizers)
+
 add_library(lucent_bake STATIC bake/ao_integrator.cpp bake/atlas.cpp bake/baker.cpp bake/texels.cpp)
-target_link_libraries(lucent_bake PUBLIC lucent_core PRIVATE lucent_io embree Threads::Threads nlohmann_json::nlohmann_json
+target_link_libraries(lucent_bake PUBLIC lucent_core lucent_raytrace PRIVATE lucent_io embree Threads::Threads nlohmann_json::nlohmann_json
   lucent_warnings lucent_sanitizers)
 target_include_directories(lucent_bake PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 # The AO sample loop takes square roots of numbers it knows are not negative: without errno the

@@ -32,7 +32,7 @@ Mesh open_box() {
 }
 
 TEST(AoIntegrator, ALonePlaneIsFullyOpen) {
-  auto scene = RayScene::build(quad(1.0f, 0.0f));
+  auto scene = raytrace::RayScene::build(quad(1.0f, 0.0f));
   ASSERT_TRUE(scene.ok());
   auto ao = ambient_occlusion(**scene, {{0, 0, 0}, {0.9f, -0.9f, 0}}, {{0, 0, 1}, {0, 0, 1}}, {.samples = 512});
   ASSERT_TRUE(ao.ok());
@@ -42,7 +42,7 @@ TEST(AoIntegrator, ALonePlaneIsFullyOpen) {
 
 TEST(AoIntegrator, InsideAClosedSphereNothingIsOpen) {
   Mesh sphere = make_default_scene({.subdivisions = 3});
-  auto scene = RayScene::build(sphere);
+  auto scene = raytrace::RayScene::build(sphere);
   ASSERT_TRUE(scene.ok());
   auto ao = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 1, 0}}, {.samples = 1024});
   ASSERT_TRUE(ao.ok());
@@ -59,7 +59,7 @@ TEST(AoIntegrator, FloorOfAnOpenBoxSeesTheViewFactorOfTheOpening) {
   // F = 4 / (2 pi) [A / sqrt(1 + A^2) atan(B / sqrt(1 + A^2)) + B / sqrt(1 + B^2) atan(A / sqrt(1 + B^2))].
   const double A = 0.5, s = std::sqrt(1 + A * A);
   const double F = 4.0 / (2.0 * M_PI) * 2.0 * (A / s) * std::atan(A / s);
-  auto scene = RayScene::build(open_box());
+  auto scene = raytrace::RayScene::build(open_box());
   ASSERT_TRUE(scene.ok());
   for (int n : {256, 4096}) {
     auto ao = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = n, .seed = 3});
@@ -74,7 +74,7 @@ TEST(AoIntegrator, FloorOfAnOpenBoxSeesTheViewFactorOfTheOpening) {
 
 TEST(AoIntegrator, SameResultWhateverTheThreadCount) {
   Mesh m = make_default_scene();
-  auto scene = RayScene::build(m);
+  auto scene = raytrace::RayScene::build(m);
   ASSERT_TRUE(scene.ok());
   const std::vector<glm::vec3>& p = m.positions;
   const std::vector<glm::vec3>& n = m.normals;
@@ -100,7 +100,7 @@ TEST(AoIntegrator, SortingAPointsDirectionsLeavesTheResultUnchanged) {
   // The packets sorted by direction trace the same rays as the sequence order: the same open
   // counts, for counts that are not a multiple of 16, beyond one sorted block (4096), and adaptive.
   Mesh m = make_default_scene();
-  auto scene = RayScene::build(m);
+  auto scene = raytrace::RayScene::build(m);
   ASSERT_TRUE(scene.ok());
   std::vector<glm::vec3> p, n;
   for (size_t i = 0; i < m.positions.size(); i += 20) {
@@ -129,7 +129,7 @@ TEST(AoIntegrator, HardCasesStayFinite) {
   Mesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {2.5f, 1e-7f, 0}};
   m.indices = {0, 1, 2, 3, 4, 5};
-  auto scene = RayScene::build(m);
+  auto scene = raytrace::RayScene::build(m);
   ASSERT_TRUE(scene.ok());
   auto ao = ambient_occlusion(**scene, {{0.2f, 0.2f, 0}, {2.5f, 0, 0}, {1e6f, 0, 0}}, {{0, 0, 0}, {0, 0, -1}, {1, 0, 0}},
                               {.samples = 33});
@@ -140,7 +140,7 @@ TEST(AoIntegrator, HardCasesStayFinite) {
     EXPECT_LE(v, 1.0f);
   }
   EXPECT_FALSE(ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 0}).ok());
-  EXPECT_FALSE(RayScene::build(Mesh{}).ok());
+  EXPECT_FALSE(raytrace::RayScene::build(Mesh{}).ok());
 }
 
 }  // namespace
@@ -244,7 +244,7 @@ TEST(Bake, OneTriangleSliversAndDegenerateFacesStayFinite) {
 
 TEST(Bake, AdaptiveSamplingStopsOpenTexelsEarlyAndStaysDeterministic) {
   Mesh sphere = make_default_scene({.subdivisions = 3});
-  auto scene = RayScene::build(sphere);
+  auto scene = raytrace::RayScene::build(sphere);
   ASSERT_TRUE(scene.ok());
   std::vector<glm::vec3> p, n;
   for (size_t i = 0; i < sphere.positions.size(); i += 7) {

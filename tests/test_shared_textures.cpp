@@ -45,7 +45,7 @@ TEST(TexturesShared, BunnyUnderLebomboIsFiniteAndTheSameForAnyThreadCount) {
   ASSERT_TRUE(env_img.ok());
   Result<EnvironmentSampler> env = EnvironmentSampler::make(*env_img, "lebombo");
   ASSERT_TRUE(env.ok());
-  auto scene = bake::RayScene::build(b->mesh);
+  auto scene = raytrace::RayScene::build(b->mesh);
   ASSERT_TRUE(scene.ok());
   SelectionOptions o;
   o.render.width = o.render.height = 384;  // the paper's bank (centres to 180 cycles) needs 360 pixels

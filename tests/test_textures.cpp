@@ -265,7 +265,7 @@ TEST(SelectionRender, IrradianceOfAPlaneMatchesTheClosedForm) {
   for (PlaneCase c : {PlaneCase{false, false, 1.0}, PlaneCase{false, true, 1.0}, PlaneCase{true, true, 0.5},
                       PlaneCase{true, false, 1.0}}) {
     const Mesh m = plane(c.vertical);
-    auto scene = bake::RayScene::build(m);
+    auto scene = raytrace::RayScene::build(m);
     ASSERT_TRUE(scene.ok());
     Result<EnvironmentSampler> env = EnvironmentSampler::make(constant_env(1.0f, c.sky_only), "test");
     ASSERT_TRUE(env.ok());
@@ -297,7 +297,7 @@ TEST(SelectionRender, PathTracingWithoutBouncesAgreesWithTheFactorisedRender) {
   bo.samples = 8;
   Result<bake::BakeResult> b = bake::bake_ao(m, bo);
   ASSERT_TRUE(b.ok());
-  auto scene = bake::RayScene::build(b->mesh);
+  auto scene = raytrace::RayScene::build(b->mesh);
   ASSERT_TRUE(scene.ok());
   Result<EnvironmentSampler> env = EnvironmentSampler::make(procedural_environment_image(), "procedural");
   ASSERT_TRUE(env.ok());
@@ -333,7 +333,7 @@ TEST(Selection, PicksTheExtremesOfItsOwnScoresAndAUniformTextureKeepsThePattern)
   bo.samples = 32;
   Result<bake::BakeResult> b = bake::bake_ao(m, bo);
   ASSERT_TRUE(b.ok());
-  auto scene = bake::RayScene::build(b->mesh);
+  auto scene = raytrace::RayScene::build(b->mesh);
   ASSERT_TRUE(scene.ok());
   Result<EnvironmentSampler> env = EnvironmentSampler::make(procedural_environment_image(), "procedural");
   ASSERT_TRUE(env.ok());

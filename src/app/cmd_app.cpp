@@ -328,7 +328,7 @@ int run_app(const Args& args) {
       if (!in) return in.error();
       Result<StagedFolder> staged = StagedFolder::begin(out / "textures", true);
       if (!staged) return staged.error();
-      Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(in->mesh);
+      Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(in->mesh);
       if (!scene) return scene.error();
       textures::SelectionOptions o = setup->options;
       o.progress = [&](const char* p, double f) { job.progress(p, f); };

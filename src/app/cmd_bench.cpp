@@ -121,7 +121,7 @@ int bench_ao(const Args& args) {
     Result<bake::AtlasReport> atlas = bake::make_atlas(mesh, {.resolution = int(*res)});
     if (!atlas) return report(atlas.error());
     const bake::TexelSet ts = bake::rasterize_texels(mesh, int(*res));
-    Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(mesh);
+    Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(mesh);
     if (!scene) return report(scene.error());
     const size_t stride = std::max<size_t>(1, ts.texel.size() / 2000);
     std::vector<glm::vec3> sp, sn;
@@ -278,7 +278,7 @@ int bench_textures(const Args& args) {
     bo.samples = 64;
     Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
     if (!b) return report(b.error());
-    Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(b->mesh);
+    Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(b->mesh);
     if (!scene) return report(scene.error());
     auto run = [&](textures::SelectionOptions o) { return textures::select_textures(**scene, b->mesh, b->ao, name, setup->env, o); };
     textures::SelectionOptions base = setup->options;

@@ -92,7 +92,7 @@ Result<TextureSetup> texture_setup_from_args(const Args& args) {
 
 Status run_texture_selection(const TextureSetup& setup, textures::SelectionInput input, const std::filesystem::path& dir,
                              textures::SelectionResult* result_out) {
-  Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(input.mesh);
+  Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(input.mesh);
   if (!scene) return scene.error();
   ProgressBar bar;
   textures::SelectionOptions o = setup.options;

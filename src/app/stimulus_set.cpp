@@ -479,7 +479,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       }
       Result<textures::EnvironmentSampler> env = textures::EnvironmentSampler::make(env_image, env_source);
       if (!env) return env.error();
-      Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(in->mesh);
+      Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(in->mesh);
       if (!scene) return scene.error();
       textures::SelectionOptions o;
       o.grid = textures::make_grid(set.thresholds, set.gammas);

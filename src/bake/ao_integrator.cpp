@@ -1,6 +1,7 @@
 #include "bake/ao_integrator.h"
 
-#include "bake/detail/ray_scene_impl.h"
+#include "raytrace/embree_scene.h"
+#include "raytrace/sampling.h"
 #include "core/hash.h"
 
 #include <algorithm>
@@ -15,43 +16,12 @@
 
 namespace lucent::bake {
 
+using raytrace::basis;
+using raytrace::cosine_direction;
+using raytrace::occlusion_ray;
+using raytrace::set_ray;
+
 namespace {
-
-// Occlusion filter: a hit on a face seen from behind (geometric normal along the ray) is ignored.
-void front_faces_only(const RTCFilterFunctionNArguments* args) {
-  RTCRayN* ray = args->ray;
-  for (unsigned i = 0; i < args->N; ++i) {
-    if (args->valid[i] != -1) continue;
-    const float dx = RTCRayN_dir_x(ray, args->N, i);
-    const float dy = RTCRayN_dir_y(ray, args->N, i);
-    const float dz = RTCRayN_dir_z(ray, args->N, i);
-    const float nx = RTCHitN_Ng_x(args->hit, args->N, i), ny = RTCHitN_Ng_y(args->hit, args->N, i),
-                nz = RTCHitN_Ng_z(args->hit, args->N, i);
-    if (dx * nx + dy * ny + dz * nz > 0.0f) args->valid[i] = 0;
-  }
-}
-
-RTCScene make_scene(RTCDevice device, const Mesh& mesh, bool filter) {
-  RTCScene scene = rtcNewScene(device);
-  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
-  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), mesh.positions.size()));
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    v[3 * i] = mesh.positions[i].x;
-    v[3 * i + 1] = mesh.positions[i].y;
-    v[3 * i + 2] = mesh.positions[i].z;
-  }
-  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(unsigned), mesh.triangle_count()));
-  std::copy(mesh.indices.begin(), mesh.indices.end(), idx);
-  if (filter) rtcSetGeometryOccludedFilterFunction(geom, front_faces_only);
-  rtcCommitGeometry(geom);
-  rtcAttachGeometry(scene, geom);
-  rtcReleaseGeometry(geom);
-  rtcCommitScene(scene);
-  return scene;
-}
 
 uint32_t reverse_bits(uint32_t x) {
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
@@ -164,21 +134,7 @@ constexpr int kBlock = 4096;  // samples sorted together at most
 
 }  // namespace
 
-RayScene::RayScene(std::unique_ptr<Impl> impl, float diagonal) : impl_(std::move(impl)), diagonal_(diagonal) {}
-RayScene::~RayScene() = default;
-
-Result<std::unique_ptr<RayScene>> RayScene::build(const Mesh& mesh) {
-  if (mesh.triangle_count() == 0) return Error::bad_input("ray scene: the mesh has no triangles");
-  auto impl = std::make_unique<Impl>();
-  impl->device = rtcNewDevice("threads=0");
-  if (!impl->device) return Error::runtime("Embree: cannot create a device");
-  impl->scene = make_scene(impl->device, mesh, false);
-  impl->scene_front = make_scene(impl->device, mesh, true);
-  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE) return Error::runtime("Embree: the scene could not be built");
-  return std::unique_ptr<RayScene>(new RayScene(std::move(impl), compute_bounds(mesh).diagonal()));
-}
-
-Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vector<glm::vec3>& points,
+Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const std::vector<glm::vec3>& points,
                                              const std::vector<glm::vec3>& normals, const AoOptions& o) {
   if (points.size() != normals.size()) return Error::runtime("ambient_occlusion: points and normals differ in number");
   if (o.samples < 1 || o.samples > (1 << 20)) return Error::bad_input("--samples must be 1 to 1048576");
@@ -299,7 +255,7 @@ Result<std::vector<float>> ambient_occlusion(const RayScene& rs, const std::vect
   return ao;
 }
 
-double raw_occlusion_rays_per_second(const RayScene& rs, const std::vector<glm::vec3>& points,
+double raw_occlusion_rays_per_second(const raytrace::RayScene& rs, const std::vector<glm::vec3>& points,
                                      const std::vector<glm::vec3>& normals, size_t rays, int threads, int rays_per_point) {
   if (points.empty() || rays == 0 || rays_per_point < 1) return 0.0;
   // Cosine-weighted rays, drawn beforehand so that only Embree is timed: `rays_per_point` from each

@@ -17,25 +17,9 @@
 
 #include "core/mesh.h"
 #include "core/result.h"
+#include "raytrace/ray_scene.h"
 
 namespace lucent::bake {
-
-// An Embree scene of one mesh (Embree's types stay in the .cpp).
-class RayScene {
- public:
-  ~RayScene();
-  RayScene(const RayScene&) = delete;
-  RayScene& operator=(const RayScene&) = delete;
-  static Result<std::unique_ptr<RayScene>> build(const Mesh& mesh);
-  float diagonal() const { return diagonal_; }
-  struct Impl;
-  Impl& impl() const { return *impl_; }
-
- private:
-  RayScene(std::unique_ptr<Impl> impl, float diagonal);
-  std::unique_ptr<Impl> impl_;
-  float diagonal_;
-};
 
 struct AoOptions {
   int samples = 256;
@@ -58,13 +42,13 @@ struct AoOptions {
 
 // AO at points with unit normals. Offsets each ray origin along the normal by a bound that scales
 // with the mesh (scans come in millimetres and in metres).
-Result<std::vector<float>> ambient_occlusion(const RayScene& scene, const std::vector<glm::vec3>& points,
+Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& scene, const std::vector<glm::vec3>& points,
                                              const std::vector<glm::vec3>& normals, const AoOptions& options);
 
 // The raw occlusion-ray throughput of `scene` (rays per second) for `rays` rays, `rays_per_point`
 // from each of points spread over the given ones, in directions drawn beforehand, on `threads`
 // threads: the ceiling the integrator's rays/s is compared with.
-double raw_occlusion_rays_per_second(const RayScene& scene, const std::vector<glm::vec3>& points,
+double raw_occlusion_rays_per_second(const raytrace::RayScene& scene, const std::vector<glm::vec3>& points,
                                      const std::vector<glm::vec3>& normals, size_t rays, int threads,
                                      int rays_per_point = 256);
 

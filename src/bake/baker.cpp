@@ -37,7 +37,7 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   out.seconds_texels = since(t);
   t = Clock::now();
   phase("bvh", 0);
-  Result<std::unique_ptr<RayScene>> scene = RayScene::build(mesh);
+  Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(mesh);
   if (!scene) return scene.error();
   out.seconds_bvh = since(t);
   t = Clock::now();

@@ -10,7 +10,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "bake/detail/ray_scene_impl.h"
+#include "raytrace/embree_scene.h"
+#include "raytrace/sampling.h"
 #include "core/hash.h"
 #include "core/topology.h"
 #include "pathtrace/scattering.h"
@@ -77,7 +78,7 @@ glm::vec3 finite_or_zero(const glm::vec3& v) {
 }  // namespace
 
 struct PathTracer::Impl {
-  std::unique_ptr<bake::RayScene> rays;
+  std::unique_ptr<raytrace::RayScene> rays;
   Mesh mesh;
   int tex_w = 0, tex_h = 0;
   std::vector<glm::vec3> pigment;  // per texel: sqrt(linear albedo), the transmittance of one crossing
@@ -110,7 +111,7 @@ struct PathTracer::Impl {
   bool intersect(const glm::vec3& o, const glm::vec3& d, Hit& h, float tnear = 0.0f, bool complete = true) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    RTCRayHit rh = bake::ray_hit(o, d, tnear);
+    RTCRayHit rh = raytrace::ray_hit(o, d, tnear);
     rtcIntersect1(rays->impl().scene, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     h.t = rh.ray.tfar;
@@ -173,7 +174,7 @@ struct PathTracer::Impl {
   bool occluded(const glm::vec3& o, const glm::vec3& d) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    RTCRay r = bake::occlusion_ray(o, d, std::numeric_limits<float>::infinity());
+    RTCRay r = raytrace::occlusion_ray(o, d, std::numeric_limits<float>::infinity());
     rtcOccluded1(rays->impl().scene, &ctx, &r);
     return r.tfar < 0.0f;
   }
@@ -583,7 +584,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   auto impl = std::make_unique<Impl>();
   impl->mesh = *scene.mesh;
   if (!impl->mesh.has_normals()) compute_smooth_normals(impl->mesh);
-  Result<std::unique_ptr<bake::RayScene>> rs = bake::RayScene::build(impl->mesh);
+  Result<std::unique_ptr<raytrace::RayScene>> rs = raytrace::RayScene::build(impl->mesh);
   if (!rs) return rs.error();
   impl->rays = std::move(rs).value();
   const Bounds bounds = compute_bounds(impl->mesh);

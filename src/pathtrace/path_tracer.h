@@ -34,7 +34,7 @@
 namespace lucent::textures {
 class EnvironmentSampler;
 }
-namespace lucent::bake {
+namespace lucent::raytrace {
 class RayScene;
 }
 

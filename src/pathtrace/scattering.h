@@ -12,17 +12,13 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "raytrace/sampling.h"
+
 namespace lucent::pathtrace {
 
 inline constexpr float kPi = 3.14159265358979323846f;
 
-// An orthonormal basis (t, b, n) around a unit vector (Duff et al. 2017).
-inline void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
-  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
-  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
-}
+using raytrace::basis;
 
 // Unpolarised Fresnel reflectance for light meeting the interface at cos_a (>= 0) on the side of
 // index eta_a, the other side having eta_b. 1 under total internal reflection.

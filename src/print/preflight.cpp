@@ -11,7 +11,8 @@
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
-#include "bake/detail/ray_scene_impl.h"
+#include "raytrace/embree_scene.h"
+#include "raytrace/sampling.h"
 #include "core/topology.h"
 
 namespace lucent::print {
@@ -117,7 +118,7 @@ PreflightReport preflight(Solid& s, const PreflightOptions& o) {
 
   // Thin walls: from the centroid of evenly spread triangles, a ray into the solid; the distance
   // to the wall it meets from inside is the thickness there.
-  Result<std::unique_ptr<bake::RayScene>> scene = bake::RayScene::build(m);
+  Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(m);
   if (!scene) return r;
   const float eps = 1e-6f * (*scene)->diagonal();
   const size_t stride = std::max<size_t>(1, r.triangles / std::max<size_t>(1, o.max_wall_samples));
@@ -133,7 +134,7 @@ PreflightReport preflight(Solid& s, const PreflightOptions& o) {
     if (!(nl > 0.0f)) continue;
     n /= nl;
     const glm::vec3 centre = (a + b + c) / 3.0f, origin = centre - n * eps, dir = -n;
-    RTCRayHit rh = bake::ray_hit(origin, dir, 0.0f);
+    RTCRayHit rh = raytrace::ray_hit(origin, dir, 0.0f);
     rtcIntersect1((*scene)->impl().scene, &ctx, &rh);
     ++r.wall_samples;
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || rh.hit.primID == t) continue;

@@ -80,7 +80,7 @@ size_t pick_texture2(const std::vector<Candidate>& c) {
   return best;
 }
 
-Result<SelectionResult> select_textures(const bake::RayScene& scene, const Mesh& mesh, const Image& ao,
+Result<SelectionResult> select_textures(const raytrace::RayScene& scene, const Mesh& mesh, const Image& ao,
                                         const std::string& ao_source, const EnvironmentSampler& env,
                                         const SelectionOptions& o) {
   if (o.grid.empty()) return Error::bad_input("texture selection: the parameter grid is empty");

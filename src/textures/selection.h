@@ -64,7 +64,7 @@ Status check_ao(const Image& ao, const std::string& source);
 // The candidate's albedo texture in linear units: Eq. 2, quantised to 8 bits as printed, read as sRGB.
 Image candidate_albedo(const Image& ao, const Eq2Params& p);
 
-Result<SelectionResult> select_textures(const bake::RayScene& scene, const Mesh& mesh, const Image& ao,
+Result<SelectionResult> select_textures(const raytrace::RayScene& scene, const Mesh& mesh, const Image& ao,
                                         const std::string& ao_source, const EnvironmentSampler& env,
                                         const SelectionOptions& options);
 

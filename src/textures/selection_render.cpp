@@ -10,7 +10,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "bake/detail/ray_scene_impl.h"
+#include "raytrace/embree_scene.h"
+#include "raytrace/sampling.h"
 #include "core/hash.h"
 #include "render/camera.h"
 #include "render/environment.h"
@@ -34,8 +35,8 @@ struct Rng {
 
 glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& n) {
   glm::vec3 t, b;
-  bake::basis(n, t, b);
-  return bake::cosine_direction(u1, u2, t, b, n);
+  raytrace::basis(n, t, b);
+  return raytrace::cosine_direction(u1, u2, t, b, n);
 }
 
 int thread_count(int requested) {
@@ -73,7 +74,7 @@ struct Hit {
 Hit intersect(RTCScene scene, const Mesh& mesh, const glm::vec3& o, const glm::vec3& d, float tnear) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRayHit rh = bake::ray_hit(o, d, tnear);
+  RTCRayHit rh = raytrace::ray_hit(o, d, tnear);
   rtcIntersect1(scene, &ctx, &rh);
   Hit h;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
@@ -99,7 +100,7 @@ Hit intersect(RTCScene scene, const Mesh& mesh, const glm::vec3& o, const glm::v
 bool occluded(RTCScene scene, const glm::vec3& o, const glm::vec3& d) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRay r = bake::occlusion_ray(o, d, std::numeric_limits<float>::infinity());
+  RTCRay r = raytrace::occlusion_ray(o, d, std::numeric_limits<float>::infinity());
   rtcOccluded1(scene, &ctx, &r);
   return r.tfar < 0.0f;
 }
@@ -187,7 +188,7 @@ glm::vec3 EnvironmentSampler::sample(double u1, double u2, float& pdf_out, glm::
 
 // --- the frame ----------------------------------------------------------------------------------
 
-Result<SelectionFrame> trace_frame(const bake::RayScene& rs, const Mesh& mesh_in, const EnvironmentSampler& env,
+Result<SelectionFrame> trace_frame(const raytrace::RayScene& rs, const Mesh& mesh_in, const EnvironmentSampler& env,
                                    const RenderOptions& o) {
   if (!mesh_in.has_uvs()) return Error::bad_input("selection render: the mesh has no UVs (bake it first)");
   if (o.width < 2 || o.height < 2 || o.width > 8192 || o.height > 8192)
@@ -280,8 +281,8 @@ Result<SelectionFrame> trace_frame(const bake::RayScene& rs, const Mesh& mesh_in
             contrib[2 * k + 1] = env.radiance(dc) * (cc / (pe2 + pc));  // L cos / pc * pc / (pe + pc)
             valid[2 * k + 1] = -1;
           }
-          bake::set_ray(packet, 2 * k, origin, de, std::numeric_limits<float>::infinity());
-          bake::set_ray(packet, 2 * k + 1, origin, dc, std::numeric_limits<float>::infinity());
+          raytrace::set_ray(packet, 2 * k, origin, de, std::numeric_limits<float>::infinity());
+          raytrace::set_ray(packet, 2 * k + 1, origin, dc, std::numeric_limits<float>::infinity());
         }
         rtcOccluded16(valid, scene, &ctx, &packet);
         for (int j = 0; j < 2 * count; ++j)
@@ -320,7 +321,7 @@ std::vector<glm::vec3> shade_direct(const SelectionFrame& f, const Image* albedo
   return out;
 }
 
-Result<std::vector<glm::vec3>> shade_path_traced(const bake::RayScene& rs, const Mesh& mesh_in,
+Result<std::vector<glm::vec3>> shade_path_traced(const raytrace::RayScene& rs, const Mesh& mesh_in,
                                                  const EnvironmentSampler& env, const SelectionFrame& f,
                                                  const Image* albedo, const RenderOptions& o) {
   if (o.bounces < 0 || o.bounces > 16) return Error::bad_input("--bounces must be 0 to 16");

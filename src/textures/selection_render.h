@@ -73,7 +73,7 @@ struct SelectionFrame {
 };
 
 // Needs UVs; normals are made (smooth) when missing.
-Result<SelectionFrame> trace_frame(const bake::RayScene& scene, const Mesh& mesh, const EnvironmentSampler& env,
+Result<SelectionFrame> trace_frame(const raytrace::RayScene& scene, const Mesh& mesh, const EnvironmentSampler& env,
                                    const RenderOptions& options);
 
 // Bilinear lookup of a 1-channel image at UV ((0, 0) is the image's bottom-left corner), clamped
@@ -86,7 +86,7 @@ std::vector<glm::vec3> shade_direct(const SelectionFrame& frame, const Image* al
 
 // The full render with `options.bounces` interreflections (path tracing, options.spp paths per
 // pixel), reusing the frame's primary hits.
-Result<std::vector<glm::vec3>> shade_path_traced(const bake::RayScene& scene, const Mesh& mesh,
+Result<std::vector<glm::vec3>> shade_path_traced(const raytrace::RayScene& scene, const Mesh& mesh,
                                                  const EnvironmentSampler& env, const SelectionFrame& frame,
                                                  const Image* albedo, const RenderOptions& options);
 

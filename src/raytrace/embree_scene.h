@@ -1,5 +1,6 @@
-// RayScene's Embree handles, for the bake and texture code that casts its own rays. Not part of
-// the public interface: Embree's types stay out of the headers that the app and tests include.
+// RayScene's Embree handles and ray set-up, for the library code that casts its own rays (bake/,
+// textures/, print/, pathtrace/). Not for the app or tests: Embree's types stay out of the headers
+// they include.
 #pragma once
 
 #include <embree3/rtcore.h>
@@ -10,9 +11,9 @@
 
 #include <glm/vec3.hpp>
 
-#include "bake/ao_integrator.h"
+#include "raytrace/ray_scene.h"
 
-namespace lucent::bake {
+namespace lucent::raytrace {
 
 struct RayScene::Impl {
   RTCDevice device = nullptr;
@@ -23,20 +24,6 @@ struct RayScene::Impl {
     if (device) rtcReleaseDevice(device);
   }
 };
-
-// An orthonormal basis (t, b, n) around a unit normal (Duff et al. 2017).
-inline void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
-  t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
-  b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
-}
-
-// A cosine-weighted direction around n (with its basis t, b) from two uniform numbers in [0, 1).
-inline glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& t, const glm::vec3& b, const glm::vec3& n) {
-  const float r = float(std::sqrt(u1)), phi = float(6.283185307179586 * u2);
-  return r * std::cos(phi) * t + r * std::sin(phi) * b + float(std::sqrt(std::max(0.0, 1.0 - u1))) * n;
-}
 
 // Lane k of a packet of 16 rays from o along d, up to tfar.
 inline void set_ray(RTCRay16& rays, int k, const glm::vec3& o, const glm::vec3& d, float tfar) {
@@ -85,4 +72,4 @@ inline RTCRayHit ray_hit(const glm::vec3& o, const glm::vec3& d, float tnear) {
   return rh;
 }
 
-}  // namespace lucent::bake
+}  // namespace lucent::raytrace
