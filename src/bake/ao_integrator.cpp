@@ -1,4 +1,5 @@
 #include "bake/ao_integrator.h"
+#include "core/parallel.h"
 
 #include "raytrace/embree_scene.h"
 #include "raytrace/sampling.h"
@@ -10,7 +11,6 @@
 #include <limits>
 #include <cmath>
 #include <mutex>
-#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -143,7 +143,7 @@ Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const
   RTCScene scene = o.ignore_backfaces ? rs.impl().scene_front : rs.impl().scene;
   const float eps = 1e-5f * rs.diagonal();  // the offset scales with the mesh
   const float tfar = o.max_distance > 0.0f ? o.max_distance * rs.diagonal() : std::numeric_limits<float>::infinity();
-  const int threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = thread_count(o.threads);
   std::atomic<size_t> next{0}, done{0};
   std::mutex progress_mutex;
   constexpr size_t kChunk = 256;
@@ -246,10 +246,7 @@ Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const
     }
     total_rays += local_rays;
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  run_workers(threads, work);
   if (o.rays_cast) *o.rays_cast = total_rays;
   if (o.cancel && o.cancel->load()) return Error::runtime("cancelled");
   return ao;
@@ -282,7 +279,7 @@ double raw_occlusion_rays_per_second(const raytrace::RayScene& rs, const std::ve
     std::stable_sort(stream.begin(), stream.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (size_t k = 0; k < per; ++k) batch[p * per + k] = stream[k].second;
   }
-  const int nthreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int nthreads = thread_count(threads);
   // Each point's rays as one stream (rtcOccluded1M), or in packets of 16 (rtcOccluded16) as the
   // integrator traces them: the faster of the two is the ceiling.
   auto rays_per_second = [&](bool packets) {
@@ -311,10 +308,7 @@ double raw_occlusion_rays_per_second(const raytrace::RayScene& rs, const std::ve
           }
         }
     };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < nthreads; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
+    run_workers(nthreads, work);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return double(streams * per) / std::max(s, 1e-9);
   };

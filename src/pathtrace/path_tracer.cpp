@@ -1,4 +1,5 @@
 #include "pathtrace/path_tracer.h"
+#include "core/parallel.h"
 
 #include <embree3/rtcore.h>
 
@@ -6,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -677,7 +677,7 @@ Status PathTracer::render(Accumulator& acc, int first, int count, const Control&
   if (acc.width != w || acc.height != h) acc = Accumulator(w, h);
   if (count < 1) return Error::bad_input("reference: the number of samples must be at least 1");
   const Accumulator before = control.cancel ? acc : Accumulator();
-  const int threads = options_.threads > 0 ? options_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = thread_count(options_.threads);
   std::atomic<int> next{0}, done{0};
   std::atomic<uint64_t> events{0}, leaks{0}, cut{0};
   std::atomic<bool> stopped{false};
@@ -724,10 +724,7 @@ Status PathTracer::render(Accumulator& acc, int first, int count, const Control&
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  run_workers(threads, work);
   if (stopped) {
     acc = before;
     return Error::runtime("reference: cancelled");

@@ -1,11 +1,12 @@
 #include "print/package.h"
+#include "core/parallel.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
@@ -230,30 +231,31 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   Result<std::vector<unsigned char>> png = read_bytes(dir / png_name);
   if (!png) return png.error();
   // The formats are independent files: written side by side on all cores.
-  std::vector<Status> written(o.formats.size());
-  std::vector<std::thread> writers;
+  std::vector<Status> written;
+  std::vector<std::function<Status()>> writers;
   for (size_t i = 0; i < o.formats.size(); ++i) {
     switch (o.formats[i]) {
       case Format::Obj:
         r.files.push_back(name + ".obj");
         r.files.push_back(name + ".mtl");
-        writers.emplace_back([&, i] { written[i] = write_obj(solid, placed, name, dir); });
+        writers.emplace_back([&] { return write_obj(solid, placed, name, dir); });
         break;
       case Format::Wrl:
         r.files.push_back(name + ".wrl");
-        writers.emplace_back([&, i] { written[i] = write_wrl(solid, placed, name, dir); });
+        writers.emplace_back([&] { return write_wrl(solid, placed, name, dir); });
         break;
       case Format::ThreeMf:
         r.files.push_back(name + ".3mf");
-        writers.emplace_back([&, i] { written[i] = write_3mf_file(solid, placed, *png, name, dir / (name + ".3mf")); });
+        writers.emplace_back([&] { return write_3mf_file(solid, placed, *png, name, dir / (name + ".3mf")); });
         break;
       case Format::Glb:
         r.files.push_back(name + ".glb");
-        writers.emplace_back([&, i] { written[i] = bake::write_glb(placed, dir / (name + ".glb"), &*png); });
+        writers.emplace_back([&] { return bake::write_glb(placed, dir / (name + ".glb"), &*png); });
         break;
     }
   }
-  for (std::thread& t : writers) t.join();
+  written.resize(writers.size());
+  parallel_for(writers.size(), int(writers.size()), [&](size_t k) { written[k] = writers[k](); });
   for (const Status& st : written)
     if (!st) return st.error();
   bool only_glb = o.formats.size() == 1 && o.formats[0] == Format::Glb;

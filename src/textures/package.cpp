@@ -1,8 +1,8 @@
 #include "textures/package.h"
+#include "core/parallel.h"
 
 #include <algorithm>
 #include <atomic>
-#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -133,10 +133,7 @@ Status write_selection(const SelectionResult& r, const Image& ao, const Selectio
         written[i] = write_image(dir / "renders" / (name + ".png"), c.render, PixelFormat::UInt8);
     }
   };
-  std::vector<std::thread> pool;
-  for (unsigned k = 1; k < std::max(1u, std::thread::hardware_concurrency()); ++k) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  run_workers(thread_count(), work);
   for (const Status& st : written)
     if (!st) return st;
   for (int k = 1; k <= 2; ++k) {

@@ -1,4 +1,5 @@
 #include "textures/selection.h"
+#include "core/parallel.h"
 
 #include <algorithm>
 #include <atomic>
@@ -6,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <mutex>
-#include <thread>
 
 namespace lucent::textures {
 
@@ -139,8 +139,7 @@ Result<SelectionResult> select_textures(const raytrace::RayScene& scene, const M
   std::mutex m;
   Status failure;
   const int threads = o.render.bounces > 0 ? 1  // the path tracer is parallel inside
-                                           : (o.render.threads > 0 ? o.render.threads
-                                                                   : int(std::max(1u, std::thread::hardware_concurrency())));
+                                           : thread_count(o.render.threads);
   auto work = [&]() {
     Result<SubbandAnalyzer> an = SubbandAnalyzer::make(o.render.width, o.render.height, o.bank);
     if (!an) return;
@@ -192,10 +191,7 @@ Result<SelectionResult> select_textures(const raytrace::RayScene& scene, const M
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  run_workers(threads, work);
   if (!failure) return failure.error();
   r.seconds_candidates = since(t0);
   r.texture1 = pick_texture1(r.candidates);

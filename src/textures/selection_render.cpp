@@ -1,4 +1,5 @@
 #include "textures/selection_render.h"
+#include "core/parallel.h"
 
 #include <algorithm>
 #include <atomic>
@@ -6,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -39,10 +39,6 @@ glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& n) {
   return raytrace::cosine_direction(u1, u2, t, b, n);
 }
 
-int thread_count(int requested) {
-  return requested > 0 ? requested : int(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 // Runs body(row) over rows on `threads` threads, rows handed out one at a time.
 template <class F>
 void parallel_rows(int rows, int threads, const std::function<void(double)>& progress, F body) {
@@ -58,10 +54,7 @@ void parallel_rows(int rows, int threads, const std::function<void(double)>& pro
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  run_workers(threads, work);
 }
 
 struct Hit {
