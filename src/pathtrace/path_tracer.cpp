@@ -565,7 +565,9 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
     return Error::bad_input(source + ": the lamp's angular radius must be above 0 and at most 45 degrees");
 
   const Topology topo = analyze_topology(*scene.mesh, {.weld_positions = true});
-  if (!topo.closed()) {
+  // Holes let the medium leak; edges where sheets touch (non-manifold after welding, as in some
+  // scans) do not, since inside and outside follow from the crossings.
+  if (topo.boundary_edges > 0) {
     std::string edges;
     for (auto [a, b] : topo.boundary_edge_sample) {
       const glm::vec3 &pa = scene.mesh->positions[a], &pb = scene.mesh->positions[b];
@@ -576,8 +578,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
     }
     return Error::bad_input(source + ": a medium needs a closed mesh; this one has " +
                             std::to_string(topo.boundary_edges) + " boundary edges in " +
-                            std::to_string(topo.boundary_loops) + " holes and " +
-                            std::to_string(topo.nonmanifold_edges) + " non-manifold edges" +
+                            std::to_string(topo.boundary_loops) + " holes" +
                             (edges.empty() ? "" : " (boundary edges between vertices:" + edges + ")"));
   }
 

@@ -110,7 +110,7 @@ class PathTracer {
   PathTracer(const PathTracer&) = delete;
   PathTracer& operator=(const PathTracer&) = delete;
 
-  // Refuses (bad input, naming `source`) a mesh that is not closed (with a few boundary edges),
+  // Refuses (bad input, naming `source`) a mesh with holes (naming a few of its boundary edges),
   // a texture without UVs, an invalid medium.
   static Result<std::unique_ptr<PathTracer>> build(const ReferenceScene& scene, const ReferenceOptions& options,
                                                    const std::string& source);
