@@ -1,4 +1,5 @@
 #include "app/stimulus_set.h"
+#include "core/hash.h"
 
 #include <sys/resource.h>
 
@@ -33,20 +34,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// FNV-1a, 64 bits: change detection, not security.
-struct Hasher {
-  uint64_t h = 1469598103934665603ull;
+// The stage keys' hash (FNV-1a, core/hash.h), with strings ended by a separator.
+struct Hasher : Fnv1a {
   Hasher& add(const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    Fnv1a::add(data, n);
     return *this;
   }
   Hasher& add(const std::string& s) { return add(s.data(), s.size()).add("\x1f", 1); }
-  std::string hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-    return buf;
-  }
 };
 
 Result<std::string> hash_file(const std::filesystem::path& p) {

@@ -210,7 +210,7 @@ Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const
         // the point's index: stratified at every power of two along a point's samples,
         // decorrelated across points. Sample s0 + k of a packet (s0 a multiple of 16) is the XOR of
         // the packet's base and lane k's part, since both dimensions are linear in the index.
-        const uint64_t h = mix64(o.seed * 0x9e3779b97f4a7c15ull + i);
+        const uint64_t h = mix64(o.seed * kGoldenGamma + i);
         const uint32_t seed1 = uint32_t(h), seed2 = uint32_t(h >> 32);
         int open = 0, taken = 0;
         const bool adaptive = o.adaptive_tolerance > 0.0f;

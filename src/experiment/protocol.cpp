@@ -10,17 +10,6 @@
 
 namespace lucent::experiment {
 
-std::string fnv1a_hex(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 bool Protocol::valid_rating(int r) const {
   return std::any_of(scale.begin(), scale.end(), [r](const ScaleLevel& l) { return l.value == r; });
 }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/hash.h"
 #include "core/result.h"
 
 namespace lucent::experiment {
@@ -62,6 +63,7 @@ Result<Protocol> load_protocol(const std::filesystem::path& path);
 Result<Protocol> parse_protocol(const std::string& text, const std::string& source,
                                 const std::filesystem::path& base_dir = {});
 
-std::string fnv1a_hex(const std::string& text);
+
+using ::lucent::fnv1a_hex;  // core/hash.h
 
 }  // namespace lucent::experiment

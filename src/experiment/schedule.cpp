@@ -8,29 +8,6 @@ std::string Condition::describe() const {
   return geometry + " / " + texture + " / " + lighting + " / " + area + " / " + view;
 }
 
-uint64_t SplitMix64::next() {
-  uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
-uint64_t SplitMix64::below(uint64_t n) {
-  if (n <= 1) return 0;
-  const uint64_t limit = UINT64_MAX - UINT64_MAX % n;  // reject the incomplete last stripe
-  uint64_t x;
-  do x = next();
-  while (x >= limit);
-  return x % n;
-}
-
-double SplitMix64::uniform() { return double(next() >> 11) * 0x1.0p-53; }
-
-double SplitMix64::normal() {
-  const double u1 = 1.0 - uniform(), u2 = uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-}
-
 std::vector<std::vector<int>> balanced_latin_square(int n) {
   std::vector<std::vector<int>> rows;
   if (n <= 0) return rows;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/hash.h"
 #include "experiment/protocol.h"
 
 namespace lucent::experiment {
@@ -42,13 +43,6 @@ Schedule make_schedule(const Protocol& protocol, int latin_row, uint64_t seed);
 // schedule is the same.
 uint64_t default_seed(const Protocol& protocol, const std::string& participant);
 
-// splitmix64: the project's deterministic generator.
-struct SplitMix64 {
-  uint64_t state;
-  uint64_t next();
-  uint64_t below(uint64_t n);  // uniform in [0, n), without modulo bias
-  double uniform();            // [0, 1)
-  double normal();             // standard normal (Box-Muller)
-};
+using ::lucent::SplitMix64;  // core/hash.h
 
 }  // namespace lucent::experiment

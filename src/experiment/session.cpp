@@ -185,7 +185,7 @@ int simulated_rating(const Protocol& p, const Trial& trial, uint64_t seed) {
   const Condition& c = trial.condition;
   const double mid = 0.5 * (p.min_rating() + p.max_rating()) - 1.0;
   const double mu = mid + e(c.geometry) + e(c.texture) + e(c.lighting) + e(c.area) + e(c.view);
-  SplitMix64 rng{seed ^ (0x9e3779b97f4a7c15ull * uint64_t(trial.index + 1))};
+  SplitMix64 rng{seed ^ (kGoldenGamma * uint64_t(trial.index + 1))};
   const int r = int(std::lround(mu + 0.7 * rng.normal()));
   // Snap to the nearest value on the scale.
   int best = p.scale.front().value;

@@ -23,12 +23,9 @@ namespace lucent::pathtrace {
 
 namespace {
 
-struct Rng {
-  uint64_t state;
-  float next() {
-    const uint64_t h = mix64(state += 0x9e3779b97f4a7c15ull);
-    return float(h >> 40) * 0x1.0p-24f;  // [0, 1)
-  }
+// Each pixel sample's own stream (splitmix64, 24-bit floats in [0, 1)).
+struct Rng : SplitMix64 {
+  float next() { return uniform_float(); }
 };
 
 struct Hit {
@@ -668,7 +665,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
 }
 
 glm::vec3 PathTracer::trace_path(const glm::vec3& o, const glm::vec3& d, uint64_t stream, bool& hit_object) const {
-  Rng rng{mix64(options_.seed * 0x9e3779b97f4a7c15ull ^ mix64(stream))};
+  Rng rng{mix64(options_.seed * kGoldenGamma ^ mix64(stream))};
   Impl::PathStats st;
   return impl_->trace(o, glm::normalize(d), rng, hit_object, st);
 }
@@ -696,7 +693,7 @@ Status PathTracer::render(Accumulator& acc, int first, int count, const Control&
         glm::dvec3 s(0.0);
         double y2 = 0.0, hits = 0.0;
         for (int k = first; k < first + count; ++k) {
-          Rng rng{mix64((options_.seed + 1) * 0x9e3779b97f4a7c15ull ^ mix64(p * 0x100000001b3ull + uint64_t(k)))};
+          Rng rng{mix64((options_.seed + 1) * kGoldenGamma ^ mix64(p * 0x100000001b3ull + uint64_t(k)))};
           const float jx = rng.next(), jy = rng.next();
           glm::vec3 o, d;
           im.camera_ray(x, y, jx, jy, w, h, o, d);

@@ -1,4 +1,5 @@
 #include "print/preflight.h"
+#include "core/hash.h"
 
 #include <algorithm>
 #include <cmath>
@@ -24,9 +25,9 @@ struct PosKey {
 };
 struct PosHash {
   size_t operator()(const PosKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    for (uint32_t v : k.b) h = (h ^ v) * 1099511628211ull;
-    return size_t(h);
+    Fnv1a h;
+    for (uint32_t v : k.b) h.add_word(v);
+    return size_t(h.h);
   }
 };
 PosKey key_of(glm::vec3 p) {

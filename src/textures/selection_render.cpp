@@ -27,10 +27,9 @@ float luminance(const glm::vec3& c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0
 
 double unit(uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
 
-// A small counter-based generator for the path tracer: deterministic per pixel and path.
-struct Rng {
-  uint64_t state;
-  double next() { return unit(mix64(state += 0x9e3779b97f4a7c15ull)); }
+// The path tracer's generator: deterministic per pixel and path (splitmix64, 53-bit doubles).
+struct Rng : SplitMix64 {
+  double next() { return uniform(); }
 };
 
 glm::vec3 cosine_direction(double u1, double u2, const glm::vec3& n) {
@@ -239,7 +238,7 @@ Result<SelectionFrame> trace_frame(const raytrace::RayScene& rs, const Mesh& mes
       f.normal[p] = h.normal;
       f.geometric_normal[p] = h.ng;
       const glm::vec3 origin = h.point + h.ng * eps;
-      uint64_t hs = mix64(o.seed * 0x9e3779b97f4a7c15ull + p);
+      uint64_t hs = mix64(o.seed * kGoldenGamma + p);
       double rot[4];
       for (double& r : rot) r = unit(hs = mix64(hs));
       // Each iteration: an environment direction (weight pe / (pe + pc)) and a cosine direction
@@ -335,7 +334,7 @@ Result<std::vector<glm::vec3>> shade_path_traced(const raytrace::RayScene& rs, c
       if (!f.mask[p]) continue;
       glm::dvec3 sum(0.0);
       for (int s = 0; s < o.spp; ++s) {
-        Rng rng{mix64(o.seed * 0x9e3779b97f4a7c15ull + p * 0x2545f4914f6cdd1dull + uint64_t(s))};
+        Rng rng{mix64(o.seed * kGoldenGamma + p * 0x2545f4914f6cdd1dull + uint64_t(s))};
         Hit h;
         h.hit = true;
         h.point = f.point[p];
