@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "bake/ao_integrator.h"
+#include "core/colour.h"
 #include "bake/baker.h"
 #include "core/default_scene.h"
 #include "render/environment.h"
@@ -94,7 +95,7 @@ TEST(Eq2, TheDefaultGridIsThePapersTwentyEight) {
 }
 
 TEST(Eq2, SrgbRoundTripsAndQuantisesToTheByte) {
-  for (int i = 0; i <= 255; ++i) EXPECT_NEAR(linear_to_srgb(srgb_to_linear(float(i) / 255)) * 255, i, 1e-3);
+  for (int i = 0; i <= 255; ++i) EXPECT_NEAR(srgb_encode(srgb_decode(float(i) / 255)) * 255, i, 1e-3);
   EXPECT_EQ(quantize_8bit(127.4f / 255), 127.0f / 255);
   EXPECT_EQ(quantize_8bit(2.0f), 1.0f);
 }

@@ -1,4 +1,5 @@
 #include "pathtrace/compare.h"
+#include "core/colour.h"
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +24,7 @@ textures::MetricImage metric_image(const Image& im, const std::vector<uint8_t>& 
   m.mask = mask;
   m.value.assign(mask.size(), 0.0f);
   for (size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) m.value[i] = textures::linear_to_srgb(float(std::clamp(scale * exposure * lum(im, i), 0.0, 1.0)));
+    if (mask[i]) m.value[i] = srgb_encode(float(std::clamp(scale * exposure * lum(im, i), 0.0, 1.0)));
   return m;
 }
 

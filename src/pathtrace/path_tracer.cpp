@@ -1,4 +1,5 @@
 #include "pathtrace/path_tracer.h"
+#include "core/colour.h"
 #include "core/parallel.h"
 
 #include <embree3/rtcore.h>
@@ -651,7 +652,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
         glm::vec3 c;
         for (int k = 0; k < 3; ++k) c[k] = t.at(x, y, std::min(k, t.channels - 1));
         for (int k = 0; k < 3; ++k)
-          c[k] = std::sqrt(std::clamp(textures::srgb_to_linear(std::isfinite(c[k]) ? c[k] : 1.0f), 0.0f, 1.0f));
+          c[k] = std::sqrt(std::clamp(srgb_decode(std::isfinite(c[k]) ? c[k] : 1.0f), 0.0f, 1.0f));
         impl->pigment[size_t(y) * size_t(t.width) + size_t(x)] = c;
       }
   }

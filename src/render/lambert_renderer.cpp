@@ -16,15 +16,9 @@ glm::vec3 lambert_shade(const glm::vec3& n, const LambertParams& p) {
   return p.albedo * (p.ambient + p.light_intensity * cos_theta);
 }
 
-float srgb_encode(float x) {
-  x = std::clamp(x, 0.0f, 1.0f);  // also maps NaN to 0 via the comparisons below
-  if (!(x > 0.0031308f)) return x > 0.0f ? 12.92f * x : 0.0f;
-  return 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-}
-
 namespace {
 
-// The GLSL twin of lambert_shade and srgb_encode above.
+// The GLSL twin of lambert_shade above and of srgb_encode (core/colour.h).
 const char* kVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;

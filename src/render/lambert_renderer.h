@@ -5,6 +5,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "core/colour.h"  // srgb_encode, the display transform
 #include "core/image.h"
 #include "core/mesh.h"
 #include "core/result.h"
@@ -25,7 +26,7 @@ struct LambertParams {
 glm::vec3 lambert_shade(const glm::vec3& n, const LambertParams& p);
 
 // The display transform of every Lucent render: linear [0, 1] to sRGB-encoded [0, 1], clamped.
-float srgb_encode(float linear);
+
 
 struct RenderSize {
   int width = 800, height = 600;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/colour.h"
 #include "core/image.h"
 #include "core/result.h"
 
@@ -37,10 +38,9 @@ std::string candidate_name(const Eq2Params& p);
 // not quantised. A NaN or infinite texel is refused, naming `source` and the texel.
 Result<Image> apply_eq2(const Image& ao, const Eq2Params& p, const std::string& source);
 
-// The 8-bit value a printer receives (round(I'), as a fraction of 255), and the linear albedo
-// that it stands for when the PNG is read as sRGB (how renderers and printer drivers take it).
+// The 8-bit value a printer receives (round(I'), as a fraction of 255); the linear albedo it
+// stands for when the PNG is read as sRGB (how renderers and printer drivers take it) is
+// srgb_decode of it (core/colour.h).
 float quantize_8bit(float value01);
-float srgb_to_linear(float encoded01);
-float linear_to_srgb(float linear01);
 
 }  // namespace lucent::textures

@@ -1,4 +1,5 @@
 #include "textures/selection.h"
+#include "core/colour.h"
 #include "core/parallel.h"
 
 #include <algorithm>
@@ -38,7 +39,7 @@ Taps taps_of(const glm::vec2& uv, int w, int h) {
 }
 
 float albedo_of(float ao, const Eq2Params& p) {
-  return srgb_to_linear(quantize_8bit(float(eq2(255.0 * double(ao), p) / 255.0)));
+  return srgb_decode(quantize_8bit(float(eq2(255.0 * double(ao), p) / 255.0)));
 }
 }  // namespace
 

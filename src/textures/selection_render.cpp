@@ -1,4 +1,5 @@
 #include "textures/selection_render.h"
+#include "core/colour.h"
 #include "core/parallel.h"
 
 #include <algorithm>
@@ -396,7 +397,7 @@ MetricImage to_metric_image(const SelectionFrame& f, const std::vector<glm::vec3
   m.mask = f.mask;
   m.value.assign(linear.size(), 0.0f);
   for (size_t p = 0; p < linear.size(); ++p)
-    if (f.mask[p]) m.value[p] = linear_to_srgb(exposure * luminance(linear[p]));
+    if (f.mask[p]) m.value[p] = srgb_encode(exposure * luminance(linear[p]));
   return m;
 }
 
@@ -406,7 +407,7 @@ Image to_display_image(const SelectionFrame& f, const std::vector<glm::vec3>& li
     for (int x = 0; x < f.width; ++x) {
       const size_t p = size_t(y) * size_t(f.width) + size_t(x);
       if (!f.mask[p]) continue;
-      for (int c = 0; c < 3; ++c) im.at(x, y, c) = linear_to_srgb(exposure * linear[p][c]);
+      for (int c = 0; c < 3; ++c) im.at(x, y, c) = srgb_encode(exposure * linear[p][c]);
     }
   return im;
 }
