@@ -225,8 +225,7 @@ int run_app(const Args& args) {
   std::string stim_key;
   ward::Material material;
   int lighting = 0;
-  const LightingPreset presets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
-                                    LightingPreset::Directional};
+  auto preset_at = [](int i) { return lighting_presets()[size_t(i)].preset; };
   float azimuth = 20, elevation = 15, exposure = 0;
   glm::vec3 light_direction{0.3f, 1.0f, 0.4f};
   // The Export workspace's model: texture 1's package, with the pre-flight's problem places.
@@ -463,7 +462,7 @@ int run_app(const Args& args) {
       else if (key == GLFW_KEY_R && workspace == 4) start_tables();
       else if (key == GLFW_KEY_U && workspace == 1) start_set();
       else if (workspace == 0 && apply_viewer_key(key, m, azimuth, elevation)) {}
-      else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % 5;
+      else if (key == GLFW_KEY_L && workspace == 0) lighting = (lighting + 1) % int(lighting_presets().size());
       else if (key == GLFW_KEY_G && workspace == 0) start_reference();
       else if (workspace == 2 && (key == GLFW_KEY_LEFT || key == GLFW_KEY_RIGHT || key == GLFW_KEY_UP || key == GLFW_KEY_DOWN)) {
         ward::Material unused;  // only the orbit keys here
@@ -515,7 +514,7 @@ int run_app(const Args& args) {
       }
       if (stim) {
         stim->spec.material = material;
-        stim->spec.lighting = presets[lighting];
+        stim->spec.lighting = preset_at(lighting);
         stim->spec.light_direction = light_direction;
         stim->spec.azimuth_deg = azimuth;
         stim->spec.elevation_deg = elevation;
@@ -625,9 +624,10 @@ int run_app(const Args& args) {
           ImGui::SameLine();
           ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
           material.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
-          const char* names[] = {"diffused", "top", "front", "back", "directional"};
+          std::vector<const char*> names;
+          for (const LightingPresetInfo& info : lighting_presets()) names.push_back(info.name);
           ImGui::SetNextItemWidth(200);
-          ImGui::Combo("lighting", &lighting, names, 5);
+          ImGui::Combo("lighting", &lighting, names.data(), int(names.size()));
           ImGui::SameLine();
           const char* tex[] = {"none", "texture 1", "texture 2", "the AO texture"};
           ImGui::SetNextItemWidth(200);
@@ -645,7 +645,7 @@ int run_app(const Args& args) {
           ImGui::SliderFloat("azimuth", &azimuth, -180.0f, 180.0f);
           ImGui::SliderFloat("elevation", &elevation, -85.0f, 85.0f);
           ImGui::SliderFloat("exposure (EV)", &exposure, -6.0f, 6.0f);
-          if (lighting == 4) ImGui::SliderFloat3("light direction", &light_direction.x, -1.0f, 1.0f);
+          if (preset_at(lighting) == LightingPreset::Directional) ImGui::SliderFloat3("light direction", &light_direction.x, -1.0f, 1.0f);
           ImGui::Columns(1);
           std::vector<const char*> media;
           for (const MediumPreset& mp : medium_presets()) media.push_back(mp.name);

@@ -15,7 +15,7 @@ std::vector<Option> stimulus_options() {
   return {{"width", "W", "image width in pixels", "800, or the stimulus file's"},
           {"height", "H", "image height in pixels", "600, or the stimulus file's"},
           {"mode", "MODE", "reversed (Eq. 7) or opaque (Eq. 6)", "reversed"},
-          {"lighting", "PRESET", "diffused, top, front, back or directional", "diffused"},
+          {"lighting", "PRESET", lighting_preset_list(), "diffused"},
           {"environment", "FILE", "HDR map (.hdr, .exr) for diffused lighting", "procedural"},
           {"texture", "PNG", "print texture as albedo (the mesh needs UVs)", ""},
           {"rho-d", "X", "diffuse reflectance rho_d, 0..1", "0.7"},

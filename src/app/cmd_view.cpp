@@ -39,8 +39,6 @@ constexpr KeyHelp kKeys[] = {
     {"Esc", "quit"},
 };
 
-const LightingPreset kPresets[] = {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
-                                   LightingPreset::Back, LightingPreset::Directional};
 
 }  // namespace
 
@@ -72,7 +70,7 @@ int run_view(const Args& args) {
   float az = stim.spec.azimuth_deg, el = stim.spec.elevation_deg;
   int preset_index = 0;
   for (int i = 0; i < 5; ++i)
-    if (kPresets[i] == stim.spec.lighting) preset_index = i;
+    if (lighting_presets()[size_t(i)].preset == stim.spec.lighting) preset_index = i;
   int shot = 0;
   char mesh_path[1024] = {0}, texture_path[1024] = {0};
   if (stim.spec.mesh) std::snprintf(mesh_path, sizeof mesh_path, "%s", stim.spec.mesh->c_str());
@@ -95,7 +93,7 @@ int run_view(const Args& args) {
     for (size_t k = 0; k < keys.size() && !io.WantCaptureKeyboard && !stop_after_shot; ++k) {
       if (apply_viewer_key(keys[k], m, az, el)) continue;
       switch (keys[k]) {
-        case GLFW_KEY_L: preset_index = (preset_index + 1) % 5; break;
+        case GLFW_KEY_L: preset_index = (preset_index + 1) % int(lighting_presets().size()); break;
         case GLFW_KEY_P:
           screenshot = true;
           stop_after_shot = true;
@@ -118,8 +116,9 @@ int run_view(const Args& args) {
     ImGui::SameLine();
     ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
     m.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
-    const char* names[] = {"diffused", "top", "front", "back", "directional"};
-    ImGui::Combo("lighting", &preset_index, names, 5);
+    std::vector<const char*> names;
+    for (const LightingPresetInfo& info : lighting_presets()) names.push_back(info.name);
+    ImGui::Combo("lighting", &preset_index, names.data(), int(names.size()));
     ImGui::SliderFloat("rho_d", &m.rho_d, 0.0f, 1.0f);
     ImGui::SliderFloat("rho_s", &m.rho_s, 0.0f, 1.0f);
     ImGui::SliderFloat("alpha", &m.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
@@ -155,7 +154,7 @@ int run_view(const Args& args) {
     if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
     ImGui::End();
 
-    stim.spec.lighting = kPresets[preset_index];
+    stim.spec.lighting = lighting_presets()[size_t(preset_index)].preset;
     stim.spec.azimuth_deg = az;
     stim.spec.elevation_deg = el;
     int fw = 0, fh = 0;

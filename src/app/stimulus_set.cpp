@@ -242,7 +242,7 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   s.min_wall_mm = wall;
   SET_TRY(force, r.boolean("export.force", false));
   s.force_export = force;
-  SET_TRY(lights, string_list(r, "renders.lighting", {"diffused", "top", "front", "back"}, {"diffused", "top", "front", "back"}));
+  SET_TRY(lights, string_list(r, "renders.lighting", lighting_preset_names(true), lighting_preset_names(true)));
   s.lightings.clear();
   for (const std::string& l : lights) s.lightings.push_back(parse_preset(l).value());
   SET_TRY(areas, string_list(r, "renders.areas", s.areas, {"whole", "local"}));

@@ -6,22 +6,41 @@
 
 namespace lucent {
 
+const std::vector<LightingPresetInfo>& lighting_presets() {
+  static const std::vector<LightingPresetInfo> table = {
+      {LightingPreset::Diffused, "diffused", true, true},
+      {LightingPreset::Top, "top", false, true},
+      {LightingPreset::Front, "front", false, true},
+      {LightingPreset::Back, "back", false, true},
+      {LightingPreset::Directional, "directional", false, false},
+  };
+  return table;
+}
+
+std::vector<std::string> lighting_preset_names(bool booths_only) {
+  std::vector<std::string> names;
+  for (const LightingPresetInfo& p : lighting_presets())
+    if (!booths_only || p.booth) names.emplace_back(p.name);
+  return names;
+}
+
+std::string lighting_preset_list() {
+  const std::vector<std::string> names = lighting_preset_names();
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i) s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return s;
+}
+
 const char* preset_name(LightingPreset p) {
-  switch (p) {
-    case LightingPreset::Diffused: return "diffused";
-    case LightingPreset::Top: return "top";
-    case LightingPreset::Front: return "front";
-    case LightingPreset::Back: return "back";
-    case LightingPreset::Directional: return "directional";
-  }
+  for (const LightingPresetInfo& info : lighting_presets())
+    if (info.preset == p) return info.name;
   return "?";
 }
 
 Result<LightingPreset> parse_preset(const std::string& name) {
-  for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
-                           LightingPreset::Directional})
-    if (name == preset_name(p)) return p;
-  return Error::bad_input("unknown lighting '" + name + "' (diffused, top, front, back or directional)");
+  for (const LightingPresetInfo& info : lighting_presets())
+    if (name == info.name) return info.preset;
+  return Error::bad_input("unknown lighting '" + name + "' (" + lighting_preset_list() + ")");
 }
 
 glm::vec3 light_direction(const Lighting& lighting, const Camera& camera) {
@@ -53,7 +72,10 @@ Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_
   e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
   e = e.with(Effects::Specular, m.rho_s > 0.0f);
   e = e.with(Effects::Texture, has_texture);
-  e = e.with(Effects::Environment, lighting.preset == LightingPreset::Diffused);
+  bool environment = false;
+  for (const LightingPresetInfo& info : lighting_presets())
+    if (info.preset == lighting.preset) environment = info.environment;
+  e = e.with(Effects::Environment, environment);
   e = e.with(Effects::Ambient, m.ambient > 0.0f);
   return e;
 }

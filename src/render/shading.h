@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -17,6 +18,19 @@ namespace lucent {
 
 // The booths of the 2023 experiment, plus a free directional light.
 enum class LightingPreset { Diffused, Top, Front, Back, Directional };
+
+// The presets in one table, in the order the viewer and the app cycle through them (L).
+struct LightingPresetInfo {
+  LightingPreset preset;
+  const char* name;   // as in stimulus files, sets, protocols and on the command line
+  bool environment;   // lit by the HDR environment (else one directional light)
+  bool booth;         // one of the 2023 experiment's booths (sets render these)
+};
+const std::vector<LightingPresetInfo>& lighting_presets();
+// The names in table order; booths_only: the four booths.
+std::vector<std::string> lighting_preset_names(bool booths_only = false);
+// "diffused, top, front, back or directional", for help texts and messages.
+std::string lighting_preset_list();
 
 const char* preset_name(LightingPreset p);
 Result<LightingPreset> parse_preset(const std::string& name);  // "diffused", "top", ...
