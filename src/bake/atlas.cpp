@@ -1,4 +1,5 @@
 #include "bake/atlas.h"
+#include "core/topology.h"
 
 #include <algorithm>
 #include <cmath>
@@ -279,15 +280,7 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
     fn[t] = area[t] > 0 ? n / (2 * area[t]) : glm::dvec3(0, 0, 1);
   }
   // Face adjacency over edges of exactly welded positions.
-  std::vector<uint32_t> weld(mesh.positions.size());
-  {
-    std::unordered_map<std::string, uint32_t> seen;
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      const glm::vec3& p = mesh.positions[i];
-      std::string key(reinterpret_cast<const char*>(&p), sizeof p);
-      weld[i] = seen.try_emplace(key, uint32_t(seen.size())).first->second;
-    }
-  }
+  const std::vector<uint32_t> weld = weld_positions(mesh.positions);
   std::unordered_map<uint64_t, std::vector<uint32_t>> edge_faces;
   for (uint32_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {

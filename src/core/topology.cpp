@@ -40,22 +40,30 @@ struct UnionFind {
 
 }  // namespace
 
+std::vector<uint32_t> weld_positions(const std::vector<glm::vec3>& positions, std::vector<uint32_t>* first) {
+  std::vector<uint32_t> weld(positions.size());
+  std::unordered_map<glm::vec3, uint32_t, PositionHash> seen;
+  seen.reserve(positions.size());
+  if (first) first->clear();
+  for (size_t i = 0; i < positions.size(); ++i) {
+    auto [it, inserted] = seen.try_emplace(positions[i], static_cast<uint32_t>(seen.size()));
+    weld[i] = it->second;
+    if (inserted && first) first->push_back(static_cast<uint32_t>(i));
+  }
+  return weld;
+}
+
 Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options) {
   Topology topo;
   topo.signed_volume = signed_volume(mesh);
 
   // Duplicate positions are always counted; welding them is optional.
-  std::vector<uint32_t> weld(mesh.positions.size());
   std::vector<uint32_t> original;  // welded vertex -> the first mesh vertex welded into it
-  std::unordered_map<glm::vec3, uint32_t, PositionHash> first;
-  first.reserve(mesh.positions.size());
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    auto [it, inserted] = first.try_emplace(mesh.positions[i], static_cast<uint32_t>(first.size()));
-    weld[i] = options.weld_positions ? it->second : static_cast<uint32_t>(i);
-    if (inserted) original.push_back(static_cast<uint32_t>(i));
-    if (!inserted) ++topo.duplicate_positions;
-  }
-  const size_t nw = options.weld_positions ? first.size() : mesh.positions.size();
+  const std::vector<uint32_t> welded = weld_positions(mesh.positions, &original);
+  topo.duplicate_positions = mesh.positions.size() - original.size();
+  std::vector<uint32_t> weld(mesh.positions.size());
+  for (size_t i = 0; i < weld.size(); ++i) weld[i] = options.weld_positions ? welded[i] : static_cast<uint32_t>(i);
+  const size_t nw = options.weld_positions ? original.size() : mesh.positions.size();
   std::vector<char> used(nw, 0);
   for (uint32_t i : mesh.indices) used[weld[i]] = 1;
   topo.used_vertices = static_cast<size_t>(std::count(used.begin(), used.end(), 1));

@@ -19,25 +19,6 @@
 namespace lucent::print {
 
 namespace {
-struct PosKey {
-  uint32_t b[3];
-  bool operator==(const PosKey& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
-};
-struct PosHash {
-  size_t operator()(const PosKey& k) const {
-    Fnv1a h;
-    for (uint32_t v : k.b) h.add_word(v);
-    return size_t(h.h);
-  }
-};
-PosKey key_of(glm::vec3 p) {
-  PosKey k;
-  for (int i = 0; i < 3; ++i) {
-    float v = p[i] == 0.0f ? 0.0f : p[i];  // -0 and +0 are the same place
-    std::memcpy(&k.b[i], &v, 4);
-  }
-  return k;
-}
 uint64_t edge_key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a; }
 
 std::string place_text(const Place& p) {
@@ -50,13 +31,9 @@ std::string place_text(const Place& p) {
 
 Solid weld(const Mesh& mesh) {
   Solid s;
-  std::unordered_map<PosKey, uint32_t, PosHash> index;
-  std::vector<uint32_t> remap(mesh.positions.size());
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    auto [it, fresh] = index.emplace(key_of(mesh.positions[i]), uint32_t(s.positions.size()));
-    if (fresh) s.positions.push_back(mesh.positions[i]);
-    remap[i] = it->second;
-  }
+  std::vector<uint32_t> first;
+  const std::vector<uint32_t> remap = weld_positions(mesh.positions, &first);
+  for (uint32_t i : first) s.positions.push_back(mesh.positions[i]);
   const double diag = compute_bounds(mesh).diagonal();
   const double min_area2 = std::pow(1e-12 * diag * diag, 2.0);
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
