@@ -32,6 +32,7 @@
 #include "app/cli.h"
 #include "app/gl_image.h"
 #include "app/key_queue.h"
+#include "app/material_panel.h"
 #include "app/viewer_keys.h"
 #include "app/scene_input.h"
 #include "app/stimulus_set.h"
@@ -619,28 +620,15 @@ int run_app(const Args& args) {
         ImGui::TextUnformatted("The translucency shader on the current bake (or the default scene)");
         ImGui::TextUnformatted(kStimulusKeys);
         {
-          int mode = material.mode == ward::Mode::Reversed ? 1 : 0;
-          ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
-          ImGui::SameLine();
-          ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
-          material.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
-          std::vector<const char*> names;
-          for (const LightingPresetInfo& info : lighting_presets()) names.push_back(info.name);
-          ImGui::SetNextItemWidth(200);
-          ImGui::Combo("lighting", &lighting, names.data(), int(names.size()));
+          mode_and_lighting_controls(material, lighting, 200);
           ImGui::SameLine();
           const char* tex[] = {"none", "texture 1", "texture 2", "the AO texture"};
           ImGui::SetNextItemWidth(200);
           ImGui::Combo("texture", &preview, tex, 4);
           ImGui::Columns(3, nullptr, false);
-          ImGui::SliderFloat("rho_d", &material.rho_d, 0.0f, 1.0f);
-          ImGui::SliderFloat("rho_s", &material.rho_s, 0.0f, 1.0f);
-          ImGui::SliderFloat("alpha", &material.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
+          ward_sliders(material);
           ImGui::NextColumn();
-          ImGui::SliderFloat("absorption a", &material.absorption, 0.0f, 1.0f);
-          ImGui::SliderFloat("incident L_i", &material.incident, 0.0f, 4.0f);
-          ImGui::SliderFloat("ambient", &material.ambient, 0.0f, 1.0f);
-          ImGui::ColorEdit3("base colour", &material.base_color.x);
+          light_sliders(material);
           ImGui::NextColumn();
           ImGui::SliderFloat("azimuth", &azimuth, -180.0f, 180.0f);
           ImGui::SliderFloat("elevation", &elevation, -85.0f, 85.0f);

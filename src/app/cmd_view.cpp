@@ -15,6 +15,7 @@
 
 #include "app/cli.h"
 #include "app/key_queue.h"
+#include "app/material_panel.h"
 #include "app/viewer_keys.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
@@ -111,21 +112,9 @@ int run_view(const Args& args) {
     ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
     ImGui::SetNextWindowBgAlpha(0.75f);
     ImGui::Begin("Stimulus", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
-    int mode = m.mode == ward::Mode::Reversed ? 1 : 0;
-    ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
-    ImGui::SameLine();
-    ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
-    m.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
-    std::vector<const char*> names;
-    for (const LightingPresetInfo& info : lighting_presets()) names.push_back(info.name);
-    ImGui::Combo("lighting", &preset_index, names.data(), int(names.size()));
-    ImGui::SliderFloat("rho_d", &m.rho_d, 0.0f, 1.0f);
-    ImGui::SliderFloat("rho_s", &m.rho_s, 0.0f, 1.0f);
-    ImGui::SliderFloat("alpha", &m.alpha, ward::kMinAlpha, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic);
-    ImGui::SliderFloat("absorption a", &m.absorption, 0.0f, 1.0f);
-    ImGui::SliderFloat("incident L_i", &m.incident, 0.0f, 4.0f);
-    ImGui::SliderFloat("ambient", &m.ambient, 0.0f, 1.0f);
-    ImGui::ColorEdit3("base colour", &m.base_color.x);
+    mode_and_lighting_controls(m, preset_index);
+    ward_sliders(m);
+    light_sliders(m);
     ImGui::SliderFloat("exposure (EV)", &stim.spec.exposure, -6.0f, 6.0f);
     if (ImGui::Button("screenshot (P)")) screenshot = true;
     ImGui::Separator();
