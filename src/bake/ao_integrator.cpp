@@ -137,8 +137,8 @@ constexpr int kBlock = 4096;  // samples sorted together at most
 Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const std::vector<glm::vec3>& points,
                                              const std::vector<glm::vec3>& normals, const AoOptions& o) {
   if (points.size() != normals.size()) return Error::runtime("ambient_occlusion: points and normals differ in number");
-  if (o.samples < 1 || o.samples > (1 << 20)) return Error::bad_input("--samples must be 1 to 1048576");
-  if (!(o.max_distance >= 0.0f)) return Error::bad_input("--max-distance must not be negative");
+  if (o.samples < 1 || o.samples > (1 << 20)) return Error::bad_input("the AO sample count must be 1 to 1048576");
+  if (!(o.max_distance >= 0.0f)) return Error::bad_input("the AO rays' maximum distance must not be negative");
   std::vector<float> ao(points.size(), 0.0f);
   RTCScene scene = o.ignore_backfaces ? rs.impl().scene_front : rs.impl().scene;
   const float eps = 1e-5f * rs.diagonal();  // the offset scales with the mesh

@@ -19,7 +19,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 }  // namespace
 
 Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
-  if (o.resolution < 16 || o.resolution > 16384) return Error::bad_input("--res must be 16 to 16384");
+  if (o.resolution < 16 || o.resolution > 16384) return Error::bad_input("the bake resolution must be 16 to 16384 texels");
   BakeResult out;
   auto phase = [&](const char* name, double f) {
     if (o.progress) o.progress(name, f);

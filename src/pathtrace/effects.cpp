@@ -133,7 +133,7 @@ Result<Physics> parse_physics(const std::string& list) {
       char* end = nullptr;
       const long k = std::strtol(item.c_str() + 7, &end, 10);
       if (*end != '\0' || k < 0 || k > 1000000)
-        return Error::bad_input("--effects: '" + item + "': orders must be a whole number 0 to 1000000");
+        return Error::bad_input("effects: '" + item + "': orders must be a whole number 0 to 1000000");
       p.max_scatter = int(k);
     } else if (item == "no-boundary") {
       p.boundary = false;
@@ -146,7 +146,7 @@ Result<Physics> parse_physics(const std::string& list) {
     } else if (item == "no-environment-detail") {
       p.environment_detail = false;
     } else {
-      return Error::bad_input("--effects: unknown effect '" + item +
+      return Error::bad_input("effects: unknown effect '" + item +
                               "' (all, auto, report, or a list of orders=N, no-boundary, no-anisotropy, no-shadows, "
                               "no-interreflection, no-environment-detail)");
     }

@@ -119,9 +119,9 @@ Result<std::vector<Format>> parse_formats(const std::string& list) {
     else if (f == "wrl") out.push_back(Format::Wrl);
     else if (f == "3mf") out.push_back(Format::ThreeMf);
     else if (f == "glb") out.push_back(Format::Glb);
-    else return Error::bad_input("--format: '" + f + "' is not one of obj, wrl, 3mf, glb, all");
+    else return Error::bad_input("print format '" + f + "' is not one of obj, wrl, 3mf, glb, all");
   }
-  if (out.empty()) return Error::bad_input("--format is empty");
+  if (out.empty()) return Error::bad_input("no print format given");
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
@@ -155,8 +155,8 @@ Result<ExportInput> load_export_input(const std::filesystem::path& in, const std
   Result<ImportedMesh> m = import_mesh(mesh_file, {.flip_inward = true});
   if (!m) return m.error();
   if (!m->mesh.has_uvs())
-    return Error::bad_input(mesh_file.string() + ": the mesh has no UVs for a texture; bake it first (lucent bake MESH "
-                            "--out DIR) and export the bake folder");
+    return Error::bad_input(mesh_file.string() + ": the mesh has no UVs for a texture; bake it first (lucent bake) and export "
+                            "the bake's folder (its mesh.glb carries the atlas)");
   e.mesh = std::move(m->mesh);
   e.mesh_source = mesh_file.string();
   Result<Image> t = read_image(texture);
@@ -190,8 +190,8 @@ float place_for_print(Mesh& mesh, double size_mm, char up) {
 }
 
 Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& o, const std::filesystem::path& parent) {
-  if (!(o.size_mm > 0.0) || !std::isfinite(o.size_mm)) return Error::bad_input("--size-mm must be a positive length");
-  if (o.up != 'y' && o.up != 'z') return Error::bad_input("--up must be y or z");
+  if (!(o.size_mm > 0.0) || !std::isfinite(o.size_mm)) return Error::bad_input("the print size must be a positive length");
+  if (o.up != 'y' && o.up != 'z') return Error::bad_input("the up axis must be y or z");
   if (!in.mesh.has_uvs()) return Error::bad_input(in.mesh_source + ": the mesh has no UVs");
   ExportResult r;
   const std::string name = sanitize(o.name.empty() ? in.geometry_name + "_" + in.texture_name : o.name);

@@ -88,7 +88,7 @@ Result<SelectionResult> select_textures(const raytrace::RayScene& scene, const M
   for (const Eq2Params& p : o.grid)
     if (Status s = check_eq2(p); !s) return s.error();
   if (Status s = check_ao(ao, ao_source); !s) return s.error();
-  if (!(o.exposure >= 0.0f) || !std::isfinite(o.exposure)) return Error::bad_input("--exposure must be a positive number");
+  if (!(o.exposure >= 0.0f) || !std::isfinite(o.exposure)) return Error::bad_input("the selection renders' exposure must be a positive number");
   Result<SubbandAnalyzer> probe = SubbandAnalyzer::make(o.render.width, o.render.height, o.bank);
   if (!probe) return probe.error();
 

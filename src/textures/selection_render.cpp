@@ -317,7 +317,7 @@ std::vector<glm::vec3> shade_direct(const SelectionFrame& f, const Image* albedo
 Result<std::vector<glm::vec3>> shade_path_traced(const raytrace::RayScene& rs, const Mesh& mesh_in,
                                                  const EnvironmentSampler& env, const SelectionFrame& f,
                                                  const Image* albedo, const RenderOptions& o) {
-  if (o.bounces < 0 || o.bounces > 16) return Error::bad_input("--bounces must be 0 to 16");
+  if (o.bounces < 0 || o.bounces > 16) return Error::bad_input("interreflection bounces must be 0 to 16");
   const Mesh* mesh = &mesh_in;
   Mesh with_normals;
   if (!mesh_in.has_normals()) {
