@@ -2,9 +2,7 @@
 // leaves open, estimated with Embree occlusion rays. With cosine-weighted directions the
 // estimator is the plain open fraction. Deterministic: a point's samples depend only on the seed
 // and the point's index, never on the thread count.
-//
-// This is the integrator of the AO-baking issue; the UV atlas, texel rasterisation, dilation
-// and `lucent bake` build on it.
+// The UV atlas, texel rasterisation, dilation and `lucent bake` build on it.
 #pragma once
 
 #include <atomic>

@@ -9,11 +9,9 @@
 // A projected chart can fold over itself on the scans: in a chart that covers a texel centre
 // twice, the faces on both layers are peeled off and grown again with a narrower cone (0.7 of the
 // angle), the rest is grown again as it was; after ten rounds what still folds is split into
-// single triangles. The packing scale is searched in 3 % steps, then bisected four times.
-// Measured on the Stanford meshes at 2048 (test_shared_bake): bunny 64.3 %, dragon 62.4 %, buddha
-// 62.5 %, armadillo 65.1 % of the texture used (texel centres inside a triangle; the shelf packer
-// before: 28-37 %; the goal is 60 %), no overlaps, every chart 4 texels or more from the next.
-// At 1024, where the 4-texel gutters weigh twice as much: 62.8, 50.6, 54.0 and 59.1 %.
+// single triangles. The packing scale is searched in 3 % steps, then bisected four times. The
+// share of the texture it uses on the Stanford scans is asserted by test_shared_bake and listed
+// in the README.
 #pragma once
 
 #include "core/mesh.h"
