@@ -359,11 +359,12 @@ TEST(Cli, DemoWritesEveryOutput) {
                     std::string(LUCENT_SOURCE_DIR) + "/stimuli/default.toml'");
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f : {"info.json", "info.txt", "stimuli.png", "stimulus_back_reversed.png", "stimulus_back_opaque.png",
-                        "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png"})
+                        "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png", "reference_diffused.png",
+                        "reference_back.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   Result<Image> sheet = read_image(dir / "stimuli.png");
   ASSERT_TRUE(sheet.ok());
-  EXPECT_EQ(sheet->width, 320);
+  EXPECT_EQ(sheet->width, 480);  // opaque, reversed, path-traced
   EXPECT_EQ(sheet->height, 240);
   const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
   EXPECT_EQ(j["watertight"], true);

@@ -5,6 +5,7 @@
 #include "app/cli.h"
 #include "app/scene_input.h"
 #include "app/stimulus_set.h"
+#include "pathtrace/stimulus_reference.h"
 #include "app/textures_run.h"
 #include "core/atomic_file.h"
 #include "bake/baker.h"
@@ -128,9 +129,26 @@ int run_demo(const Args& args) {
       Result<Image> img = read_image(file);
       if (!img) return report(img.error());
       tiles.push_back(std::move(img).value());
+      if (mode != ward::Mode::Reversed) continue;
+      // The physics beside the shader: the path-traced reference of the same stimulus in marble.
+      LoadedStimulus ref_stim = stim;
+      ref_stim.spec.name = std::string("reference_") + preset_name(preset);
+      ref_stim.spec.medium = medium_preset("marble").value();
+      Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(ref_stim);
+      if (!ref) return report(ref.error());
+      Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, "the default scene");
+      if (!pt) return report(pt.error());
+      pathtrace::Accumulator acc(ref_stim.spec.width, ref_stim.spec.height);
+      if (Status s = (*pt)->render(acc, 0, 8); !s) return report(s.error());
+      const std::filesystem::path ref_file = out / (ref_stim.spec.name + ".png");
+      if (Status s = write_stimulus_image(ref_file, acc.image(), ref_stim.spec.exposure); !s) return report(s.error());
+      Result<Image> ref_img = read_image(ref_file);
+      if (!ref_img) return report(ref_img.error());
+      tiles.push_back(std::move(ref_img).value());
     }
-  if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 2)); !s) return report(s.error());
-  std::printf("  [5/%d] stimuli   4 renders + stimuli.png (rows: diffused, back; columns: opaque, reversed) (%.2f s)\n",
+  if (Status s = write_image(out / "stimuli.png", contact_sheet(tiles, 3)); !s) return report(s.error());
+  std::printf("  [5/%d] stimuli   4 renders, 2 path-traced references (marble, 8 spp) + stimuli.png (rows: diffused, "
+              "back; columns: opaque, reversed, path-traced) (%.2f s)\n",
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();

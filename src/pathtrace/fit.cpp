@@ -76,7 +76,6 @@ Result<FitResult> fit_shader(const Image& reference, const RenderOutput& gbuffer
     hi.push_back(q.hi);
   }
   r.error_start = scaled_error(reference, shade_gbuffer(gbuffer, scene)).relative_rmse;
-  double best = r.error_start;
   if (!p.params.empty()) {
     nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, unsigned(p.params.size()));
     if (!opt) return Error::runtime("fit: NLopt could not create the optimiser");
@@ -89,12 +88,11 @@ Result<FitResult> fit_shader(const Image& reference, const RenderOutput& gbuffer
     std::vector<double> step;
     for (size_t i = 0; i < x.size(); ++i) step.push_back(0.1 * (hi[i] - lo[i]));
     nlopt_set_initial_step(opt, step.data());
-    double f = 0;
+    double f = 0;  // the optimiser's best error; recomputed below from the parameters it returns
     const nlopt_result res = nlopt_optimize(opt, x.data(), &f);
     nlopt_destroy(opt);
     r.stopped = reason(res);
     if (res < 0 && res != NLOPT_ROUNDOFF_LIMITED) return Error::runtime(std::string("fit: NLopt ") + r.stopped);
-    best = f;
   }
   r.fitted = scene.material;
   apply(p, x.data(), r.fitted);
@@ -108,7 +106,6 @@ Result<FitResult> fit_shader(const Image& reference, const RenderOutput& gbuffer
     r.error_fitted = r.error_start;
     r.scale = scaled_error(reference, shade_gbuffer(gbuffer, scene)).scale;
   }
-  (void)best;
   r.evaluations = p.evaluations;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
