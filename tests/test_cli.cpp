@@ -484,6 +484,12 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_GT(row["shader opaque (Eq. 6)"]["mask_iou"].get<double>(), 0.9);
   EXPECT_GT(row["shader opaque (Eq. 6)"]["ms_per_frame"].get<double>(), 0.0);
   EXPECT_TRUE(std::filesystem::exists(dir / "sheet.png"));
+  // Leaving out scattering beyond one event costs more than the noise of the same spp and seed.
+  ASSERT_TRUE(row.count("without scattering beyond 1"));
+  EXPECT_GT(row["without scattering beyond 1"]["relative_rmse"].get<double>(),
+            row["path tracer 16 spp"]["relative_rmse"].get<double>());
+  EXPECT_TRUE(row.count("without environment detail"));
+  EXPECT_FALSE(row.count("without anisotropic phase"));  // the preset is isotropic: nothing to leave out
 }
 
 }  // namespace

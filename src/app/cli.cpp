@@ -275,7 +275,9 @@ const std::vector<Command>& commands() {
        "each shader variant (opaque Eq. 6, reversed Eq. 7, with and without specular; ms per frame) and\n"
        "the path tracer at 1, 4, 16 .. --max-spp spp (seconds): relative RMSE after the best exposure\n"
        "scale, mean sub-band Michelson contrast, shading-pattern index against the reference, the\n"
-       "silhouette-edge profile's RMS difference; --out DIR gets table.json and sheet.png.\n"
+       "silhouette-edge profile's RMS difference; then the path tracer at the largest row's spp and seed\n"
+       "without each effect the scene has (scattering orders, boundary, anisotropy, shadows,\n"
+       "interreflection, environment detail; --no-effects skips them); --out DIR gets table.json and sheet.png.\n"
        "app: opens `lucent app` (needs a display: xvfb-run), bakes MESH (or the default scene) with\n"
        "--bake-res/--bake-samples on its job thread from frame 10, quits when the bake ends, and prints\n"
        "the frame times during the bake and otherwise (median, p95, p99, worst) against the 33 ms budget.",
@@ -292,7 +294,8 @@ const std::vector<Command>& commands() {
                               {"bake-samples", "N", "AO samples of the bake (app)", "128"},
                               {"out", "DIR", "working folder (app), output folder (translucency)", "results/bench-app"},
                               {"media", "LIST", "medium presets (translucency)", "marble,skin1"},
-                              {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"}}),
+                              {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"},
+                              {"no-effects", "", "no rows without each effect (translucency)", ""}}),
        1, 1000, run_bench},
       {"session", "run a 7-level rating session (window, or headless)",
        "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",

@@ -14,6 +14,7 @@
 #include "core/atomic_file.h"
 #include "io/image_io.h"
 #include "pathtrace/compare.h"
+#include "pathtrace/effects.h"
 #include "pathtrace/stimulus_reference.h"
 #include "render/gl.h"
 #include "render/gl_context.h"
@@ -199,6 +200,24 @@ int bench_translucency(const Args& args) {
           const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
           if (Status s = add_row("path tracer " + std::to_string(spp) + " spp", int(spp), sec, -1, acc.image()); !s)
             return report(s.error());
+        }
+        // What leaving each effect out costs: the path tracer at the largest row's spp and seed
+        // without it, beside that row (the same noise, so the difference is the effect's).
+        if (!args.flag("no-effects")) {
+          long last = 1;
+          while (last * 4 <= *max_spp) last *= 4;
+          for (const pathtrace::EffectCost& e : pathtrace::scene_effects(ref->scene)) {
+            pathtrace::ReferenceOptions o = ref->options;
+            o.seed = uint64_t(last) * 7919u;
+            o.physics = e.physics;
+            Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, o, mesh_name);
+            if (!pt) return report(pt.error());
+            pathtrace::Accumulator acc(spec.width, spec.height);
+            const auto t0 = Clock::now();
+            if (Status s = (*pt)->render(acc, 0, int(last)); !s) return report(s.error());
+            const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
+            if (Status s = add_row("without " + e.name, int(last), sec, -1, acc.image()); !s) return report(s.error());
+          }
         }
         for (Image& e : errors) tiles.push_back(std::move(e));
         sheet_rows.push_back(std::move(tiles));
