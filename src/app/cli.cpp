@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "app/scene_input.h"
+#include "bake/baker.h"
 #include "core/version.h"
 
 namespace lucent::cli {
@@ -89,7 +90,16 @@ std::string valid_names() {
 
 }  // namespace
 
+namespace {
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+}  // namespace
+
 const std::vector<Command>& commands() {
+  const bake::BakeOptions bake_defaults;
   static const std::vector<Command> list = {
       {"app", "the application: one window for stimulus, bake and textures, export, sessions, results",
        "lucent app [--out DIR] [--mesh MESH] [--set SET.toml] [--protocol P] [--db DB] [--participant ID]",
@@ -136,21 +146,24 @@ const std::vector<Command>& commands() {
         {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
        1, 1, run_info},
       {"bake", "bake an ambient-occlusion texture (Eq. 1) over a UV atlas",
-       "lucent bake [MESH] --out DIR [--res 2048] [--samples 256] [--denoise S] [--max-distance D] [--seed S]",
+       "lucent bake [MESH] --out DIR [--res " + std::to_string(bake_defaults.resolution) + "] [--samples " +
+           std::to_string(bake_defaults.samples) + "] [--denoise S] [--max-distance D] [--seed S]",
        "Keeps the mesh's UVs when they are valid, or makes an atlas; computes for every texel the\n"
        "cosine-weighted open fraction of the hemisphere with Embree (all cores, the same result for\n"
        "any thread count), dilates into the gutters, and writes ao.png (16-bit gray), ao.exr (float),\n"
        "mesh.glb (the mesh with its atlas) and bake.json. Without MESH: the built-in default scene.",
        {{"out", "DIR", "output folder", ""},
-        {"res", "N", "texture resolution", "2048"},
-        {"samples", "N", "rays per texel (the most, with --adaptive)", "256"},
-        {"adaptive", "G", "stop a texel once doubling its samples moves it by <= G gray levels of 255 (0: off)", "0"},
-        {"denoise", "S", "blur each texel with its neighbours on the same patch of surface and of a like value, Gaussian sigma S texels (0: off)", "0.7"},
-        {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", "0"},
-        {"seed", "S", "sample seed", "1"},
+        {"res", "N", "texture resolution", std::to_string(bake_defaults.resolution)},
+        {"samples", "N", "rays per texel (the most, with --adaptive)", std::to_string(bake_defaults.samples)},
+        {"adaptive", "G", "stop a texel once doubling its samples moves it by <= G gray levels of 255 (0: off)",
+         num(bake_defaults.adaptive_tolerance * 255.0)},
+        {"denoise", "S", "blur each texel with its neighbours on the same patch of surface and of a like value, Gaussian sigma S texels (0: off)",
+         num(bake_defaults.denoise)},
+        {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", num(bake_defaults.max_distance)},
+        {"seed", "S", "sample seed", std::to_string(bake_defaults.seed)},
         {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},
-        {"dilate", "N", "texels of dilation into the gutters", "16"},
-        {"threads", "N", "threads (0: all cores)", "0"}},
+        {"dilate", "N", "texels of dilation into the gutters", std::to_string(bake_defaults.dilation)},
+        {"threads", "N", "threads (0: all cores)", std::to_string(bake_defaults.threads)}},
        0, 1, run_bake},
       {"textures", "Eq. 2 print textures over a grid; texture 1 and texture 2 (printing paper 3.3)",
        "lucent textures [BAKE_DIR | MESH] [--ao ao.png] [--env FILE.hdr|.exr] --out DIR [options]",

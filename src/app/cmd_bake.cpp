@@ -15,14 +15,15 @@ int run_bake(const Args& args) {
   auto out = args.value("out");
   if (!out) return report(Error::bad_input("--out DIR is required"));
   bake::BakeOptions o;
-  Result<long> res = args.integer("res", 2048, 16, 16384), samples = args.integer("samples", 256, 1, 1 << 20),
-               seed = args.integer("seed", 1, 0, 1L << 62), dil = args.integer("dilate", 16, 0, 1024),
-               threads = args.integer("threads", 0, 0, 1024);
+  // The defaults are BakeOptions' own (the help text prints the same).
+  Result<long> res = args.integer("res", o.resolution, 16, 16384), samples = args.integer("samples", o.samples, 1, 1 << 20),
+               seed = args.integer("seed", long(o.seed), 0, 1L << 62), dil = args.integer("dilate", o.dilation, 0, 1024),
+               threads = args.integer("threads", o.threads, 0, 1024);
   for (auto* r : {&res, &samples, &seed, &dil, &threads})
     if (!*r) return report(r->error());
-  Result<double> maxd = args.number("max-distance", 0.0, 0.0, 1e6);
+  Result<double> maxd = args.number("max-distance", o.max_distance, 0.0, 1e6);
   if (!maxd) return report(maxd.error());
-  Result<double> adaptive = args.number("adaptive", 0.0, 0.0, 255.0);
+  Result<double> adaptive = args.number("adaptive", o.adaptive_tolerance * 255.0, 0.0, 255.0);
   if (!adaptive) return report(adaptive.error());
   o.adaptive_tolerance = float(*adaptive / 255.0);
   Result<double> denoise = args.number("denoise", o.denoise, 0.0, 8.0);
