@@ -188,37 +188,28 @@ int bench_translucency(const Args& args) {
           if (Status s = add_row(v.name, 0, ms[ms.size() / 2] / 1000.0, ms[ms.size() / 2], img->color); !s)
             return report(s.error());
         }
-        // The path tracer itself at 1, 4, 16, ... spp (a seed of its own per row).
-        for (long spp = 1; spp <= *max_spp; spp *= 4) {
+        // The path tracer at `spp` with a seed of that row's own and the given physics, as a row.
+        auto trace_row = [&](const std::string& method, long spp, const pathtrace::Physics& physics) -> Status {
           pathtrace::ReferenceOptions o = ref->options;
           o.seed = uint64_t(spp) * 7919u;
+          o.physics = physics;
           Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, o, mesh_name);
-          if (!pt) return report(pt.error());
+          if (!pt) return pt.error();
           pathtrace::Accumulator acc(spec.width, spec.height);
           const auto t0 = Clock::now();
-          if (Status s = (*pt)->render(acc, 0, int(spp)); !s) return report(s.error());
-          const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
-          if (Status s = add_row("path tracer " + std::to_string(spp) + " spp", int(spp), sec, -1, acc.image()); !s)
+          if (Status s = (*pt)->render(acc, 0, int(spp)); !s) return s;
+          return add_row(method, int(spp), std::chrono::duration<double>(Clock::now() - t0).count(), -1, acc.image());
+        };
+        // The path tracer itself at 1, 4, 16, ... spp.
+        long last = 1;
+        for (long spp = 1; spp <= *max_spp; last = spp, spp *= 4)
+          if (Status s = trace_row("path tracer " + std::to_string(spp) + " spp", spp, ref->options.physics); !s)
             return report(s.error());
-        }
         // What leaving each effect out costs: the path tracer at the largest row's spp and seed
         // without it, beside that row (the same noise, so the difference is the effect's).
-        if (!args.flag("no-effects")) {
-          long last = 1;
-          while (last * 4 <= *max_spp) last *= 4;
-          for (const pathtrace::EffectCost& e : pathtrace::scene_effects(ref->scene)) {
-            pathtrace::ReferenceOptions o = ref->options;
-            o.seed = uint64_t(last) * 7919u;
-            o.physics = e.physics;
-            Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, o, mesh_name);
-            if (!pt) return report(pt.error());
-            pathtrace::Accumulator acc(spec.width, spec.height);
-            const auto t0 = Clock::now();
-            if (Status s = (*pt)->render(acc, 0, int(last)); !s) return report(s.error());
-            const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
-            if (Status s = add_row("without " + e.name, int(last), sec, -1, acc.image()); !s) return report(s.error());
-          }
-        }
+        if (!args.flag("no-effects"))
+          for (const pathtrace::EffectCost& e : pathtrace::scene_effects(ref->scene))
+            if (Status s = trace_row("without " + e.name, last, e.physics); !s) return report(s.error());
         for (Image& e : errors) tiles.push_back(std::move(e));
         sheet_rows.push_back(std::move(tiles));
         sheet_labels.push_back(mesh_name + " / " + lname + " / " + mname);
