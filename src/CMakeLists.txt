@@ -72,9 +72,15 @@ target_link_libraries(lucent_analysis PUBLIC lucent_core lucent_experiment
   PRIVATE SQLite::SQLite3 PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
+add_library(lucent_study STATIC study/stimulus_set.cpp)
+target_link_libraries(lucent_study PUBLIC lucent_core lucent_bake lucent_print lucent_render
+  PRIVATE lucent_io lucent_textures lucent_raytrace PkgConfig::TOMLPP nlohmann_json::nlohmann_json Threads::Threads
+  lucent_warnings lucent_sanitizers)
+target_link_libraries(lucent_study INTERFACE lucent_sanitizers)
+
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/stimulus_set.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
-target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
+target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_study lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

@@ -68,6 +68,7 @@ lucent_test(test_shared_textures LABEL full SOURCES test_shared_textures.cpp LIB
 lucent_test(test_export LABEL quick SOURCES test_export.cpp LIBS lucent_print lucent_bake lucent_io assimp::assimp nlohmann_json::nlohmann_json)
 target_include_directories(test_export PRIVATE ${TINYGLTF_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 lucent_test(test_shared_export LABEL full SOURCES test_shared_export.cpp LIBS lucent_print lucent_bake lucent_io)
+lucent_test(test_study LABEL quick SOURCES test_study.cpp LIBS lucent_study)
 lucent_test(test_stimulus_set LABEL full SOURCES test_stimulus_set.cpp LIBS lucent_core nlohmann_json::nlohmann_json)
 add_dependencies(test_stimulus_set lucent)
 target_compile_definitions(test_stimulus_set PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -35,7 +35,7 @@
 #include "app/material_panel.h"
 #include "app/viewer_keys.h"
 #include "app/scene_input.h"
-#include "app/stimulus_set.h"
+#include "study/stimulus_set.h"
 #include "app/textures_run.h"
 #include "analysis/report.h"
 #include "analysis/tables.h"
@@ -372,13 +372,17 @@ int run_app(const Args& args) {
   auto start_set = [&] {
     job.start("stimulus set", [&, file = std::string(set_path)]() -> Status {
       // The calls `lucent stimuli build` makes, with the job's progress and cancel.
-      Result<SetSpec> set = load_set(file, std::nullopt);
+      Result<study::SetSpec> set = study::load_set(file, std::nullopt);
       if (!set) return set.error();
       const std::filesystem::path dir = out / "sets" / set->name;
-      BuildControl control;
+      study::BuildControl control;
       control.progress = [&](const std::string& what, double f) { job.progress(what.c_str(), f); };
       control.cancel = &job.cancel;
-      const BuildSummary sum = build_set(*set, dir, control);
+      control.log = [](const std::string& line) {  // the app's log
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+      };
+      const study::BuildSummary sum = study::build_set(*set, dir, control);
       {
         std::lock_guard<std::mutex> lock(job.m);
         set_dir = dir;

@@ -4,7 +4,8 @@
 
 #include "app/cli.h"
 #include "app/scene_input.h"
-#include "app/stimulus_set.h"
+#include "app/progress.h"
+#include "study/stimulus_set.h"
 #include "pathtrace/stimulus_reference.h"
 #include "app/textures_run.h"
 #include "core/atomic_file.h"
@@ -185,10 +186,11 @@ int run_demo(const Args& args) {
   t0 = std::chrono::steady_clock::now();
   {
     const std::filesystem::path set_file = args.value_or("set", "stimuli/default.toml");
-    Result<SetSpec> set = load_set(set_file, std::nullopt);
+    Result<study::SetSpec> set = study::load_set(set_file, std::nullopt);
     if (!set) return report(set.error());
     std::printf("  [7/%d] set       %s -> %s/set:\n", stages, set_file.c_str(), out.c_str());
-    const BuildSummary b = build_set(*set, out / "set");
+    ProgressBar bar;
+    const study::BuildSummary b = study::build_set(*set, out / "set", console_build_control<study::BuildControl>(bar));
     if (!b.failures.empty()) return report(Error::runtime("stimulus set: " + b.failures.front()));
     std::printf("  [7/%d] set       %zu stages built, %zu up to date: overview.png, index.html, manifest.json (%.2f s)\n",
                 stages, b.built, b.cached, seconds_since(t0));

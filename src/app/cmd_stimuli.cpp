@@ -4,7 +4,8 @@
 #include <thread>
 
 #include "app/cli.h"
-#include "app/stimulus_set.h"
+#include "app/progress.h"
+#include "study/stimulus_set.h"
 
 namespace lucent::cli {
 
@@ -17,19 +18,19 @@ int run_stimuli(const Args& args) {
   if (auto r = args.value("mesh-root")) root = *r;
   std::optional<std::filesystem::path> env_root;
   if (auto r = args.value("env-root")) env_root = *r;
-  Result<SetSpec> set = load_set(args.positional[1], root, env_root);
+  Result<study::SetSpec> set = study::load_set(args.positional[1], root, env_root);
   if (!set) return report(set.error());
-  const std::filesystem::path dir = args.value("out") ? std::filesystem::path(*args.value("out")) : default_build_dir(*set);
+  const std::filesystem::path dir = args.value("out") ? std::filesystem::path(*args.value("out")) : study::default_build_dir(*set);
   if (args.positional[0] == "status") {
     size_t stale = 0;
     std::printf("stimulus set %s (%zu geometries) in %s\n", set->name.c_str(), set->geometries.size(), dir.c_str());
-    for (const GeometryStatus& g : set_status(*set, dir)) {
+    for (const study::GeometryStatus& g : study::set_status(*set, dir)) {
       if (!g.error.empty()) {
         std::printf("  %-12s cannot be read: %s\n", g.name.c_str(), g.error.c_str());
         ++stale;
         continue;
       }
-      for (const StageStatus& st : g.stages) {
+      for (const study::StageStatus& st : g.stages) {
         std::printf("  %-12s %-8s %s%s\n", g.name.c_str(), st.stage.c_str(), st.up_to_date ? "up to date" : "stale: ",
                     st.up_to_date ? "" : st.why.c_str());
         stale += !st.up_to_date;
@@ -39,7 +40,8 @@ int run_stimuli(const Args& args) {
     return kOk;
   }
   std::printf("lucent stimuli build: %s, %zu geometries -> %s\n", set->name.c_str(), set->geometries.size(), dir.c_str());
-  const BuildSummary s = build_set(*set, dir);
+  ProgressBar bar;
+  const study::BuildSummary s = study::build_set(*set, dir, console_build_control<study::BuildControl>(bar));
   if (s.built == 0 && s.failures.empty()) std::printf("nothing to do: every stage is up to date\n");
   std::printf("%zu stage(s) built, %zu up to date, %zu failed in %.1f s (CPU utilisation %.0f %% of %u cores); "
               "manifest.json, overview.png, index.html\n",

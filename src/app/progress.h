@@ -33,4 +33,16 @@ struct ProgressBar {
   }
 };
 
+// A stimulus-set build's sinks for a terminal: each stage line on stdout, each phase as a bar.
+template <class Control>
+Control console_build_control(ProgressBar& bar) {
+  Control c;
+  c.log = [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+  c.phase = [&bar](const char* phase, double f) { bar(phase, f); };
+  return c;
+}
+
 }  // namespace lucent::cli

@@ -14,15 +14,6 @@ namespace lucent::cli {
 // the command line's material, lighting and size options applied on top.
 Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args);
 
-// Renders one loaded stimulus with `renderer` (a current GL context is needed) and writes it:
-// .exr as linear float RGBA, anything else through the display transform as 8-bit sRGB.
-Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
-                               const std::filesystem::path& out);
-
-// Writes a linear RGBA render: .exr as it is (float), anything else through the display transform
-// (exposure in stops) as 8-bit sRGB RGB. Atomic.
-Status write_stimulus_image(const std::filesystem::path& out, const Image& linear_rgba, float exposure);
-
 // A mesh file imported (inward meshes turned outward), or the built-in default scene for "".
 Result<Mesh> mesh_or_default_scene(const std::string& path);
 

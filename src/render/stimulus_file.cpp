@@ -219,4 +219,20 @@ Result<LoadedStimulus> load_stimulus_files(const StimulusSpec& spec) {
   return out;
 }
 
+Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
+                               const std::filesystem::path& out) {
+  Result<RenderOutput> r = renderer.render(stim.scene(), {stim.spec.width, stim.spec.height});
+  if (!r) return r.error();
+  return write_stimulus_image(out, r->color, stim.spec.exposure);
+}
+
+Status write_stimulus_image(const std::filesystem::path& out, const Image& color, float exposure) {
+  if (out.extension() == ".exr") return write_image(out, color, PixelFormat::Float32);
+  Image display = display_transform(color, exposure);
+  Image rgb(display.width, display.height, 3);
+  for (size_t i = 0, j = 0; i < display.pixels.size(); ++i)
+    if (i % 4 != 3) rgb.pixels[j++] = display.pixels[i];
+  return write_image(out, rgb, PixelFormat::UInt8);
+}
+
 }  // namespace lucent

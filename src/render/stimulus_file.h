@@ -64,4 +64,13 @@ struct LoadedStimulus {
 // on a mesh without UVs is refused.
 Result<LoadedStimulus> load_stimulus_files(const StimulusSpec& spec);
 
+// Writes a linear RGBA render: .exr as it is (float), anything else through the display transform
+// (exposure in stops) as 8-bit sRGB RGB. Atomic.
+Status write_stimulus_image(const std::filesystem::path& out, const Image& linear_rgba, float exposure);
+
+// Renders one loaded stimulus with `renderer` (a current GL context is needed) and writes it as
+// write_stimulus_image does.
+Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
+                               const std::filesystem::path& out);
+
 }  // namespace lucent

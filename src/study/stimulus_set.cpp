@@ -1,4 +1,4 @@
-#include "app/stimulus_set.h"
+#include "study/stimulus_set.h"
 #include "core/hash.h"
 
 #include <sys/resource.h>
@@ -14,9 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "app/cli.h"
-#include "app/progress.h"
-#include "app/scene_input.h"
+#include "render/stimulus_file.h"
 #include "core/atomic_file.h"
 #include "core/default_scene.h"
 #include "core/version.h"
@@ -27,7 +25,7 @@
 #include "render/gl_context.h"
 #include "textures/package.h"
 
-namespace lucent::cli {
+namespace lucent::study {
 
 namespace {
 
@@ -351,6 +349,13 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   // while this thread, which holds the GL context, renders the geometry before it: the serial
   // phases of one overlap the other's.
   std::mutex sum_mutex;
+  // One line to the caller's log (the caller holds sum_mutex, so lines never interleave).
+  auto log = [&](const char* fmt, auto... args) {
+    if (!control.log) return;
+    char line[512];
+    std::snprintf(line, sizeof line, fmt, args...);
+    control.log(line);
+  };
   struct GeoRun {
     nlohmann::json gj;
     bool render = false;  // the CPU stages succeeded
@@ -362,7 +367,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   auto record_failure = [&](size_t gi, const std::string& stage, const Error& e) {
     const std::string& gname = set.geometries[gi].name;
     std::lock_guard<std::mutex> lock(sum_mutex);
-    std::printf("  [%zu/%zu %s] %s FAILED: %s\n", gi + 1, ng, gname.c_str(), stage.c_str(), e.message.c_str());
+    log("  [%zu/%zu %s] %s FAILED: %s", gi + 1, ng, gname.c_str(), stage.c_str(), e.message.c_str());
     sum.failures.push_back(gname + ": " + stage + ": " + e.message);
     if (sum.exit_code == 0) sum.exit_code = e.exit_code();
     runs[gi].gj["error"] = stage + ": " + e.message;
@@ -386,9 +391,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     gj["stages"] = nlohmann::json::object();
     // Runs one stage unless its output is up to date; writes it whole or not at all.
     int stage_index = 0;  // of the three CPU stages; the renders are the fourth quarter
-    ProgressBar bar;
     auto show = [&](const char* phase, double f) {
-      bar(phase, f);
+      if (control.phase) control.phase(phase, f);
       if (control.progress)
         control.progress(g.name + ": " + phase, (double(gi) + (stage_index - 1 + std::clamp(f, 0.0, 1.0)) / 4.0) / double(ng));
     };
@@ -402,15 +406,14 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       std::string why;
       if (up_to_date(dir, key, why)) {
         std::lock_guard<std::mutex> lock(sum_mutex);
-        std::printf("  [%zu/%zu %s] %-8s up to date\n", gi + 1, ng, g.name.c_str(), name.c_str());
+        log("  [%zu/%zu %s] %-8s up to date", gi + 1, ng, g.name.c_str(), name.c_str());
         ++sum.cached;
         gj["stages"][name] = {{"key", key}, {"status", "up to date"}, {"outputs", stage_outputs(dir)}};
         return true;
       }
       {
         std::lock_guard<std::mutex> lock(sum_mutex);
-        std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
-        std::fflush(stdout);
+        log("  [%zu/%zu %s] %-8s building (%s)", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
       }
       const auto t0 = Clock::now();
       Result<StagedFolder> staged = StagedFolder::begin(dir, true);
@@ -427,8 +430,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       }
       std::lock_guard<std::mutex> lock(sum_mutex);
       ++sum.built;
-      std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
-      std::fflush(stdout);
+      log("  [%zu/%zu %s] %-8s built in %.2f s", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
       gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir)}};
       return true;
     };
@@ -453,7 +455,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       bo.progress = show;
       bo.cancel = control.cancel;
       Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
-      bar("done", 1);
+      if (control.phase) control.phase("done", 1);
       if (!b) return b.error();
       return bake::write_bake(*b, bo, dir, g.mesh ? g.mesh->string() : "default scene");
     });
@@ -483,7 +485,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       o.progress = show;
       o.cancel = control.cancel;
       Result<textures::SelectionResult> r = textures::select_textures(**scene, in->mesh, in->ao, in->ao_source, *env, o);
-      bar("done", 1);
+      if (control.phase) control.phase("done", 1);
       if (!r) return r.error();
       textures::PackageInfo info{g.name, in->ao_source, env_source, set.thresholds, set.gammas};
       return textures::write_selection(*r, in->ao, o, info, dir);
@@ -541,15 +543,14 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     std::string why;
     if (up_to_date(dir0, key, why)) {
       std::lock_guard<std::mutex> lock(sum_mutex);
-      std::printf("  [%zu/%zu %s] %-8s up to date\n", gi + 1, ng, g.name.c_str(), name.c_str());
+      log("  [%zu/%zu %s] %-8s up to date", gi + 1, ng, g.name.c_str(), name.c_str());
       ++sum.cached;
       gj["stages"][name] = {{"key", key}, {"status", "up to date"}, {"outputs", stage_outputs(dir0)}};
       return;
     }
     {
       std::lock_guard<std::mutex> lock(sum_mutex);
-      std::printf("  [%zu/%zu %s] %-8s building (%s)\n", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
-      std::fflush(stdout);
+      log("  [%zu/%zu %s] %-8s building (%s)", gi + 1, ng, g.name.c_str(), name.c_str(), why.c_str());
     }
     const auto t0 = Clock::now();
     auto render_all = [&](const std::filesystem::path& dir) -> Status {
@@ -598,8 +599,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     }
     std::lock_guard<std::mutex> lock(sum_mutex);
     ++sum.built;
-    std::printf("  [%zu/%zu %s] %-8s built in %.2f s\n", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
-    std::fflush(stdout);
+    log("  [%zu/%zu %s] %-8s built in %.2f s", gi + 1, ng, g.name.c_str(), name.c_str(), since(t0));
     gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir0)}};
   };
   std::thread cpu_lane([&] {
@@ -674,4 +674,4 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   return sum;
 }
 
-}  // namespace lucent::cli
+}  // namespace lucent::study

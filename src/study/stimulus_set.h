@@ -18,7 +18,7 @@
 #include "print/package.h"
 #include "render/shading.h"
 
-namespace lucent::cli {
+namespace lucent::study {
 
 struct SetGeometry {
   std::string name;
@@ -75,10 +75,15 @@ struct BuildSummary {
   double seconds = 0, cpu_utilisation = 0;
   int exit_code = 0;
 };
-// For a caller that shows the build (the app): the stage and the share of the whole build done,
-// and a flag that stops it before the next stage (and inside a bake or a selection). A cancelled
-// stage leaves its previous output or none.
+// What the caller sees of a build, and how it stops it: `log` gets one line per stage event
+// ("  [1/2 bunny] bake     built in 3.10 s"), `phase` each phase's own progress inside a stage (a
+// console bar), `progress` the stage and the share of the whole build done (the app), `cancel`
+// stops it before the next stage (and inside a bake or a selection). Sinks may be empty; they are
+// called from the build's threads one at a time. A cancelled stage leaves its previous output or
+// none.
 struct BuildControl {
+  std::function<void(const std::string& line)> log{};
+  std::function<void(const char* phase, double fraction)> phase{};
   std::function<void(const std::string& what, double fraction)> progress{};
   const std::atomic<bool>* cancel = nullptr;
 };
@@ -87,4 +92,4 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
 // The default build folder: stimuli/build/<set> beside the set file.
 std::filesystem::path default_build_dir(const SetSpec& set);
 
-}  // namespace lucent::cli
+}  // namespace lucent::study
