@@ -23,28 +23,6 @@ namespace {
 using namespace std::chrono_literals;
 
 // A stimulus set small enough to build in seconds (the default scene).
-const char* kTinySet = R"([set]
-name = "tiny"
-[bake]
-resolution = 128
-samples = 8
-[textures]
-thresholds = [64, 192]
-gammas = [1.0, 2.0]
-size = 384
-spp = 4
-make = ["none", "texture1"]
-[export]
-formats = ["glb"]
-[renders]
-lighting = ["diffused"]
-areas = ["whole"]
-width = 96
-height = 72
-[[geometry]]
-name = "scene"
-size_mm = 60
-)";
 
 // The stage in the session's status file (the app's experimenter view), waiting up to `seconds`
 // for it to become `want`; returns what it last read.
@@ -125,7 +103,7 @@ TEST(AppE2E, BakeTexturesExportSessionAndTablesInOneWindow) {
   const std::filesystem::path out = keep && *keep ? std::filesystem::path(keep) : dir / "app";
   std::filesystem::remove_all(out);
   test::write_file(dir / "p.toml", kTwoTrials);
-  test::write_file(dir / "tiny.toml", kTinySet);
+  test::write_file(dir / "tiny.toml", test::kTinySet);
   const pid_t pid = fork();
   if (pid == 0) {
     if (!std::freopen((dir / "app.log").c_str(), "w", stdout)) _exit(126);  // the app's log, shown on failure

@@ -12,28 +12,6 @@
 namespace lucent::study {
 namespace {
 
-const char* kSet = R"([set]
-name = "lib"
-[bake]
-resolution = 96
-samples = 8
-[textures]
-thresholds = [64, 192]
-gammas = [1.0, 2.0]
-size = 384
-spp = 4
-make = ["none", "texture1"]
-[export]
-formats = ["glb"]
-[renders]
-lighting = ["diffused"]
-areas = ["whole"]
-width = 64
-height = 48
-[[geometry]]
-name = "scene"
-size_mm = 60
-)";
 
 size_t count(const std::vector<std::string>& lines, const std::string& s) {
   size_t n = 0;
@@ -43,7 +21,7 @@ size_t count(const std::vector<std::string>& lines, const std::string& s) {
 
 TEST(Study, BuildsThroughTheCallersSinksAndRebuildsNothingTheSecondTime) {
   const test::TempDir dir;
-  test::write_file(dir / "lib.toml", kSet);
+  test::write_file(dir / "lib.toml", test::kTinySet);
   Result<SetSpec> set = load_set(dir / "lib.toml", std::nullopt);
   ASSERT_TRUE(set.ok()) << set.error().message;
   std::mutex m;

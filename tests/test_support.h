@@ -106,4 +106,29 @@ inline Mesh make_cube() {
   return m;
 }
 
+// A stimulus set small enough for seconds: the default scene, a 2 x 2 grid, one print format and
+// one render (the app's end-to-end test and the study library's test build it).
+inline constexpr const char* kTinySet = R"([set]
+name = "tiny"
+[bake]
+resolution = 128
+samples = 8
+[textures]
+thresholds = [64, 192]
+gammas = [1.0, 2.0]
+size = 384
+spp = 4
+make = ["none", "texture1"]
+[export]
+formats = ["glb"]
+[renders]
+lighting = ["diffused"]
+areas = ["whole"]
+width = 96
+height = 72
+[[geometry]]
+name = "scene"
+size_mm = 60
+)";
+
 }  // namespace lucent::test
