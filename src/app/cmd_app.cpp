@@ -2,6 +2,7 @@
 // Each workspace is a thin shell over the library calls the commands make; long work runs on a
 // worker thread with progress and cancel, and writes its outputs whole or not at all.
 #include "render/gl.h"
+#include "core/check.h"
 
 #include <GLFW/glfw3.h>
 #include <imgui.h>
@@ -260,7 +261,7 @@ int run_app(const Args& args) {
     LoadedStimulus copy = *stim;
     copy.spec.width = 320;
     copy.spec.height = std::max(16, int(320.0f * float(stim->spec.height) / float(std::max(1, stim->spec.width))));
-    copy.spec.medium = medium_preset(medium_presets()[size_t(medium_pick)].name).value();
+    copy.spec.medium = LUCENT_VALUE(medium_preset(medium_presets()[size_t(medium_pick)].name));
     const float ev = exposure;
     job.start("reference", [&, copy, ev]() -> Status {
       Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(copy);

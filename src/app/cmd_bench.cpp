@@ -132,7 +132,9 @@ int bench_ao(const Args& args) {
     Result<std::vector<float>> reference = bake::ambient_occlusion(**scene, sp, sn, {.samples = int(*ref), .seed = 777});
     if (!reference) return report(reference.error());
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
-    const float sigma = float(args.number("denoise", 0.7, 0.0, 8.0).value());
+    Result<double> sigma_arg = args.number("denoise", 0.7, 0.0, 8.0);
+    if (!sigma_arg) return report(sigma_arg.error());
+    const float sigma = float(*sigma_arg);
     std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %10s %12s\n", name.c_str(), ts.texel.size(),
                 atlas->charts, 100 * atlas->utilization, "samples", "RMSE", "seconds", "Mrays/s", "vs raw", "vs raw256", "denoised");
     const double raw = bake::raw_occlusion_rays_per_second(**scene, ts.position, ts.normal,
@@ -219,7 +221,9 @@ int bench_ao(const Args& args) {
     }
     // Adaptive sampling: each texel stops at the first doubling (from 128) that moves it by half a
     // gray level or less; the cap is the column's sample count.
-    const float tol = float(args.number("adaptive", 0.5, 0.0, 255.0).value() / 255.0);
+    Result<double> tol_arg = args.number("adaptive", 0.5, 0.0, 255.0);
+    if (!tol_arg) return report(tol_arg.error());
+    const float tol = float(*tol_arg / 255.0);
     std::printf("adaptive (tolerance %.2f/255):\n%8s %10s %10s %10s %12s\n", double(tol) * 255, "cap", "mean spp", "RMSE",
                 "seconds", "Mrays/s");
     long areach = -1;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "core/check.h"
 #include "app/progress.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
@@ -109,8 +110,8 @@ int bench_translucency(const Args& args) {
     for (const std::string& lname : lightings) {
       for (const std::string& mname : media) {
         StimulusSpec spec = base;
-        spec.lighting = parse_preset(lname).value();
-        spec.medium = medium_preset(mname).value();
+        spec.lighting = LUCENT_VALUE(parse_preset(lname));
+        spec.medium = LUCENT_VALUE(medium_preset(mname));
         if (base.medium) spec.medium->size_mm = base.medium->size_mm;
         if (!args.value("width")) spec.width = 160;
         if (!args.value("height")) spec.height = 120;

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app/cli.h"
+#include "core/check.h"
 #include "app/scene_input.h"
 #include "app/progress.h"
 #include "study/stimulus_set.h"
@@ -134,7 +135,7 @@ int run_demo(const Args& args) {
       // The physics beside the shader: the path-traced reference of the same stimulus in marble.
       LoadedStimulus ref_stim = stim;
       ref_stim.spec.name = std::string("reference_") + preset_name(preset);
-      ref_stim.spec.medium = medium_preset("marble").value();
+      ref_stim.spec.medium = LUCENT_VALUE(medium_preset("marble"));
       Result<pathtrace::StimulusReference> ref = pathtrace::make_stimulus_reference(ref_stim);
       if (!ref) return report(ref.error());
       Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, "the default scene");

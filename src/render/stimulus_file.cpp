@@ -1,4 +1,5 @@
 #include "render/stimulus_file.h"
+#include "core/check.h"
 
 #include <cmath>
 #include <cstdio>
@@ -70,7 +71,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   m.base_color = {float(base_color[0]), float(base_color[1]), float(base_color[2])};
 
   LUCENT_TRY(preset, r.choice("lighting.preset", "diffused", lighting_preset_names()));
-  s.lighting = parse_preset(preset).value();
+  s.lighting = LUCENT_VALUE(parse_preset(preset));
   LUCENT_TRY(dir, r.numbers("lighting.direction", {0.3, 1.0, 0.4}, 3, -1e6, 1e6));
   s.light_direction = {float(dir[0]), float(dir[1]), float(dir[2])};
   if (s.lighting == LightingPreset::Directional && !(std::hypot(dir[0], dir[1], dir[2]) > 0.0))

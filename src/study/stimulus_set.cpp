@@ -1,4 +1,5 @@
 #include "study/stimulus_set.h"
+#include "core/check.h"
 #include "core/hash.h"
 
 #include <sys/resource.h>
@@ -235,14 +236,14 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   SET_TRY(formats, string_list(r, "export.formats", {"obj", "wrl", "3mf", "glb"}, {"obj", "wrl", "3mf", "glb", "all"}));
   std::string flist;
   for (const std::string& f : formats) flist += (flist.empty() ? "" : ",") + f;
-  s.formats = print::parse_formats(flist).value();
+  s.formats = LUCENT_VALUE(print::parse_formats(flist));
   SET_TRY(wall, r.number("export.min_wall_mm", s.min_wall_mm, 0.0, 100.0));
   s.min_wall_mm = wall;
   SET_TRY(force, r.boolean("export.force", false));
   s.force_export = force;
   SET_TRY(lights, string_list(r, "renders.lighting", lighting_preset_names(true), lighting_preset_names(true)));
   s.lightings.clear();
-  for (const std::string& l : lights) s.lightings.push_back(parse_preset(l).value());
+  for (const std::string& l : lights) s.lightings.push_back(LUCENT_VALUE(parse_preset(l)));
   SET_TRY(areas, string_list(r, "renders.areas", s.areas, {"whole", "local"}));
   s.areas = areas;
   SET_TRY(w, r.integer("renders.width", s.width, 16, 8192));
