@@ -29,6 +29,9 @@ set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS
 lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io lucent_render nlohmann_json::nlohmann_json)
 add_dependencies(test_cli lucent)
 target_compile_definitions(test_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+lucent_test(test_demo LABEL integration SOURCES test_demo.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
+add_dependencies(test_demo lucent)
+target_compile_definitions(test_demo PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_stimulus_shader LABEL quick SOURCES test_stimulus_shader.cpp LIBS lucent_render)
 lucent_test(test_shared_render LABEL full SOURCES test_shared_render.cpp LIBS lucent_render lucent_io)
 

@@ -21,9 +21,8 @@ using test::TempDir;
 
 using CliRun = test::ProcessRun;
 
-CliRun lucent(const std::string& args) { return test::run_command(std::string("'") + LUCENT_BINARY + "' " + args); }
-
-bool has(const CliRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
+CliRun lucent(const std::string& args) { return test::run_lucent(args); }
+bool has(const CliRun& r, const std::string& s) { return test::output_has(r, s); }
 
 TEST(Cli, VersionAndOverview) {
   CliRun v = lucent("--version");
@@ -352,34 +351,6 @@ TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
   EXPECT_TRUE(has(r, "lucent-cannot-write-here.png")) << r.output;
 }
 
-TEST(Cli, DemoWritesEveryOutput) {
-  TempDir dir;
-  CliRun r = lucent("demo --out '" + dir.path().string() + "' --width 160 --height 120 --protocol '" +
-                    std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml' --set '" +
-                    std::string(LUCENT_SOURCE_DIR) + "/stimuli/default.toml'");
-  ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* f : {"info.json", "info.txt", "stimuli.png", "stimulus_back_reversed.png", "stimulus_back_opaque.png",
-                        "stimulus_diffused_reversed.png", "stimulus_diffused_opaque.png", "reference_diffused.png",
-                        "reference_back.png"})
-    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
-  Result<Image> sheet = read_image(dir / "stimuli.png");
-  ASSERT_TRUE(sheet.ok());
-  EXPECT_EQ(sheet->width, 480);  // opaque, reversed, path-traced
-  EXPECT_EQ(sheet->height, 240);
-  const auto j = nlohmann::json::parse(test::read_file(dir / "info.json"));
-  EXPECT_EQ(j["watertight"], true);
-  EXPECT_EQ(j["genus"], 0);
-  EXPECT_TRUE(has(r, "[5/7] stimuli"));
-  EXPECT_TRUE(has(r, "[7/7] set       4 stages built")) << r.output;
-  EXPECT_TRUE(std::filesystem::exists(dir / "set/overview.png"));
-  for (const char* f : {"bake/ao.png", "textures/contact_sheet.png", "textures/texture1.png", "textures/texture2.png",
-                        "textures/scores.csv", "export/default_scene_texture1/default_scene_texture1.3mf",
-                        "export/default_scene_texture2/default_scene_texture2.obj",
-                        "export/default_scene_texture2/preflight.json"})
-    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
-  EXPECT_TRUE(has(r, "(960 responses)")) << r.output;  // 8 simulated observers x 120 trials
-}
-
 }  // namespace
 }  // namespace lucent
 
@@ -388,7 +359,7 @@ namespace {
 
 using test::TempDir;
 
-CliRun lucent_run(const std::string& args) { return test::run_command(std::string("'") + LUCENT_BINARY + "' " + args); }
+CliRun lucent_run(const std::string& args) { return test::run_lucent(args); }
 
 TEST(CliReference, WritesTheImageAndItsSidecar) {
   TempDir dir;

@@ -12,7 +12,7 @@ namespace {
 
 using test::TempDir;
 
-test::ProcessRun lucent(const std::string& args) { return test::run_command(std::string("'") + LUCENT_BINARY + "' " + args); }
+test::ProcessRun lucent(const std::string& args) { return test::run_lucent(args); }
 bool has(const test::ProcessRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
 
 std::string small_set(const std::string& gammas, bool broken) {

@@ -98,6 +98,14 @@ inline ProcessRun run_command(const std::string& command) {
 }
 
 // A unit cube [0,1]^3, 8 vertices, 12 triangles, outward.
+#ifdef LUCENT_BINARY
+// The built `lucent` with these arguments (quoted by the caller where they hold paths).
+inline ProcessRun run_lucent(const std::string& args) {
+  return run_command(std::string("'") + LUCENT_BINARY + "' " + args);
+}
+#endif
+inline bool output_has(const ProcessRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
+
 inline Mesh make_cube() {
   Mesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
