@@ -277,10 +277,7 @@ int run_app(const Args& args) {
         ctl.progress = [&](double f) { job.progress("reference", (done + f * pass) / total); };
         if (Status st = (*pt)->render(acc, done, pass, ctl); !st)
           return Error::runtime("stopped at " + std::to_string(acc.samples) + " spp");
-        const Image d = display_transform(acc.image(), ev);
-        Image rgb(d.width, d.height, 3);
-        for (size_t i = 0, j = 0; i < d.pixels.size(); ++i)
-          if (i % 4 != 3) rgb.pixels[j++] = d.pixels[i];
+        Image rgb = display_rgb(acc.image(), ev);
         std::lock_guard<std::mutex> lock(refview.m);
         refview.display = std::move(rgb);
         refview.spp = acc.samples;

@@ -35,26 +35,9 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-// The image scaled by s, then through the display transform at the reference's exposure, RGB.
-Image display_rgb(const Image& rgba, double s, float exposure_stops) {
-  Image scaled = rgba;
-  for (size_t i = 0; i < scaled.pixels.size(); ++i)
-    if (i % 4 != 3) scaled.pixels[i] *= float(s);
-  const Image d = display_transform(scaled, exposure_stops);
-  Image rgb(d.width, d.height, 3);
-  for (size_t i = 0, j = 0; i < d.pixels.size(); ++i)
-    if (i % 4 != 3) rgb.pixels[j++] = d.pixels[i];
-  return rgb;
-}
-
-float reference_exposure(const Image& r) {
-  std::vector<float> y;
-  for (size_t i = 0; i + 3 < r.pixels.size(); i += 4)
-    if (r.pixels[i + 3] > 0.5f) y.push_back(0.2126f * r.pixels[i] + 0.7152f * r.pixels[i + 1] + 0.0722f * r.pixels[i + 2]);
-  if (y.empty()) return 0.0f;
-  const size_t k = std::min(y.size() - 1, size_t(0.99 * double(y.size())));
-  std::nth_element(y.begin(), y.begin() + std::ptrdiff_t(k), y.end());
-  return y[k] > 0.0f ? -std::log2(y[k]) : 0.0f;
+// The image at its best scale s through the display transform at the reference's exposure.
+Image scaled_display(const Image& rgba, double s, float exposure_stops) {
+  return display_rgb(rgba, exposure_stops + float(std::log2(s > 0.0 ? s : 1.0)));
 }
 
 double mask_iou(const Image& a, const Image& b) {
@@ -134,8 +117,8 @@ int bench_translucency(const Args& args) {
         if (bar.tty) std::fprintf(stderr, "\n");
         const double ref_seconds = std::chrono::duration<double>(Clock::now() - tr0).count();
         const Image R = racc.image();
-        const float exposure = reference_exposure(R);
-        std::vector<Image> tiles = {display_rgb(R, 1.0, exposure)};
+        const float exposure = float(std::log2(pathtrace::reference_exposure(R)));
+        std::vector<Image> tiles = {scaled_display(R, 1.0, exposure)};
         std::vector<Image> errors;
         auto add_row = [&](const std::string& method, int spp, double seconds, double ms, const Image& x) -> Status {
           Result<pathtrace::Comparison> c = pathtrace::compare_images(R, x);
@@ -153,7 +136,7 @@ int bench_translucency(const Args& args) {
                           {"edge_profile", c->edge_approx}, {"edge_profile_reference", c->edge_reference},
                           {"edge_rmse", c->edge_rmse}, {"reference_spp", *ref_spp}, {"reference_seconds", ref_seconds},
                           {"reference_noise", racc.noise()}, {"mask_iou", mask_iou(R, x)}});
-          tiles.push_back(display_rgb(x, c->scale, exposure));
+          tiles.push_back(scaled_display(x, c->scale, exposure));
           errors.push_back(pathtrace::error_map(R, x, c->scale));
           return {};
         };

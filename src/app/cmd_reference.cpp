@@ -27,12 +27,12 @@ nlohmann::json physics_json(const pathtrace::Physics& p) {
           {"shadows", p.shadows}, {"interreflection", p.interreflection}, {"environment_detail", p.environment_detail}};
 }
 
-}  // namespace
-
 nlohmann::json medium_json(const Medium& m) {
   return {{"preset", m.preset}, {"sigma_s_per_mm", vec_json(m.sigma_s)}, {"sigma_a_per_mm", vec_json(m.sigma_a)},
           {"g", m.g}, {"ior", m.ior}, {"roughness", m.roughness}, {"size_mm", m.size_mm}};
 }
+
+}  // namespace
 
 int run_reference(const Args& args) {
   auto out = args.value("out");

@@ -129,6 +129,16 @@ ScaledError scaled_error(const Image& r, const Image& x) {
   return e;
 }
 
+double reference_exposure(const Image& r) {
+  std::vector<double> y;
+  for (size_t i = 0; i + 3 < r.pixels.size(); i += 4)
+    if (r.pixels[i + 3] > 0.5f) y.push_back(lum(r, i / 4));
+  if (y.empty()) return 1.0;
+  const size_t k = std::min(y.size() - 1, size_t(0.99 * double(y.size())));
+  std::nth_element(y.begin(), y.begin() + std::ptrdiff_t(k), y.end());
+  return y[k] > 0 && std::isfinite(y[k]) ? 1.0 / y[k] : 1.0;
+}
+
 Result<Comparison> compare_images(const Image& r, const Image& x) {
   if (r.width != x.width || r.height != x.height || r.channels != 4 || x.channels != 4)
     return Error::bad_input("compare: the images differ in size or are not RGBA");
@@ -141,13 +151,8 @@ Result<Comparison> compare_images(const Image& r, const Image& x) {
   c.scale = se.scale;
   c.rmse = se.rmse;
   c.relative_rmse = se.relative_rmse;
-  // Cues on display values, both at the reference's exposure (its 99th percentile luminance -> 1).
-  std::vector<double> y;
-  for (size_t i = 0; i < n; ++i)
-    if (mask[i]) y.push_back(lum(r, i));
-  const size_t k = std::min(y.size() - 1, size_t(0.99 * double(y.size())));
-  std::nth_element(y.begin(), y.begin() + std::ptrdiff_t(k), y.end());
-  const double exposure = y[k] > 0 ? 1.0 / y[k] : 1.0;
+  // Cues on display values, both at the reference's exposure.
+  const double exposure = reference_exposure(r);
   const textures::MetricImage mr = metric_image(r, mask, 1.0, exposure), mx = metric_image(x, mask, c.scale, exposure);
   c.michelson_reference = mean_michelson(mr);
   c.michelson_approx = mean_michelson(mx);

@@ -29,6 +29,10 @@ struct ScaledError {
 };
 ScaledError scaled_error(const Image& reference, const Image& approx);
 
+// The exposure scale that maps the reference's 99th-percentile luminance over its object (alpha
+// > 0.5) to 1 (1 when it covers nothing or is black): where display values and the cues are taken.
+double reference_exposure(const Image& reference);
+
 // Both images linear RGBA of the same size; the reference's alpha (> 0.5) is the object. Refused
 // when the sizes differ or the reference covers no pixel.
 Result<Comparison> compare_images(const Image& reference, const Image& approx);

@@ -229,11 +229,7 @@ Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus&
 
 Status write_stimulus_image(const std::filesystem::path& out, const Image& color, float exposure) {
   if (out.extension() == ".exr") return write_image(out, color, PixelFormat::Float32);
-  Image display = display_transform(color, exposure);
-  Image rgb(display.width, display.height, 3);
-  for (size_t i = 0, j = 0; i < display.pixels.size(); ++i)
-    if (i % 4 != 3) rgb.pixels[j++] = display.pixels[i];
-  return write_image(out, rgb, PixelFormat::UInt8);
+  return write_image(out, display_rgb(color, exposure), PixelFormat::UInt8);
 }
 
 }  // namespace lucent

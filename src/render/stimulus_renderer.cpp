@@ -140,6 +140,14 @@ Image display_transform(const Image& linear, float exposure_stops) {
   return out;
 }
 
+Image display_rgb(const Image& linear_rgba, float exposure_stops) {
+  const Image d = display_transform(linear_rgba, exposure_stops);
+  Image rgb(d.width, d.height, 3);
+  for (size_t i = 0, j = 0; i < d.pixels.size(); ++i)
+    if (i % 4 != 3) rgb.pixels[j++] = d.pixels[i];
+  return rgb;
+}
+
 Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
   Image out(g.normal.width, g.normal.height, 4, 0.0f);
   ShadingContext ctx;

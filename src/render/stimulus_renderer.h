@@ -69,6 +69,8 @@ class StimulusRenderer {
 // The display transform of Lucent's stimuli: linear radiance times 2^exposure, clamped to [0, 1],
 // sRGB-encoded. Alpha is kept.
 Image display_transform(const Image& linear, float exposure_stops = 0.0f);
+// The same, alpha dropped: the RGB image that PNGs and panels show.
+Image display_rgb(const Image& linear_rgba, float exposure_stops = 0.0f);
 
 // The C++ twin over a G-buffer: shades every covered pixel of `gbuffer` as the GPU would.
 Image shade_gbuffer(const RenderOutput& gbuffer, const StimulusScene& scene);
