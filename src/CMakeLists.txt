@@ -41,7 +41,7 @@ set_source_files_properties(bake/ao_integrator.cpp PROPERTIES COMPILE_OPTIONS "-
 target_link_libraries(lucent_bake INTERFACE lucent_sanitizers)
 
 add_library(lucent_textures STATIC textures/eq2.cpp textures/metrics.cpp textures/selection.cpp
-  textures/selection_render.cpp textures/package.cpp)
+  textures/selection_render.cpp textures/package.cpp textures/override.cpp)
 target_link_libraries(lucent_textures PUBLIC lucent_core lucent_bake
   PRIVATE lucent_render lucent_io embree PkgConfig::FFTW3F Threads::Threads nlohmann_json::nlohmann_json lucent_warnings
   lucent_sanitizers)
@@ -80,7 +80,7 @@ target_link_libraries(lucent_study INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/workspaces/workspace.cpp app/workspaces/stimulus.cpp app/workspaces/bake.cpp app/workspaces/export.cpp app/workspaces/sessions.cpp app/workspaces/results.cpp app/key_queue.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
 target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_study lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

@@ -13,6 +13,7 @@
 #include "test_support.h"
 #include "textures/eq2.h"
 #include "textures/metrics.h"
+#include "textures/override.h"
 #include "textures/selection.h"
 #include "textures/selection_render.h"
 
@@ -388,6 +389,37 @@ TEST(Selection, TiesGoByTheStatedRule) {
   EXPECT_EQ(pick_texture2(c), 2u);  // 2 and 3 tie on index: 2 has the lower contrast
   c[3].score = 0.1;
   EXPECT_EQ(pick_texture2(c), 2u);  // a full tie: the earlier one
+}
+
+// --- The experimenter's override -----------------------------------------------------------------
+
+TEST(Override, MakesTheCandidateTheTextureAndRecordsTheMetricsChoice) {
+  using test::read_file, test::TempDir, test::write_file;
+  TempDir dir;
+  const std::filesystem::path d = dir.path();
+  std::filesystem::create_directories(d / "textures");
+  write_file(d / "scores.csv", "name,metric1,metric2\nt128_g1,0.1,0.2\nt200_g3,0.3,0.4\n");
+  write_file(d / "selection.json", R"({"texture1": {"name": "t128_g1"}, "texture2": {"name": "t128_g1"}})");
+  write_file(d / "textures" / "t200_g3.png", "the candidate's bytes");
+  write_file(d / "texture2.png", "the metric's texture 2");
+
+  Result<std::vector<std::string>> names = candidate_names(d);
+  ASSERT_TRUE(names.ok());
+  EXPECT_EQ(*names, (std::vector<std::string>{"t128_g1", "t200_g3"}));
+
+  ASSERT_TRUE(override_texture(d, 2, "t200_g3").ok());
+  EXPECT_EQ(read_file(d / "texture2.png"), "the candidate's bytes");
+  const std::string record = read_file(d / "override.json");
+  EXPECT_NE(record.find("\"candidate\": \"t200_g3\""), std::string::npos) << record;
+  EXPECT_NE(record.find("\"chosen_by_the_metric\": \"t128_g1\""), std::string::npos) << record;
+  EXPECT_EQ(record.find("texture1"), std::string::npos) << "only texture 2 was overridden: " << record;
+
+  // An unknown candidate or a third texture is refused, and texture 2 stays as it was.
+  Status unknown = override_texture(d, 2, "t999_g9");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("t999_g9"), std::string::npos);
+  EXPECT_FALSE(override_texture(d, 3, "t200_g3").ok());
+  EXPECT_EQ(read_file(d / "texture2.png"), "the candidate's bytes");
 }
 
 }  // namespace
