@@ -7,6 +7,8 @@
 #include <map>
 #include <set>
 
+#include "core/hash.h"
+#include "core/sha256.h"
 #include "experiment/responses_csv.h"
 #include "experiment/session.h"
 #include "test_support.h"
@@ -65,7 +67,9 @@ TEST(Protocol, ShippedStudyIsThePapersDesign) {
   EXPECT_EQ(p->scale.back().label, "transparent");
   EXPECT_EQ(p->scale[3].reference, "reference-middle");
   EXPECT_EQ(p->trials_per_participant(), 120u);  // 4 x 3 x 4 x 2 fixed + 4 x 3 x 2 dynamic
-  EXPECT_EQ(p->hash.size(), 16u);
+  // The protocol hash is what `sha256sum` prints for the file.
+  EXPECT_EQ(p->hash, *sha256_file(kShipped));
+  EXPECT_EQ(p->hash.size(), 64u);
 }
 
 void expect_refused(const std::string& text, const std::string& fragment) {
@@ -243,21 +247,25 @@ TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
 TEST(Store, MigratesAVersion1DatabaseKeepingItsResponses) {
   TempDir dir;
   const Protocol p = tiny();
+  // Then the protocol hash was FNV-1a of the text (16 hex digits); the v3 migration makes it SHA-256.
+  const std::string old_hash = fnv1a_hex(p.text);
   {
     // A database exactly as schema 1 left it, with a session, its schedule and two responses.
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open((dir / "old.db").c_str(), &raw), SQLITE_OK);
     const Schedule sched = make_schedule(p, 0, 7);
+    std::string quoted_text;
+    for (char c : p.text) quoted_text += c == '\'' ? std::string("''") : std::string(1, c);
     std::string sql = std::string(schema_migration(0)) + "PRAGMA user_version = 1;" +
-                      "INSERT INTO protocol VALUES (1, '" + p.hash + "', 'tiny', '2', '', 'then');" +
+                      "INSERT INTO protocol VALUES (1, '" + old_hash + "', 'tiny', '2', '" + quoted_text + "', 'then');" +
                       "INSERT INTO participant VALUES ('p1', 'then');" +
                       "INSERT INTO session VALUES (1, 'p1', 1, 1, 'headless', 'running', '0.0.9', '0000000000000007', 0, 'then', NULL);";
     for (const Trial& t : sched.trials)
       sql += "INSERT INTO trial VALUES (1, " + std::to_string(t.index) + ", " + std::to_string(t.block) + ", 0, '" +
              t.condition.geometry + "', '" + t.condition.texture + "', '" + t.condition.lighting + "', '" +
              t.condition.area + "', '" + t.condition.view + "');";
-    sql += "INSERT INTO response VALUES (1, 1, 0, 5, 900, NULL, 'then', '" + p.hash + "', '0.0.9');";
-    sql += "INSERT INTO response VALUES (2, 1, 1, 2, 900, NULL, 'then', '" + p.hash + "', '0.0.9');";
+    sql += "INSERT INTO response VALUES (1, 1, 0, 5, 900, NULL, 'then', '" + old_hash + "', '0.0.9');";
+    sql += "INSERT INTO response VALUES (2, 1, 1, 2, 900, NULL, 'then', '" + old_hash + "', '0.0.9');";
     char* err = nullptr;
     ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
     sqlite3_close(raw);
@@ -277,6 +285,14 @@ TEST(Store, MigratesAVersion1DatabaseKeepingItsResponses) {
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), 3);  // the two old ones got their condition, the new one too
   EXPECT_EQ(sqlite3_column_int(s, 1), kSchemaVersion);
+  sqlite3_finalize(s);
+  // The protocol is now known by the SHA-256 of its text (sha256sum's digest); each old response
+  // keeps the hash it was stored with.
+  EXPECT_EQ(p.hash, sha256_hex(p.text));
+  sqlite3_prepare_v2(db, "SELECT p.hash, (SELECT protocol_hash FROM response WHERE id = 1) FROM protocol p", -1, &s, nullptr);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)), p.hash);
+  EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(s, 1)), old_hash);
   sqlite3_finalize(s);
   EXPECT_NE(sqlite3_exec(db, "UPDATE response SET rating = 0", nullptr, nullptr, nullptr), SQLITE_OK);  // still guarded
   sqlite3_close(db);

@@ -9,6 +9,7 @@
 
 #include "core/default_scene.h"
 #include "core/mesh.h"
+#include "core/sha256.h"
 #include "core/topology.h"
 #include "test_support.h"
 
@@ -259,6 +260,33 @@ TEST(DefaultScene, HasThinFinsAndDeepCrevices) {
   ASSERT_GT(ring, 50);
   EXPECT_LT(double(outer) / ring, 0.2);  // analytically 13 %: six fins of 0.137 rad each
   EXPECT_GT(outer, 0);
+}
+
+// --- SHA-256 -------------------------------------------------------------------------------------
+
+TEST(Sha256, KnownAnswersOfFips180) {
+  // FIPS 180-2, appendix B: "abc", the 448-bit message, and the empty string (a common vector).
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  // In pieces, and hex() twice: the same digest.
+  Sha256 h;
+  h.add("a").add("bc");
+  EXPECT_EQ(h.hex(), sha256_hex("abc"));
+  EXPECT_EQ(h.hex(), sha256_hex("abc"));
+}
+
+TEST(Sha256, FileEqualsTheTextsDigestAndAMissingFileIsNamed) {
+  test::TempDir dir;
+  // A million 'a' (FIPS 180-2, B.3), through the file reader's 64 KiB chunks.
+  test::write_file(dir / "a.txt", std::string(1000000, 'a'));
+  Result<std::string> h = sha256_file(dir / "a.txt");
+  ASSERT_TRUE(h.ok());
+  EXPECT_EQ(*h, "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  Result<std::string> missing = sha256_file(dir / "none.txt");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("none.txt"), std::string::npos);
 }
 
 }  // namespace

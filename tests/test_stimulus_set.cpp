@@ -72,6 +72,12 @@ TEST(StimulusSet, BuildsOnceRebuildsOnlyWhatChangedAndIsolatesFailures) {
   ASSERT_EQ(m["geometries"].size(), 2u);
   EXPECT_EQ(m["geometries"][0]["stages"]["bake"]["status"], "built");
   EXPECT_TRUE(m["geometries"][0]["stages"]["textures"]["outputs"].contains("texture1.png"));
+  // The manifest's file hashes are what `sha256sum` prints for the files.
+  EXPECT_EQ(m["manifest_version"], 2);
+  const std::string listed = m["geometries"][0]["stages"]["textures"]["outputs"]["texture1.png"];
+  const test::ProcessRun sum = test::run_command("sha256sum '" + (out / "scene/textures/texture1.png").string() + "'");
+  ASSERT_EQ(sum.code, 0) << sum.output;
+  EXPECT_EQ(sum.output.substr(0, 64), listed);
   EXPECT_TRUE(m["geometries"][1].contains("error"));
   EXPECT_GT(m["cpu_utilisation"].get<double>(), 0.0);
 

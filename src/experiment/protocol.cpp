@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/sha256.h"
 #include "io/detail/toml_fields.h"
 
 namespace lucent::experiment {
@@ -87,7 +88,7 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
 
   Protocol p;
   p.text = text;
-  p.hash = fnv1a_hex(text);
+  p.hash = sha256_hex(text);
   LUCENT_TRY(name, r.string("study.name", ""));
   if (name.empty()) return Error::bad_input(source + ": study.name: missing");
   p.name = name;

@@ -44,7 +44,7 @@ struct Protocol {
   std::optional<std::filesystem::path> screen_set;
 
   std::string text;  // the file as read, stored with every session
-  std::string hash;  // of the text (FNV-1a 64, hex): a response row names the protocol it ran
+  std::string hash;  // SHA-256 of the text (hex, as sha256sum prints it): a session names the protocol it ran
 
   int min_rating() const { return scale.front().value; }
   int max_rating() const { return scale.back().value; }
@@ -63,7 +63,5 @@ Result<Protocol> load_protocol(const std::filesystem::path& path);
 Result<Protocol> parse_protocol(const std::string& text, const std::string& source,
                                 const std::filesystem::path& base_dir = {});
 
-
-using ::lucent::fnv1a_hex;  // core/hash.h
 
 }  // namespace lucent::experiment

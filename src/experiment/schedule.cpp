@@ -30,7 +30,9 @@ std::vector<std::vector<int>> balanced_latin_square(int n) {
 }
 
 uint64_t default_seed(const Protocol& protocol, const std::string& participant) {
-  const std::string h = fnv1a_hex(protocol.hash + "\n" + participant);
+  // FNV-1a of the protocol text's FNV-1a hex (the protocol hash before it became SHA-256) and the
+  // participant: every participant's order stays the one earlier versions gave.
+  const std::string h = fnv1a_hex(fnv1a_hex(protocol.text) + "\n" + participant);
   return std::stoull(h, nullptr, 16);
 }
 

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <map>
 
+#include "core/sha256.h"
 #include "core/version.h"
 
 namespace lucent::experiment {
@@ -91,6 +92,12 @@ CREATE TRIGGER response_never_changes BEFORE UPDATE ON response
   BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
 CREATE INDEX response_cell ON response (session_id, condition_id, rating);
 )",
+    // v3: the protocol hash is SHA-256 of the protocol's text (lucent_sha256, registered on open),
+    // so that `sha256sum` on the protocol file finds its sessions. Each response keeps the hash it
+    // was stored with (responses never change); the sessions reach the protocol by its id.
+    R"(
+UPDATE protocol SET hash = lucent_sha256(text);
+)",
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 
@@ -102,6 +109,14 @@ long env_long(const char* name) {
 }
 const long kKillAt = env_long("LUCENT_FAULT_KILL_AT");
 const long kKillAfter = env_long("LUCENT_FAULT_KILL_AFTER");
+
+// lucent_sha256(text): SHA-256 of a text value, hex, for the v3 migration.
+void sql_sha256(sqlite3_context* ctx, int, sqlite3_value** argv) {
+  const auto* p = sqlite3_value_text(argv[0]);
+  const int n = sqlite3_value_bytes(argv[0]);
+  const std::string h = Sha256().add(p, size_t(n)).hex();
+  sqlite3_result_text(ctx, h.c_str(), int(h.size()), SQLITE_TRANSIENT);
+}
 
 }  // namespace
 
@@ -219,6 +234,9 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
       return s.error();
   }
 
+  if (sqlite3_create_function_v2(impl->db, "lucent_sha256", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sha256,
+                                 nullptr, nullptr, nullptr) != SQLITE_OK)
+    return impl->fail("register lucent_sha256");
   int version = 0;
   {
     Stmt v(impl->db, "PRAGMA user_version");

@@ -17,7 +17,7 @@
 
 namespace lucent::experiment {
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 struct StoreOptions {
   // Fault injection for tests (as SQLite's own tests do): the database may not grow beyond this

@@ -18,6 +18,7 @@
 #include "render/stimulus_file.h"
 #include "core/atomic_file.h"
 #include "core/default_scene.h"
+#include "core/sha256.h"
 #include "core/version.h"
 #include "io/detail/toml_fields.h"
 #include "io/image_io.h"
@@ -33,26 +34,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The stage keys' hash (FNV-1a, core/hash.h), with strings ended by a separator.
-struct Hasher : Fnv1a {
+// The stage keys' hash (SHA-256, core/sha256.h), with strings ended by a separator.
+struct Hasher {
+  Sha256 h;
   Hasher& add(const void* data, size_t n) {
-    Fnv1a::add(data, n);
+    h.add(data, n);
     return *this;
   }
   Hasher& add(const std::string& s) { return add(s.data(), s.size()).add("\x1f", 1); }
+  std::string hex() const { return h.hex(); }
 };
 
-Result<std::string> hash_file(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return Error::bad_input(p.string() + ": cannot read");
-  Hasher h;
-  std::vector<char> buf(1 << 16);
-  while (in) {
-    in.read(buf.data(), std::streamsize(buf.size()));
-    h.add(buf.data(), size_t(in.gcount()));
-  }
-  return h.hex();
-}
+// The files' hashes in stage.json and manifest.json: what `sha256sum FILE` prints.
+Result<std::string> hash_file(const std::filesystem::path& p) { return sha256_file(p); }
 
 std::string join(const std::vector<double>& v) {
   std::ostringstream o;
@@ -327,7 +321,9 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   }
   std::unique_ptr<GlContext> gl;  // made on the first render stage that runs
   std::unique_ptr<StimulusRenderer> renderer;
-  nlohmann::json manifest = {{"set", set.name}, {"set_file", set.file.filename().string()}, {"lucent", kVersion}};
+  // Version 2: every hash (stage keys, files, the set file) is SHA-256; version 1 had FNV-1a.
+  nlohmann::json manifest = {{"manifest_version", 2}, {"hash", "sha256"}, {"set", set.name},
+                             {"set_file", set.file.filename().string()}, {"lucent", kVersion}};
   if (Result<std::string> h = hash_file(set.file); h) manifest["set_hash"] = *h;
   {
     std::vector<std::string> lights, formats;
