@@ -72,9 +72,9 @@ target_link_libraries(lucent_analysis PUBLIC lucent_core lucent_experiment
   PRIVATE SQLite::SQLite3 PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
-add_library(lucent_study STATIC study/stimulus_set.cpp)
-target_link_libraries(lucent_study PUBLIC lucent_core lucent_bake lucent_print lucent_render
-  PRIVATE lucent_io lucent_textures lucent_raytrace PkgConfig::TOMLPP nlohmann_json::nlohmann_json Threads::Threads
+add_library(lucent_study STATIC study/stages.cpp study/stimulus_set.cpp)
+target_link_libraries(lucent_study PUBLIC lucent_core lucent_bake lucent_print lucent_render lucent_textures
+  PRIVATE lucent_io lucent_raytrace PkgConfig::TOMLPP nlohmann_json::nlohmann_json Threads::Threads
   lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_study INTERFACE lucent_sanitizers)
 

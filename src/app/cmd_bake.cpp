@@ -5,8 +5,7 @@
 #include "app/cli.h"
 #include "app/progress.h"
 #include "bake/baker.h"
-#include "core/default_scene.h"
-#include "io/mesh_import.h"
+#include "study/stages.h"
 
 namespace lucent::cli {
 
@@ -36,23 +35,16 @@ int run_bake(const Args& args) {
   o.threads = int(*threads);
   o.max_distance = float(*maxd);
   o.ignore_backfaces = args.flag("ignore-backfaces");
+  study::MeshSource mesh_source;
+  if (!args.positional.empty()) mesh_source.mesh = args.positional[0];
+  const std::string source = mesh_source.name();
+  Result<study::LoadedMesh> mesh = study::load_mesh(mesh_source);
+  if (!mesh) return report(mesh.error());
+  for (const std::string& n : mesh->notes) std::cerr << "  note: " << n << "\n";
   ProgressBar bar;
-  o.progress = [&](const char* phase, double f) { bar(phase, f); };
-
-  Mesh mesh;
-  std::string source = "default scene";
-  if (args.positional.empty()) {
-    mesh = make_default_scene();
-  } else {
-    source = args.positional[0];
-    Result<ImportedMesh> m = import_mesh(source, {.flip_inward = true});
-    if (!m) return report(m.error());
-    for (const std::string& n : m->report.notes) std::cerr << "  note: " << n << "\n";
-    mesh = std::move(m->mesh);
-  }
-  Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), o);
+  Result<bake::BakeResult> b =
+      study::bake_stage(std::move(mesh->mesh), o, *out, source, {[&](const char* phase, double f) { bar(phase, f); }});
   if (!b) return report(b.error());
-  if (Status s = bake::write_bake(*b, o, *out, source); !s) return report(s.error());
   std::printf("baked %s: %d charts, %.1f %% of the texture used, %zu texels x %.0f samples in %.2f s (%.1f Mrays/s) -> %s\n",
               source.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels,
               double(b->rays) / double(std::max<size_t>(1, b->texels)), b->seconds_ao,

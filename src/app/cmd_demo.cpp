@@ -6,6 +6,7 @@
 #include "core/check.h"
 #include "app/scene_input.h"
 #include "app/progress.h"
+#include "study/stages.h"
 #include "study/stimulus_set.h"
 #include "pathtrace/stimulus_reference.h"
 #include "app/textures_run.h"
@@ -64,9 +65,8 @@ int run_demo(const Args& args) {
     bake::BakeOptions bo;
     bo.resolution = 512;
     bo.samples = 64;
-    Result<bake::BakeResult> b = bake::bake_ao(scene.mesh, bo);
+    Result<bake::BakeResult> b = study::bake_stage(scene.mesh, bo, out / "bake", "default scene");
     if (!b) return report(b.error());
-    if (Status s = bake::write_bake(*b, bo, out / "bake", "default scene"); !s) return report(s.error());
     std::printf("  [2/%d] bake      %s/bake: ao.png, ao.exr, mesh.glb, bake.json (%d charts, %.0f %% used, %zu texels x %d) "
                 "(%.2f s)\n", stages, out.c_str(), b->atlas.charts, 100 * b->atlas.utilization, b->texels, bo.samples,
                 seconds_since(t0));

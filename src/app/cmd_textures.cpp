@@ -14,6 +14,7 @@
 #include "io/image_io.h"
 #include "io/mesh_import.h"
 #include "render/environment.h"
+#include "study/stages.h"
 #include "textures/package.h"
 
 namespace lucent::cli {
@@ -92,19 +93,10 @@ Result<TextureSetup> texture_setup_from_args(const Args& args) {
 
 Status run_texture_selection(const TextureSetup& setup, textures::SelectionInput input, const std::filesystem::path& dir,
                              textures::SelectionResult* result_out) {
-  Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(input.mesh);
-  if (!scene) return scene.error();
   ProgressBar bar;
-  textures::SelectionOptions o = setup.options;
-  o.progress = [&](const char* phase, double f) { bar(phase, f); };
   Result<textures::SelectionResult> r =
-      textures::select_textures(**scene, input.mesh, input.ao, input.ao_source, setup.env, o);
-  bar("done", 1.0);
+      study::textures_stage(input, setup.options, setup.env, setup.info, dir, {[&](const char* phase, double f) { bar(phase, f); }});
   if (!r) return r.error();
-  textures::PackageInfo info = setup.info;
-  info.mesh_source = input.mesh_source;
-  info.ao_source = input.ao_source;
-  if (Status s = textures::write_selection(*r, input.ao, o, info, dir); !s) return s;
   if (result_out) *result_out = std::move(r).value();
   return {};
 }
@@ -143,10 +135,9 @@ int run_textures(const Args& args) {
     bo.resolution = int(*res);
     bo.samples = int(*samples);
     ProgressBar bar;
-    bo.progress = [&](const char* phase, double f) { bar(phase, f); };
-    Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
+    Result<bake::BakeResult> b =
+        study::bake_stage(std::move(mesh), bo, staged->dir() / "bake", source, {[&](const char* phase, double f) { bar(phase, f); }});
     if (!b) return report(b.error());
-    if (Status s = bake::write_bake(*b, bo, staged->dir() / "bake", source); !s) return report(s.error());
     Result<textures::SelectionInput> in_r = textures::load_selection_input(staged->dir() / "bake", std::nullopt);
     if (!in_r) return report(in_r.error());
     input = std::move(in_r).value();

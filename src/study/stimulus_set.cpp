@@ -19,6 +19,7 @@
 #include "core/atomic_file.h"
 #include "core/default_scene.h"
 #include "core/sha256.h"
+#include "study/stages.h"
 #include "core/version.h"
 #include "io/detail/toml_fields.h"
 #include "io/image_io.h"
@@ -431,30 +432,18 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       gj["stages"][name] = {{"key", key}, {"status", "built"}, {"seconds", since(t0)}, {"outputs", stage_outputs(dir)}};
       return true;
     };
+    const StageControl stage_control{show, control.cancel};
     const bool baked = stage("bake", keys->bake, [&](const std::filesystem::path& dir) -> Status {
-      Mesh mesh;
-      if (g.mesh) {
-        Result<ImportedMesh> m = import_mesh(*g.mesh, {.flip_inward = true});
-        if (!m) return m.error();
-        mesh = std::move(m->mesh);
-      } else {
-        mesh = make_default_scene();
-      }
-      if (g.up == 'z') {  // Z-up file: turned Y-up (a quarter turn about x), so every later stage sees Y up
-        for (glm::vec3& p : mesh.positions) p = glm::vec3(p.x, p.z, -p.y);
-        for (glm::vec3& n : mesh.normals) n = glm::vec3(n.x, n.z, -n.y);
-      }
+      const MeshSource source{g.mesh, g.up};
+      Result<LoadedMesh> mesh = load_mesh(source);
+      if (!mesh) return mesh.error();
       bake::BakeOptions bo;
       bo.resolution = set.bake_resolution;
       bo.samples = set.bake_samples;
       bo.denoise = float(set.bake_denoise);
       bo.seed = set.seed;
-      bo.progress = show;
-      bo.cancel = control.cancel;
-      Result<bake::BakeResult> b = bake::bake_ao(std::move(mesh), bo);
-      if (control.phase) control.phase("done", 1);
-      if (!b) return b.error();
-      return bake::write_bake(*b, bo, dir, g.mesh ? g.mesh->string() : "default scene");
+      Result<bake::BakeResult> b = bake_stage(std::move(mesh->mesh), bo, dir, source.name(), stage_control);
+      return b ? Status{} : Status(b.error());
     });
     if (!baked) return;
     const bool textured = stage("textures", keys->textures, [&](const std::filesystem::path& dir) -> Status {
@@ -472,20 +461,15 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       }
       Result<textures::EnvironmentSampler> env = textures::EnvironmentSampler::make(env_image, env_source);
       if (!env) return env.error();
-      Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(in->mesh);
-      if (!scene) return scene.error();
       textures::SelectionOptions o;
       o.grid = textures::make_grid(set.thresholds, set.gammas);
       o.render.width = o.render.height = set.selection_size;
       o.render.spp = set.selection_spp;
       o.render.seed = set.seed;
-      o.progress = show;
-      o.cancel = control.cancel;
-      Result<textures::SelectionResult> r = textures::select_textures(**scene, in->mesh, in->ao, in->ao_source, *env, o);
-      if (control.phase) control.phase("done", 1);
-      if (!r) return r.error();
-      textures::PackageInfo info{g.name, in->ao_source, env_source, set.thresholds, set.gammas};
-      return textures::write_selection(*r, in->ao, o, info, dir);
+      in->mesh_source = g.name;
+      const textures::PackageInfo info{g.name, in->ao_source, env_source, set.thresholds, set.gammas};
+      Result<textures::SelectionResult> r = textures_stage(*in, o, *env, info, dir, stage_control);
+      return r ? Status{} : Status(r.error());
     });
     if (!textured) return;
     // The texture file of each kind of sample; "none" prints white (the printer's body).

@@ -9,10 +9,7 @@
 
 #include "app/textures_run.h"
 #include "bake/baker.h"
-#include "core/atomic_file.h"
-#include "core/default_scene.h"
-#include "io/mesh_import.h"
-#include "raytrace/ray_scene.h"
+#include "study/stages.h"
 #include "study/stimulus_set.h"
 #include "textures/override.h"
 
@@ -72,29 +69,24 @@ class BakeWorkspace final : public Workspace {
  private:
   void start_bake() {
     s_.job.start("bake", [this, mesh = std::string(mesh_path_), res = res_, samples = samples_, denoise = denoise_]() -> Status {
-      Mesh m;
-      std::string source = "default scene";
-      if (mesh.empty()) {
-        m = make_default_scene();
-      } else {
-        Result<ImportedMesh> im = import_mesh(mesh, {.flip_inward = true});
-        if (!im) return im.error();
-        m = std::move(im->mesh);
-        source = mesh;
-      }
+      study::MeshSource source;
+      if (!mesh.empty()) source.mesh = mesh;
+      Result<study::LoadedMesh> m = study::load_mesh(source);
+      if (!m) return m.error();
       bake::BakeOptions bo;
       bo.resolution = res;
       bo.samples = samples;
       bo.denoise = denoise;
-      bo.cancel = &s_.job.cancel;
-      bo.progress = [this](const char* p, double f) { s_.job.progress(p, f); };
-      Result<bake::BakeResult> b = bake::bake_ao(std::move(m), bo);
-      if (!b) return b.error();
-      Result<StagedFolder> staged = StagedFolder::begin(s_.out / "bake", true);
-      if (!staged) return staged.error();
-      if (Status st = bake::write_bake(*b, bo, staged->dir(), source); !st) return st;
-      return staged->commit();
+      return study::write_staged(s_.out / "bake", true, [&](const std::filesystem::path& dir) -> Status {
+        Result<bake::BakeResult> b = study::bake_stage(std::move(m->mesh), bo, dir, source.name(), control());
+        return b ? Status{} : Status(b.error());
+      });
     });
+  }
+
+  // The job's progress and cancel, for a stage.
+  study::StageControl control() {
+    return {[this](const char* p, double f) { s_.job.progress(p, f); }, &s_.job.cancel};
   }
 
   // The calls `lucent textures` makes, with the job's progress and cancel.
@@ -104,22 +96,12 @@ class BakeWorkspace final : public Workspace {
       if (!env.empty()) targs.values_["env"] = env;
       Result<TextureSetup> setup = texture_setup_from_args(targs);
       if (!setup) return setup.error();
-      setup->options.cancel = &s_.job.cancel;
       Result<textures::SelectionInput> in = textures::load_selection_input(s_.out / "bake", std::nullopt);
       if (!in) return in.error();
-      Result<StagedFolder> staged = StagedFolder::begin(s_.out / "textures", true);
-      if (!staged) return staged.error();
-      Result<std::unique_ptr<raytrace::RayScene>> scene = raytrace::RayScene::build(in->mesh);
-      if (!scene) return scene.error();
-      textures::SelectionOptions o = setup->options;
-      o.progress = [this](const char* p, double f) { s_.job.progress(p, f); };
-      Result<textures::SelectionResult> r = textures::select_textures(**scene, in->mesh, in->ao, in->ao_source, setup->env, o);
-      if (!r) return r.error();
-      textures::PackageInfo info = setup->info;
-      info.mesh_source = in->mesh_source;
-      info.ao_source = in->ao_source;
-      if (Status st = textures::write_selection(*r, in->ao, o, info, staged->dir()); !st) return st;
-      return staged->commit();
+      return study::write_staged(s_.out / "textures", true, [&](const std::filesystem::path& dir) -> Status {
+        Result<textures::SelectionResult> r = study::textures_stage(*in, setup->options, setup->env, setup->info, dir, control());
+        return r ? Status{} : Status(r.error());
+      });
     });
   }
 
