@@ -1,12 +1,15 @@
 // Offscreen OpenGL through EGL (llvmpipe here): a known scene against the CPU formula.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
 #include "core/default_scene.h"
 #include "render/gl_context.h"
 #include "render/lambert_renderer.h"
+#include "render/stimulus_file.h"
+#include "test_support.h"
 
 namespace lucent {
 namespace {
@@ -134,6 +137,53 @@ TEST_F(GlRender, DefaultSceneIsFramedAndFinite) {
   EXPECT_GT(object, size.width * size.height / 10);  // and fills a good part of it
   // The centre sees the object, lit above the ambient floor.
   EXPECT_GT(img->at(80, 60, 0), srgb_encode(p.albedo.r * p.ambient));
+}
+
+TEST_F(GlRender, ASphereFramedWithMargin11SpansItsShareOfTheHeight) {
+  // A sphere of radius r seen from distance d = margin r / sin(fov / 2) has an outline of angular
+  // radius asin(sin(fov / 2) / margin): tan(13.61 deg) / tan(15 deg) = 0.904 of the height for a
+  // 30-degree field of view and margin 1.1, whatever r and the centre.
+  const Mesh sphere = test::icosphere(2.5f, 4);
+  Mesh moved = sphere;
+  for (glm::vec3& p : moved.positions) p += glm::vec3(3, -1, 7);
+  const RenderSize size{200, 150};
+  const Camera cam = frame_sphere({3, -1, 7}, bounding_radius(moved, {3, -1, 7}), 200.0f / 150.0f);
+  EXPECT_NEAR(bounding_radius(moved, {3, -1, 7}), 2.5f, 1e-4f);
+  LambertParams p;
+  Result<Image> img = render_lambert(moved, cam, p, size);
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  int top = size.height, bottom = -1;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      if (std::abs(img->at(x, y, 0) - p.background.r) > 0.5f / 255.0f) {
+        top = std::min(top, y);
+        bottom = std::max(bottom, y);
+      }
+  const double expect = std::tan(std::asin(std::sin(15.0 * 3.14159265358979 / 180.0) / 1.1)) / std::tan(15.0 * 3.14159265358979 / 180.0);
+  EXPECT_NEAR(double(bottom - top + 1) / size.height, expect, 2.0 / size.height);
+}
+
+TEST_F(GlRender, StimuliFillTheFrame) {
+  // The default stimulus: the default scene's own bounding sphere (not its box's) fits the view,
+  // so the object spans well over half the width of a 4:3 frame and touches no border.
+  Result<LoadedStimulus> stim = load_stimulus_files(StimulusSpec{});
+  ASSERT_TRUE(stim.ok());
+  const StimulusScene sc = stim->scene();
+  const RenderSize size{160, 120};
+  LambertParams p;
+  Result<Image> img = render_lambert(*sc.mesh, sc.camera, p, size);
+  ASSERT_TRUE(img.ok());
+  int left = size.width, right = -1, top = size.height, bottom = -1;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      if (std::abs(img->at(x, y, 0) - p.background.r) > 0.5f / 255.0f) {
+        left = std::min(left, x), right = std::max(right, x), top = std::min(top, y), bottom = std::max(bottom, y);
+      }
+  EXPECT_GT(double(right - left + 1) / size.width, 0.55);
+  EXPECT_GT(left, 0);
+  EXPECT_LT(right, size.width - 1);
+  EXPECT_GT(top, 0);
+  EXPECT_LT(bottom, size.height - 1);
 }
 
 TEST_F(GlRender, RefusesImpossibleSizes) {

@@ -2,7 +2,9 @@
 // variants, the paper's equations, and the hard cases that must stay finite.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <limits>
 
 #include <glm/geometric.hpp>
@@ -171,7 +173,91 @@ TEST_F(Shader, BackLightIsDarkWhenOpaqueAndBrightWhenReversed) {
   };
   const double opaque = mean(Mode::Opaque), reversed = mean(Mode::Reversed);
   EXPECT_LT(opaque, 0.15);
-  EXPECT_GT(reversed, 0.6);
+  EXPECT_GT(reversed, 0.35);
+  EXPECT_GT(reversed, 3 * opaque);
+}
+
+TEST_F(Shader, ReversedBackLightIsEquation3OfTheMirroredFrontLight) {
+  // Eq. 3 as derived: I_back = L_i - a L_i - I_front, with I_front the diffuse term under the light
+  // on the observer's side (Fig. 2a). The back booth's lamp mirrored through the plane facing the
+  // viewer lights an opaque render from the front; the reversed back-lit render equals L_i - a L_i
+  // minus it, pixel by pixel, and it is shaded (not a constant).
+  StimulusScene back = scene(Mode::Reversed, LightingPreset::Back);
+  back.material.rho_s = 0.0f;
+  back.material.ambient = 0.0f;
+  back.material.base_color = glm::vec3(1.0f);
+  back.material.incident = 1.3f;
+  back.material.absorption = 0.2f;  // L_i - a L_i = 1.04 > rho_d: nothing clamps
+  StimulusScene front = back;
+  front.material.mode = Mode::Opaque;
+  front.lighting.preset = LightingPreset::Directional;
+  front.lighting.direction = observer_side(light_direction(back.lighting, back.camera), view_axis(back.camera));
+  ASSERT_GT(glm::dot(front.lighting.direction, view_axis(back.camera)), 0.4f);  // now in front
+  const RenderSize size{80, 60};
+  Result<RenderOutput> rb = renderer_->render(back, size), rf = renderer_->render(front, size);
+  ASSERT_TRUE(rb.ok() && rf.ok());
+  const float li = 1.3f * (1.0f - 0.2f);
+  double sum = 0, sum2 = 0;
+  int n = 0, bad = 0;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      if (rb->color.at(x, y, 3) <= 0.0f) continue;
+      const float expect = li - rf->color.at(x, y, 0), got = rb->color.at(x, y, 0);
+      if (!(std::abs(got - expect) <= kAbs + kRel * expect) && ++bad <= 5)
+        ADD_FAILURE() << "pixel " << x << "," << y << ": reversed " << got << ", L_i - a L_i - front-lit " << expect;
+      sum += got;
+      sum2 += double(got) * got;
+      ++n;
+    }
+  ASSERT_GT(n, size.width * size.height / 10);
+  EXPECT_EQ(bad, 0);
+  const double sd = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+  EXPECT_GT(sd, 0.05) << "the back-lit reversed image is flat";
+}
+
+// Hue in degrees (HSV) of a linear RGB colour; -1 when it has no chroma to speak of.
+double hue_deg(const glm::vec3& c) {
+  const float mx = std::max({c.r, c.g, c.b}), mn = std::min({c.r, c.g, c.b});
+  const float d = mx - mn;
+  if (!(d > 0.02f * std::max(mx, 1e-6f)) || mx <= 0.0f) return -1;
+  double h;
+  if (mx == c.r) h = 60.0 * std::fmod((c.g - c.b) / d, 6.0);
+  else if (mx == c.g) h = 60.0 * ((c.b - c.r) / d + 2.0);
+  else h = 60.0 * ((c.r - c.g) / d + 4.0);
+  return h < 0 ? h + 360 : h;
+}
+double hue_distance(double a, double b) {
+  const double d = std::fmod(std::abs(a - b), 360.0);
+  return std::min(d, 360.0 - d);
+}
+
+TEST_F(Shader, ReversedModeKeepsTheMaterialsColourUnderEveryBooth) {
+  // The transmitted light carries the medium's colour: a green and a red material stay green and
+  // red (hue within 12 degrees of the base colour's in 95 % of the object's pixels, the mean
+  // colour's within 6) under each booth, highlights and all.
+  for (const glm::vec3 base : {glm::vec3(0.25f, 0.7f, 0.3f), glm::vec3(0.8f, 0.15f, 0.1f)})
+    for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back}) {
+      SCOPED_TRACE(std::string(preset_name(p)) + (base.g > base.r ? " green" : " red"));
+      StimulusScene s = scene(Mode::Reversed, p);
+      s.material.base_color = base;
+      Result<RenderOutput> out = renderer_->render(s, {64, 48});
+      ASSERT_TRUE(out.ok());
+      const double want = hue_deg(base);
+      std::vector<double> off;
+      glm::dvec3 mean(0.0);
+      for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) {
+          if (out->color.at(x, y, 3) <= 0.0f) continue;
+          const glm::vec3 c(out->color.at(x, y, 0), out->color.at(x, y, 1), out->color.at(x, y, 2));
+          mean += glm::dvec3(c);
+          const double h = hue_deg(c);
+          if (h >= 0) off.push_back(hue_distance(h, want));
+        }
+      ASSERT_GT(off.size(), 200u);
+      std::sort(off.begin(), off.end());
+      EXPECT_LT(off[off.size() * 95 / 100], 12.0);
+      EXPECT_LT(hue_distance(hue_deg(glm::vec3(mean)), want), 6.0);
+    }
 }
 
 TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {
@@ -217,7 +303,7 @@ TEST(ShaderTwin, Equation3And7) {
   m.rho_s = 0.0f;
   m.ambient = 0.0f;
   m.base_color = glm::vec3(1.0f);
-  ShadingContext ctx{Effects{Effects::ReversedDiffuse}, {0, 0, 1}, nullptr};
+  ShadingContext ctx{Effects{Effects::ReversedDiffuse}, {0, 0, 1}, nullptr, {0, 0, 1}};  // a light in front
   ward::Sample s{{0, 0, 1}, {0, 0, 1}, glm::vec3(1.0f)};
   // Eq. 7: 1 - diffuse, with diffuse = rho_d * cos = 0.5.
   EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
@@ -247,7 +333,7 @@ TEST(ShaderTwin, HardCasesStayFinite) {
             const float s2 = std::sqrt(std::max(0.0f, 1 - grazing * grazing));
             const glm::vec3 l(s2, 0, grazing), v(-s2, 0, grazing);
             static const Environment env = make_procedural_environment();
-            ShadingContext ctx{Effects{bits}, l, &env};
+            ShadingContext ctx{Effects{bits}, l, &env, l, env.irradiance_sh};
             const glm::vec3 c = shade({glm::vec3(0, 0, nlen), v, glm::vec3(1.0f)}, m, ctx);
             for (int k = 0; k < 3; ++k) {
               ASSERT_TRUE(std::isfinite(c[k])) << alpha << " " << rho << " " << grazing << " " << nlen;

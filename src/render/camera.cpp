@@ -26,15 +26,30 @@ std::optional<glm::vec2> Camera::to_pixels(const glm::vec3& world, int width, in
 }
 
 Camera frame_bounds(const Bounds& bounds, float aspect, glm::vec3 direction, float margin, float vertical_fov_deg) {
+  return frame_sphere(bounds.centre(), 0.5f * bounds.diagonal(), aspect, direction, margin, vertical_fov_deg);
+}
+
+float bounding_radius(const Mesh& mesh, const glm::vec3& centre) {
+  float r2 = 0.0f;
+  for (const glm::vec3& p : mesh.positions) {
+    const glm::vec3 d = p - centre;
+    r2 = std::max(r2, glm::dot(d, d));
+  }
+  return std::sqrt(r2);
+}
+
+Camera frame_sphere(const glm::vec3& centre, float radius_in, float aspect, glm::vec3 direction, float margin,
+                    float vertical_fov_deg) {
   Camera cam;
-  const float radius = std::max(0.5f * bounds.diagonal(), 1e-6f);
+  const float radius = std::isfinite(radius_in) ? std::max(radius_in, 1e-6f) : 1.0f;
   const float half_v = glm::radians(vertical_fov_deg) * 0.5f;
-  // The narrower of the two fields of view decides the distance.
+  // The narrower of the two fields of view decides the distance; the sphere's outline (a cone of
+  // half-angle asin(r / d)) then spans 1 / margin of it.
   const float half_min = aspect >= 1.0f ? half_v : std::atan(std::tan(half_v) * aspect);
   const float dist = margin * radius / std::sin(half_min);
   const float len = glm::length(direction);
   const glm::vec3 dir = len > 0.0f ? direction / len : glm::vec3(0, 0, 1);
-  cam.target = bounds.centre();
+  cam.target = centre;
   cam.eye = cam.target + dir * dist;
   cam.up = std::abs(dir.y) > 0.99f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
   cam.vertical_fov_deg = vertical_fov_deg;

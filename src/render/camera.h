@@ -30,5 +30,11 @@ struct Camera {
 // object to the eye) and fits the bounding sphere in the frame with `margin` (1.1 = 10 % room).
 Camera frame_bounds(const Bounds& bounds, float aspect, glm::vec3 direction = {0.35f, 0.25f, 1.0f},
                     float margin = 1.1f, float vertical_fov_deg = 30.0f);
+// The same for a sphere: its outline spans 1 / margin of the narrower side of the frame.
+Camera frame_sphere(const glm::vec3& centre, float radius, float aspect, glm::vec3 direction = {0.35f, 0.25f, 1.0f},
+                    float margin = 1.1f, float vertical_fov_deg = 30.0f);
+// The smallest sphere about the bounds' centre that holds every vertex (at most half the
+// bounds' diagonal, and often much less: a round object fills its box's corners with nothing).
+float bounding_radius(const Mesh& mesh, const glm::vec3& centre);
 
 }  // namespace lucent

@@ -20,6 +20,10 @@ std::array<float, 9> sh_basis(const glm::vec3& d) {
           0.315392f * (3.0f * z * z - 1.0f), 1.092548f * x * z, 0.546274f * (x * x - y * y)};
 }
 
+// The clamped cosine's SH coefficients per band (Ramamoorthi & Hanrahan 2001): radiance SH times
+// these gives irradiance SH.
+constexpr double kCosineBand[9] = {kPi, 2 * kPi / 3, 2 * kPi / 3, 2 * kPi / 3, kPi / 4, kPi / 4, kPi / 4, kPi / 4, kPi / 4};
+
 float luminance(const glm::vec3& c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 
 struct Equirect {
@@ -108,8 +112,12 @@ Result<Environment> make_environment(const Image& img, const std::string& source
       for (int k = 0; k < 9; ++k) L[size_t(k)] += c * double(Y[size_t(k)]) * domega;
     }
   }
-  const double band[9] = {kPi, 2 * kPi / 3, 2 * kPi / 3, 2 * kPi / 3, kPi / 4, kPi / 4, kPi / 4, kPi / 4, kPi / 4};
-  for (int k = 0; k < 9; ++k) env.irradiance_sh[size_t(k)] = glm::vec3(L[size_t(k)] * band[k]);
+  for (int k = 0; k < 9; ++k) env.irradiance_sh[size_t(k)] = glm::vec3(L[size_t(k)] * kCosineBand[k]);
+
+  const Equirect small = box_downsample(src, 64, 32);
+  env.radiance_width = small.w;
+  env.radiance_height = small.h;
+  env.radiance = small.px;
 
   // Specular prefilter: from a 128 x 64 copy into 64 x 32 levels.
   const Equirect lo = box_downsample(src, 128, 64);
@@ -181,11 +189,40 @@ Environment make_procedural_environment() {
   return std::move(env).value();  // a fixed, valid image: cannot fail
 }
 
-glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n) {
+glm::vec3 sh_irradiance(const std::array<glm::vec3, 9>& sh, const glm::vec3& n) {
   const auto Y = sh_basis(n);
   glm::vec3 e(0.0f);
-  for (int k = 0; k < 9; ++k) e += env.irradiance_sh[size_t(k)] * Y[size_t(k)];
+  for (int k = 0; k < 9; ++k) e += sh[size_t(k)] * Y[size_t(k)];
   return glm::max(e, glm::vec3(0.0f));
+}
+
+glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n) { return sh_irradiance(env.irradiance_sh, n); }
+
+glm::vec3 environment_lights(const Environment& env) {
+  // irradiance_sh[0] = pi * Y_00 * integral of L, Y_00 = 0.282095.
+  return env.irradiance_sh[0] / (kPi * kPi * 0.282095f);
+}
+
+std::array<glm::vec3, 9> observer_side_irradiance_sh(const Environment& env, const glm::vec3& w) {
+  std::array<glm::dvec3, 9> L{};
+  const int W = env.radiance_width, H = env.radiance_height;
+  const double dphi = 2.0 * kPi / W, dtheta = kPi / H;
+  for (int y = 0; y < H; ++y) {
+    const float v = (float(y) + 0.5f) / float(H);
+    const double domega = dphi * dtheta * std::sin(v * kPi);
+    for (int x = 0; x < W; ++x) {
+      const glm::vec3 d = equirect_direction((float(x) + 0.5f) / float(W), v);
+      const float dw = glm::dot(d, w);
+      // A texel behind the plane lands at its mirror image in front; one in front stays.
+      const glm::vec3 to = dw >= 0.0f ? d : d - 2.0f * dw * w;
+      const auto Y = sh_basis(to);
+      const glm::dvec3 c(env.radiance[size_t(y) * size_t(W) + size_t(x)]);
+      for (int k = 0; k < 9; ++k) L[size_t(k)] += c * double(Y[size_t(k)]) * domega;
+    }
+  }
+  std::array<glm::vec3, 9> sh{};
+  for (int k = 0; k < 9; ++k) sh[size_t(k)] = glm::vec3(L[size_t(k)] * kCosineBand[k]);
+  return sh;
 }
 
 glm::vec3 environment_prefiltered(const Environment& env, const glm::vec3& d, float alpha) {

@@ -20,6 +20,8 @@ struct Environment {
   int width = 0, height = 0;                 // of each prefiltered level
   std::vector<float> level_alpha;            // roughness of each level, increasing
   std::vector<std::vector<glm::vec3>> levels;  // RGB radiance, rows top (+y) to bottom
+  int radiance_width = 0, radiance_height = 0;  // of radiance, a small copy of the (scaled) map
+  std::vector<glm::vec3> radiance;           // for irradiance of changed maps (observer_side_irradiance_sh)
   float scale = 1.0f;                        // applied to the source so its mean luminance is 1
   std::string source;                        // file name, or "procedural"
 };
@@ -41,6 +43,15 @@ Image procedural_environment_image();
 
 // E(n) from the SH coefficients (n unit). Never negative.
 glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n);
+glm::vec3 sh_irradiance(const std::array<glm::vec3, 9>& sh, const glm::vec3& n);
+
+// Irradiance SH of the environment with every direction behind the plane through the object that
+// faces the viewer (normal w, unit, towards the eye) mirrored to its front: L'(d) = L(d) + L(M d)
+// in front, 0 behind, with M d = d - 2 (d.w) w. Eq. 3's I_front under the environment.
+std::array<glm::vec3, 9> observer_side_irradiance_sh(const Environment& env, const glm::vec3& w);
+// The environment as a sum of lights of Eq. 3: the integral of its radiance over the sphere / pi
+// (4 for a uniform sky of radiance 1), from the irradiance SH's constant band.
+glm::vec3 environment_lights(const Environment& env);
 // The prefiltered radiance towards direction d for roughness alpha: bilinear in each level, linear
 // between the two levels around alpha in log(alpha).
 glm::vec3 environment_prefiltered(const Environment& env, const glm::vec3& d, float alpha);

@@ -67,6 +67,32 @@ glm::vec3 light_direction(const Lighting& lighting, const Camera& camera) {
   return {0, 1, 0};
 }
 
+glm::vec3 view_axis(const Camera& camera) {
+  const glm::vec3 view = camera.eye - camera.target;
+  const float vl = glm::length(view);
+  return vl > 0.0f && std::isfinite(vl) ? view / vl : glm::vec3(0, 0, 1);
+}
+
+glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w) {
+  const float d = glm::dot(l, w);
+  return d >= 0.0f ? l : l - 2.0f * d * w;
+}
+
+ShadingContext make_shading_context(Effects effects, const Lighting& lighting, const Camera& camera,
+                                    const Environment* environment) {
+  ShadingContext ctx;
+  ctx.effects = effects;
+  ctx.light_dir = light_direction(lighting, camera);
+  ctx.environment = environment;
+  const glm::vec3 w = view_axis(camera);
+  ctx.front_light_dir = observer_side(ctx.light_dir, w);
+  if (environment && effects.has(Effects::Environment) && effects.has(Effects::ReversedDiffuse)) {
+    ctx.front_sh = observer_side_irradiance_sh(*environment, w);
+    ctx.lights = environment_lights(*environment);
+  }
+  return ctx;
+}
+
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture) {
   Effects e;
   e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
@@ -89,19 +115,22 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
   ward::Terms t;
   if (fx.has(Effects::Environment) && ctx.environment) {
     const glm::vec3 albedo = mat.base_color * sample.albedo;
+    t.colour = albedo;
+    t.lights = ctx.lights;
     t.ambient = mat.ambient * mat.rho_d * albedo;
     const float len = glm::length(sample.normal);
     if (len > 1e-20f && std::isfinite(len)) {
       const glm::vec3 n = sample.normal / len;
       constexpr float kInvPi = 0.318309886f;
       t.diffuse = mat.rho_d * albedo * mat.incident * environment_irradiance(*ctx.environment, n) * kInvPi;
+      t.front = mat.rho_d * mat.incident * sh_irradiance(ctx.front_sh, n) * kInvPi;
       if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
         const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
         t.specular = mat.rho_s * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
       }
     }
   } else {
-    t = ward::directional_terms(sample, mat, ctx.light_dir);
+    t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir);
   }
   return ward::combine(t, mat, fx.has(Effects::Ambient), true, fx.has(Effects::Specular));
 }

@@ -2,6 +2,7 @@
 // per-pixel shading that shading_glsl.cpp computes on the GPU.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +46,14 @@ struct Lighting {
 // back = behind the object facing the viewer, 30 degrees above the line of sight.
 glm::vec3 light_direction(const Lighting& lighting, const Camera& camera);
 
+// The view axis: unit, from the camera's target towards the eye; the normal of the plane through
+// the object that faces the viewer.
+glm::vec3 view_axis(const Camera& camera);
+// Eq. 3's light on the observer's side (Fig. 2): l as it is when it lies in front of the plane
+// facing the viewer (l.w >= 0), else its mirror image through that plane, l - 2 (l.w) w. A back
+// light 30 degrees above the line of sight becomes a front light 30 degrees above it.
+glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w);
+
 // What a scene calls for: only these terms are compiled and evaluated.
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture);
 
@@ -52,7 +61,13 @@ struct ShadingContext {
   Effects effects;
   glm::vec3 light_dir{0, 1, 0};  // unit; directional variants
   const Environment* environment = nullptr;  // environment variants
+  glm::vec3 front_light_dir{0, 1, 0};  // observer_side(light_dir, view axis)
+  std::array<glm::vec3, 9> front_sh{};  // observer_side_irradiance_sh (environment variants)
+  glm::vec3 lights{1.0f};               // Eq. 3's sum of L_i: 1, or environment_lights
 };
+// The context of one image: the light, and the light on the observer's side, for this camera.
+ShadingContext make_shading_context(Effects effects, const Lighting& lighting, const Camera& camera,
+                                    const Environment* environment);
 
 // Linear radiance of one pixel, exactly as the GPU computes it (finite, 0..kMaxRadiance).
 glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx);

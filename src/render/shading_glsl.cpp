@@ -30,6 +30,7 @@ uniform vec3 u_eye;
 uniform float u_rho_d, u_rho_s, u_alpha, u_absorption, u_incident, u_ambient;
 uniform vec3 u_base_color;
 uniform vec3 u_light_dir;
+uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
 uniform int u_display;       // 0: linear radiance out (offscreen); 1: display transform (a window)
 uniform float u_exposure;    // 2^stops, with u_display
 #ifdef LUCENT_TEXTURE
@@ -37,6 +38,8 @@ uniform sampler2D u_albedo;
 #endif
 #ifdef LUCENT_ENVIRONMENT
 uniform vec3 u_sh[9];
+uniform vec3 u_front_sh[9];  // the environment folded to the observer's side
+uniform vec3 u_env_lights;   // the environment as Eq. 3's sum of lights
 uniform sampler2DArray u_prefiltered;
 uniform float u_level_alpha[8];
 uniform int u_levels;
@@ -70,13 +73,13 @@ float ward_specular(vec3 n, vec3 l, vec3 v, float alpha) {
 }
 
 #ifdef LUCENT_ENVIRONMENT
-vec3 irradiance(vec3 d) {
+vec3 sh_irradiance(vec3 sh[9], vec3 d) {
   float x = d.x, y = d.y, z = d.z;
-  vec3 e = u_sh[0] * 0.282095
-         + u_sh[1] * (0.488603 * y) + u_sh[2] * (0.488603 * z) + u_sh[3] * (0.488603 * x)
-         + u_sh[4] * (1.092548 * x * y) + u_sh[5] * (1.092548 * y * z)
-         + u_sh[6] * (0.315392 * (3.0 * z * z - 1.0)) + u_sh[7] * (1.092548 * x * z)
-         + u_sh[8] * (0.546274 * (x * x - y * y));
+  vec3 e = sh[0] * 0.282095
+         + sh[1] * (0.488603 * y) + sh[2] * (0.488603 * z) + sh[3] * (0.488603 * x)
+         + sh[4] * (1.092548 * x * y) + sh[5] * (1.092548 * y * z)
+         + sh[6] * (0.315392 * (3.0 * z * z - 1.0)) + sh[7] * (1.092548 * x * z)
+         + sh[8] * (0.546274 * (x * x - y * y));
   return max(e, vec3(0.0));
 }
 vec3 prefiltered(vec3 d, float alpha) {
@@ -105,13 +108,16 @@ void main() {
 #endif
   vec3 albedo = u_base_color * albedo_tex;
   vec3 amb = u_ambient * u_rho_d * albedo;
-  vec3 diff = vec3(0.0), spec = vec3(0.0);
+  vec3 diff = vec3(0.0), spec = vec3(0.0), front = vec3(0.0);
   float len = length(n);
   vec3 nn = n;
   if (len > 1e-20 && !isinf(len) && !isnan(len)) {
     nn = n / len;
 #ifdef LUCENT_ENVIRONMENT
-    diff = u_rho_d * albedo * u_incident * irradiance(nn) * (1.0 / kPi);
+    diff = u_rho_d * albedo * u_incident * sh_irradiance(u_sh, nn) * (1.0 / kPi);
+#ifdef LUCENT_REVERSED
+    front = u_rho_d * u_incident * sh_irradiance(u_front_sh, nn) * (1.0 / kPi);
+#endif
 #ifdef LUCENT_SPECULAR
     if (dot(nn, to_eye) > 0.0) {
       vec3 r = 2.0 * dot(nn, to_eye) * nn - to_eye;
@@ -121,6 +127,7 @@ void main() {
 #else
     float ci = max(dot(nn, u_light_dir), 0.0);
     diff = u_rho_d * albedo * (u_incident * ci);
+    front = vec3(u_rho_d * u_incident * max(dot(nn, u_front_light_dir), 0.0));
 #ifdef LUCENT_SPECULAR
     spec = vec3(u_rho_s * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
 #endif
@@ -131,7 +138,11 @@ void main() {
   outc += amb;
 #endif
 #ifdef LUCENT_REVERSED
-  outc += max(vec3(u_incident - u_absorption * u_incident) - diff, vec3(0.0));
+  vec3 lights = vec3(1.0);
+#ifdef LUCENT_ENVIRONMENT
+  lights = u_env_lights;
+#endif
+  outc += albedo * max((u_incident - u_absorption * u_incident) * lights - front, vec3(0.0));
 #else
   outc += diff;
 #endif

@@ -183,7 +183,14 @@ StimulusScene LoadedStimulus::scene() const {
   sc.lighting.environment = environment;
   const float aspect = float(spec.width) / float(spec.height);
   const Bounds b = compute_bounds(*mesh);
-  sc.camera = frame_bounds(b, aspect, view_direction(spec.azimuth_deg, spec.elevation_deg), spec.margin, spec.fov_deg);
+  // The stimulus fills the frame: the mesh's own bounding sphere, not its box's, fits the view.
+  if (radius_of_ != mesh.get() || radius_vertices_ != mesh->positions.size()) {
+    radius_of_ = mesh.get();
+    radius_vertices_ = mesh->positions.size();
+    radius_ = bounding_radius(*mesh, b.centre());
+  }
+  sc.camera = frame_sphere(b.centre(), radius_, aspect, view_direction(spec.azimuth_deg, spec.elevation_deg), spec.margin,
+                           spec.fov_deg);
   // A local view looks at a point of the bounding box instead of its centre (same distance).
   const glm::vec3 shift = b.lo + spec.target * b.extent() - b.centre();
   sc.camera.eye += shift;

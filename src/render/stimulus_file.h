@@ -56,8 +56,14 @@ struct LoadedStimulus {
   std::optional<Image> texture;
   std::shared_ptr<const Environment> environment;  // empty: procedural
 
-  // The scene to hand to StimulusRenderer (points into this object).
+  // The scene to hand to StimulusRenderer (points into this object). The camera frames the
+  // mesh's bounding sphere with spec.margin.
   StimulusScene scene() const;
+
+ private:
+  mutable const Mesh* radius_of_ = nullptr;  // the mesh radius_ was measured on
+  mutable size_t radius_vertices_ = 0;
+  mutable float radius_ = 1.0f;
 };
 
 // Loads the mesh (or makes the default scene), the texture and the environment map. A texture

@@ -56,7 +56,9 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_incident", m.incident);
   prog.set("u_ambient", m.ambient);
   prog.set("u_base_color", m.base_color);
-  prog.set("u_light_dir", light_direction(scene.lighting, scene.camera));
+  const glm::vec3 light = light_direction(scene.lighting, scene.camera);
+  prog.set("u_light_dir", light);
+  prog.set("u_front_light_dir", observer_side(light, view_axis(scene.camera)));
   prog.set("u_display", display);
   prog.set("u_exposure", exposure);
   if (fx.has(Effects::Texture)) {
@@ -85,6 +87,11 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     env_texture_->bind(1);
     prog.set("u_prefiltered", 1);
     prog.set_array("u_sh", env->irradiance_sh.data(), 9);
+    if (fx.has(Effects::ReversedDiffuse)) {
+      const std::array<glm::vec3, 9> front = observer_side_irradiance_sh(*env, view_axis(scene.camera));
+      prog.set_array("u_front_sh", front.data(), 9);
+      prog.set("u_env_lights", environment_lights(*env));
+    }
     prog.set_array("u_level_alpha", env->level_alpha.data(), int(env->level_alpha.size()));
     prog.set("u_levels", int(env->level_alpha.size()));
   }
@@ -150,12 +157,9 @@ Image display_rgb(const Image& linear_rgba, float exposure_stops) {
 
 Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
   Image out(g.normal.width, g.normal.height, 4, 0.0f);
-  ShadingContext ctx;
-  ctx.effects = g.effects;
-  ctx.light_dir = light_direction(scene.lighting, scene.camera);
   std::shared_ptr<const Environment> env = scene.lighting.environment;
   static const Environment procedural = make_procedural_environment();
-  ctx.environment = env ? env.get() : &procedural;
+  const ShadingContext ctx = make_shading_context(g.effects, scene.lighting, scene.camera, env ? env.get() : &procedural);
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x) {
       if (g.world.at(x, y, 3) <= 0.0f) {

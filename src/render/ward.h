@@ -3,14 +3,22 @@
 // the CPU renderer, the benchmarks and the tests all use this one formula.
 //
 // Radiance leaving a point lit by a light of incident radiance-scale L_i from direction l:
-//   diffuse  = rho_d * albedo * L_i * cos(theta_i)                    (I_front, the GL "diffuse")
+//   diffuse  = rho_d * albedo * L_i * cos(theta_i)                    (the GL "diffuse")
 //   specular = rho_s * L_i * cos(theta_i) * pi * Ward_spec(l, v)        (Ward's lobe times E cos)
 //            = rho_s * L_i * sqrt(cos(theta_i) / cos(theta_o)) * exp(-tan^2(delta) / alpha^2) / (4 alpha^2)
 //   opaque   (Eq. 6): ambient + diffuse + specular
-//   reversed (Eq. 3): ambient + max(0, L_i - a * L_i - diffuse) + specular   (Eq. 7: L_i = 1, a = 0)
-// with ambient = k_a * rho_d * albedo. Under environment lighting, L_i * cos(theta_i) becomes the
-// irradiance E(n) / pi from 9 spherical-harmonic coefficients, and the specular term becomes
-// rho_s times the environment prefiltered by a lobe of width alpha (see environment.h).
+//   reversed (Eq. 3): ambient + albedo * max(0, L_i - a * L_i - I_front) + specular
+//                     (Eq. 7: L_i = 1, a = 0, albedo = 1)
+// with ambient = k_a * rho_d * albedo. I_front = rho_d * L_i * cos(theta_f) is the diffuse term
+// with the light on the observer's side (Fig. 2a, Eq. 1): the light itself when it is in front of
+// the plane facing the viewer, its mirror image through that plane when it is behind (shading.h,
+// observer_side). The reversed term is light that has passed through the medium, so the medium's
+// colour (base colour times texture) colours it as a whole: reversing each channel on its own
+// would invert the hue. Under environment lighting, L_i * cos becomes the irradiance E(n) / pi
+// from 9 spherical-harmonic coefficients (I_front: of the environment folded to the observer's
+// side, and L_i the sum over its directions, Eq. 3 being linear in the lights: the integral of
+// its radiance over the sphere, divided by pi), and the specular term becomes rho_s times the
+// environment prefiltered by a lobe of width alpha (see environment.h).
 #pragma once
 
 #include <algorithm>
@@ -66,18 +74,24 @@ struct Sample {
 
 struct Terms {
   glm::vec3 ambient{0.0f}, diffuse{0.0f}, specular{0.0f};
+  glm::vec3 front{0.0f};      // I_front of Eq. 3: rho_d L_i cos with the light on the observer's side, uncoloured
+  glm::vec3 colour{1.0f};     // the medium's colour: base colour times texture
+  glm::vec3 lights{1.0f};     // the sum of the lights' scales (one lamp: 1; an environment: its integral / pi)
 };
 
-// Directional light (top, front, back, free): l unit, towards the light.
-inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l) {
+// Directional light (top, front, back, free): l unit, towards the light; l_front the same light
+// on the observer's side (observer_side in shading.h).
+inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l, const glm::vec3& l_front) {
   Terms t;
   const glm::vec3 albedo = m.base_color * s.albedo;
+  t.colour = albedo;
   t.ambient = m.ambient * m.rho_d * albedo;
   const float len = glm::length(s.normal);
   if (!(len > 1e-20f) || !std::isfinite(len)) return t;
   const glm::vec3 n = s.normal / len;
   const float ci = std::max(glm::dot(n, l), 0.0f);
   t.diffuse = m.rho_d * albedo * (m.incident * ci);
+  t.front = glm::vec3(m.rho_d * m.incident * std::max(glm::dot(n, l_front), 0.0f));
   t.specular = glm::vec3(m.rho_s * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
   return t;
 }
@@ -91,7 +105,7 @@ inline glm::vec3 combine(const Terms& t, const Material& m, bool use_ambient = t
       out += t.diffuse;
     } else {
       const float li = m.incident, a = m.absorption;
-      out += glm::max(glm::vec3(li - a * li) - t.diffuse, glm::vec3(0.0f));
+      out += t.colour * glm::max((li - a * li) * t.lights - t.front, glm::vec3(0.0f));
     }
   }
   if (use_specular) out += t.specular;
