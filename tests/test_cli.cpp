@@ -447,7 +447,9 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   std::map<std::string, nlohmann::json> row;
   for (const auto& x : j["rows"]) row[x["method"].get<std::string>()] = x;
   ASSERT_TRUE(row.count("shader opaque (Eq. 6)"));
-  ASSERT_TRUE(row.count("shader reversed (Eq. 7)"));
+  ASSERT_TRUE(row.count("shader reversed (Eq. 3/7)"));
+  ASSERT_TRUE(row.count("shader translucent") && row.count("translucent, no attenuation"));
+  EXPECT_GT(row["shader translucent"]["mask_iou"].get<double>(), 0.9);
   ASSERT_TRUE(row.count("path tracer 1 spp") && row.count("path tracer 16 spp"));
   // The path tracer converges towards its reference: 16 spp is closer than 1 spp.
   EXPECT_LT(row["path tracer 16 spp"]["relative_rmse"].get<double>(), row["path tracer 1 spp"]["relative_rmse"].get<double>());

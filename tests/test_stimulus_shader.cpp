@@ -10,7 +10,9 @@
 #include <glm/geometric.hpp>
 
 #include "core/default_scene.h"
+#include "raytrace/thickness.h"
 #include "render/gl_context.h"
+#include "test_support.h"
 #include "render/stimulus_renderer.h"
 
 namespace lucent {
@@ -31,10 +33,14 @@ class Shader : public ::testing::Test {
     ctx_ = std::move(ctx).value().release();
     renderer_ = new StimulusRenderer();
     scene_mesh_ = new Mesh(make_default_scene({.subdivisions = 4}));
+    auto rs = raytrace::RayScene::build(*scene_mesh_);
+    ASSERT_TRUE(rs.ok());
+    thickness_ = new std::vector<float>(raytrace::vertex_thickness(**rs, *scene_mesh_, {.samples = 16}));
   }
   static void TearDownTestSuite() {
     delete renderer_;
     delete scene_mesh_;
+    delete thickness_;
     delete ctx_;
   }
 
@@ -50,6 +56,8 @@ class Shader : public ::testing::Test {
     s.lighting.direction = {-0.5f, 0.6f, 0.3f};
     s.camera = frame_bounds(compute_bounds(*scene_mesh_), 4.0f / 3.0f);
     s.background = {0.05f, 0.05f, 0.05f};
+    s.thickness = thickness_;
+    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f};  // per unit: the fins pass light, the body hardly
     return s;
   }
 
@@ -79,16 +87,18 @@ class Shader : public ::testing::Test {
   static GlContext* ctx_;
   static StimulusRenderer* renderer_;
   static Mesh* scene_mesh_;
+  static std::vector<float>* thickness_;
 };
 GlContext* Shader::ctx_ = nullptr;
 StimulusRenderer* Shader::renderer_ = nullptr;
 Mesh* Shader::scene_mesh_ = nullptr;
+std::vector<float>* Shader::thickness_ = nullptr;
 
 TEST_F(Shader, GpuMatchesTwinInBothModesAndAllPresets) {
-  for (Mode mode : {Mode::Opaque, Mode::Reversed})
+  for (Mode mode : {Mode::Opaque, Mode::Reversed, Mode::Translucent})
     for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front, LightingPreset::Back,
                              LightingPreset::Directional}) {
-      SCOPED_TRACE(std::string(mode == Mode::Opaque ? "opaque " : "reversed ") + preset_name(p));
+      SCOPED_TRACE(std::string(ward::mode_name(mode)) + " " + preset_name(p));
       EXPECT_GT(compare(scene(mode, p)), 96 * 72 / 10);  // the object fills a good part of the frame
     }
 }
@@ -125,7 +135,7 @@ TEST_F(Shader, EveryVariantCompiles) {
     s = renderer_->prepare(Effects{bits | Effects::GBuffer});
     EXPECT_TRUE(s.ok()) << Effects{bits}.name();
   }
-  EXPECT_GE(renderer_->cached_programs(), 64u);
+  EXPECT_GE(renderer_->cached_programs(), 2u * Effects::kVariantCount);
 }
 
 TEST_F(Shader, DisabledEffectsContributeNothing) {
@@ -192,6 +202,7 @@ TEST_F(Shader, ReversedBackLightIsEquation3OfTheMirroredFrontLight) {
   front.material.mode = Mode::Opaque;
   front.lighting.preset = LightingPreset::Directional;
   front.lighting.direction = observer_side(light_direction(back.lighting, back.camera), view_axis(back.camera));
+  front.lighting.shadows = false;  // Eq. 3's I_front is the diffuse term itself, unshadowed
   ASSERT_GT(glm::dot(front.lighting.direction, view_axis(back.camera)), 0.4f);  // now in front
   const RenderSize size{80, 60};
   Result<RenderOutput> rb = renderer_->render(back, size), rf = renderer_->render(front, size);
@@ -285,6 +296,33 @@ TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {
         }
 }
 
+TEST(Thickness, ASpheresIsFourThirdsOfItsRadius) {
+  // From a point of a sphere of radius r the chord at angle theta to the inward normal is
+  // 2 r cos(theta); its cosine-weighted mean over the hemisphere is 2 r (1/3) / (1/2) = 4 r / 3.
+  const Mesh sphere = test::icosphere(2.0f, 4);
+  auto rs = raytrace::RayScene::build(sphere);
+  ASSERT_TRUE(rs.ok());
+  const std::vector<float> t = raytrace::vertex_thickness(**rs, sphere, {.samples = 256});
+  ASSERT_EQ(t.size(), sphere.positions.size());
+  double mean = 0;
+  for (float x : t) {
+    ASSERT_TRUE(std::isfinite(x));
+    EXPECT_NEAR(x, 8.0 / 3.0, 0.08);  // each vertex: 256 stratified directions
+    mean += x;
+  }
+  EXPECT_NEAR(mean / double(t.size()), 8.0 / 3.0, 0.01);
+  // The same whatever the thread count.
+  EXPECT_EQ(t, raytrace::vertex_thickness(**rs, sphere, {.samples = 256, .threads = 1}));
+  // The default scene's fins are thinner than its body: their thickness is at most a third of
+  // the body's median.
+  const Mesh scene = make_default_scene();
+  auto rs2 = raytrace::RayScene::build(scene);
+  ASSERT_TRUE(rs2.ok());
+  std::vector<float> d = raytrace::vertex_thickness(**rs2, scene, {.samples = 16});
+  std::sort(d.begin(), d.end());
+  EXPECT_LT(d[d.size() / 20], d[d.size() / 2] / 3.0f) << "5th percentile against the median";
+}
+
 TEST(ShaderTwin, WardMatchesEquation5) {
   // f = rho_s / (4 pi a^2 sqrt(ci co)) exp(-tan^2 d / a^2); the twin returns pi * ci * f / rho_s.
   const glm::vec3 n(0, 0, 1);
@@ -303,7 +341,9 @@ TEST(ShaderTwin, Equation3And7) {
   m.rho_s = 0.0f;
   m.ambient = 0.0f;
   m.base_color = glm::vec3(1.0f);
-  ShadingContext ctx{Effects{Effects::ReversedDiffuse}, {0, 0, 1}, nullptr, {0, 0, 1}};  // a light in front
+  ShadingContext ctx;  // a light in front: on the observer's side as it is
+  ctx.effects = Effects{Effects::ReversedDiffuse};
+  ctx.light_dir = ctx.front_light_dir = {0, 0, 1};
   ward::Sample s{{0, 0, 1}, {0, 0, 1}, glm::vec3(1.0f)};
   // Eq. 7: 1 - diffuse, with diffuse = rho_d * cos = 0.5.
   EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
@@ -324,7 +364,7 @@ TEST(ShaderTwin, HardCasesStayFinite) {
     for (float rho : {0.0f, 1.0f})
       for (float grazing : {1.0f, 1e-2f, 1e-4f, 1e-7f, 0.0f, -1e-7f})
         for (float nlen : {0.0f, 1e-30f, 1.0f, 1e20f})
-          for (uint32_t bits : {0u, 1u, 3u, 19u, 8u, 11u, 27u}) {
+          for (uint32_t bits : {0u, 1u, 3u, 19u, 8u, 11u, 27u, 32u, 35u, 43u, 59u, 63u}) {
             Material m;
             m.alpha = alpha;
             m.rho_s = m.rho_d = rho;
@@ -333,8 +373,15 @@ TEST(ShaderTwin, HardCasesStayFinite) {
             const float s2 = std::sqrt(std::max(0.0f, 1 - grazing * grazing));
             const glm::vec3 l(s2, 0, grazing), v(-s2, 0, grazing);
             static const Environment env = make_procedural_environment();
-            ShadingContext ctx{Effects{bits}, l, &env, l, env.irradiance_sh};
-            const glm::vec3 c = shade({glm::vec3(0, 0, nlen), v, glm::vec3(1.0f)}, m, ctx);
+            ShadingContext ctx;
+            ctx.effects = Effects{bits};
+            ctx.light_dir = ctx.front_light_dir = l;
+            ctx.environment = &env;
+            ctx.front_sh = env.irradiance_sh;
+            ctx.medium = {glm::vec3(0.5f), 0.9f};
+            // Thickness NaN, negative, ordinary and infinite, with the normal's lengths.
+            const float thick = nlen == 0.0f ? nan : nlen < 1.0f ? -1.0f : nlen == 1.0f ? 0.5f : inf;
+            const glm::vec3 c = shade({glm::vec3(0, 0, nlen), v, glm::vec3(1.0f), thick}, m, ctx);
             for (int k = 0; k < 3; ++k) {
               ASSERT_TRUE(std::isfinite(c[k])) << alpha << " " << rho << " " << grazing << " " << nlen;
               ASSERT_GE(c[k], 0.0f);
@@ -342,7 +389,7 @@ TEST(ShaderTwin, HardCasesStayFinite) {
             }
             ++checked;
           }
-  EXPECT_EQ(checked, 8 * 2 * 6 * 4 * 7);
+  EXPECT_EQ(checked, 8 * 2 * 6 * 4 * 12);
   // Back-facing: a light below the horizon gives no diffuse and no specular.
   EXPECT_EQ(ward::ward_specular({0, 0, 1}, {0, 0, -1}, {0, 0, 1}, 0.1f), 0.0f);
   // tan^2 delta near 90 degrees: the lobe vanishes instead of overflowing.

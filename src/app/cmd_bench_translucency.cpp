@@ -140,23 +140,31 @@ int bench_translucency(const Args& args) {
           errors.push_back(pathtrace::error_map(R, x, c->scale));
           return {};
         };
-        // The real-time variants: the shader as the stimulus sets it, opaque (Eq. 6) and reversed
-        // (Eq. 7), with and without the specular lobe.
+        // The real-time variants: the shader as the stimulus sets it, opaque (Eq. 6), reversed
+        // (Eq. 3/7) and translucent, with and without the specular lobe, and the translucent mode
+        // without each of its new terms (attenuation along the path or thickness, the phase lobe).
         struct Variant {
           const char* name;
           ward::Mode mode;
           bool specular;
+          bool thickness = true, phase = true;
         } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
-                        {"shader reversed (Eq. 7)", ward::Mode::Reversed, true},
+                        {"shader reversed (Eq. 3/7)", ward::Mode::Reversed, true},
+                        {"shader translucent", ward::Mode::Translucent, true},
+                        {"translucent, no attenuation", ward::Mode::Translucent, true, false, true},
+                        {"translucent, isotropic", ward::Mode::Translucent, true, true, false},
                         {"shader opaque, no specular", ward::Mode::Opaque, false},
                         {"shader reversed, no spec.", ward::Mode::Reversed, false}};
         const RenderSize size{spec.width, spec.height};
         Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
         if (Status s = fb.check(); !s) return report(s.error());
         for (const Variant& v : variants) {
-          StimulusScene sc = stim->scene();
-          sc.material.mode = v.mode;
+          LoadedStimulus moded = *stim;
+          moded.spec.material.mode = v.mode;
+          StimulusScene sc = moded.scene();
           if (!v.specular) sc.material.rho_s = 0.0f;
+          if (!v.thickness) sc.translucency.sigma_tr = glm::vec3(0.0f);  // nothing falls along the path
+          if (!v.phase) sc.translucency.g = 0.0f;
           std::vector<double> ms;
           for (long f = -2; f < *frames; ++f) {
             fb.bind();

@@ -18,7 +18,7 @@ namespace lucent::cli {
 namespace {
 
 nlohmann::json material_json(const ward::Material& m) {
-  return {{"mode", m.mode == ward::Mode::Opaque ? "opaque" : "reversed"}, {"rho_d", m.rho_d}, {"rho_s", m.rho_s},
+  return {{"mode", ward::mode_name(m.mode)}, {"rho_d", m.rho_d}, {"rho_s", m.rho_s},
           {"alpha", m.alpha}, {"absorption", m.absorption}, {"incident", m.incident}, {"ambient", m.ambient}};
 }
 

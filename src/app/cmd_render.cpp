@@ -14,7 +14,7 @@ namespace lucent::cli {
 std::vector<Option> stimulus_options() {
   return {{"width", "W", "image width in pixels", "800, or the stimulus file's"},
           {"height", "H", "image height in pixels", "600, or the stimulus file's"},
-          {"mode", "MODE", "reversed (Eq. 7) or opaque (Eq. 6)", "reversed"},
+          {"mode", "MODE", "reversed (Eq. 7), opaque (Eq. 6) or translucent (thickness, phase, oblique light)", "reversed"},
           {"lighting", "PRESET", lighting_preset_list(), "diffused"},
           {"environment", "FILE", "HDR map (.hdr, .exr) for diffused lighting", "procedural"},
           {"texture", "PNG", "print texture as albedo (the mesh needs UVs)", ""},
@@ -55,8 +55,8 @@ Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
       s.height = int(*h);
     }
     if (auto m = args.value("mode")) {
-      if (*m != "reversed" && *m != "opaque") return Error::bad_input("--mode: '" + *m + "' is not reversed or opaque");
-      s.material.mode = *m == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+      if (!ward::parse_mode(*m, s.material.mode))
+        return Error::bad_input("--mode: '" + *m + "' is not " + ward::kModeList);
     }
     if (auto l = args.value("lighting")) {
       Result<LightingPreset> p = parse_preset(*l);

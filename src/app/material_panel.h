@@ -11,13 +11,16 @@
 
 namespace lucent::cli {
 
-// Opaque (Eq. 6) or reversed (Eq. 7), and the lighting preset (an index into lighting_presets()).
+// Opaque (Eq. 6), reversed (Eq. 7) or translucent, and the lighting preset (an index into
+// lighting_presets()).
 inline void mode_and_lighting_controls(ward::Material& m, int& lighting, float combo_width = 0.0f) {
-  int mode = m.mode == ward::Mode::Reversed ? 1 : 0;
-  ImGui::RadioButton("opaque (Eq. 6)", &mode, 0);
+  int mode = int(m.mode);
+  ImGui::RadioButton("opaque (Eq. 6)", &mode, int(ward::Mode::Opaque));
   ImGui::SameLine();
-  ImGui::RadioButton("reversed (Eq. 7)", &mode, 1);
-  m.mode = mode ? ward::Mode::Reversed : ward::Mode::Opaque;
+  ImGui::RadioButton("reversed (Eq. 7)", &mode, int(ward::Mode::Reversed));
+  ImGui::SameLine();
+  ImGui::RadioButton("translucent", &mode, int(ward::Mode::Translucent));
+  m.mode = ward::Mode(mode);
   std::vector<const char*> names;
   for (const LightingPresetInfo& info : lighting_presets()) names.push_back(info.name);
   if (combo_width > 0.0f) ImGui::SetNextItemWidth(combo_width);

@@ -21,7 +21,11 @@ inline bool apply_viewer_key(int key, ward::Material& m, float& azimuth, float& 
     case GLFW_KEY_S: m.rho_s = std::max(0.0f, m.rho_s - 0.02f); return true;
     case GLFW_KEY_E: m.alpha = std::min(1.0f, m.alpha * 1.25f); return true;
     case GLFW_KEY_D: m.alpha = std::max(ward::kMinAlpha, m.alpha / 1.25f); return true;
-    case GLFW_KEY_M: m.mode = m.mode == ward::Mode::Reversed ? ward::Mode::Opaque : ward::Mode::Reversed; return true;
+    case GLFW_KEY_M:  // opaque -> reversed -> translucent -> opaque
+      m.mode = m.mode == ward::Mode::Opaque ? ward::Mode::Reversed
+               : m.mode == ward::Mode::Reversed ? ward::Mode::Translucent
+                                                : ward::Mode::Opaque;
+      return true;
     case GLFW_KEY_LEFT: azimuth -= 5.0f; return true;
     case GLFW_KEY_RIGHT: azimuth += 5.0f; return true;
     case GLFW_KEY_UP: elevation = std::min(85.0f, elevation + 5.0f); return true;

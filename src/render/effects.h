@@ -7,8 +7,15 @@
 //   2    Texture           albedo *= texture(uv)            albedo = base colour
 //   3    Environment       SH irradiance + prefiltered map  one directional light
 //   4    Ambient           + k_a rho_d albedo               no ambient term
+//   5    Translucent       diffuse + the back form through  (bit 0 decides)
+//                          the thickness with the phase
+//                          lobe (wins over bit 0)
+//   6    Shadows           a depth map from the directional no shadows; translucent light
+//                          light: visibility of its direct from behind through the vertex
+//                          light, the translucent back      thickness
+//                          form's path through the object
 //
-// Every one of the 32 combinations is valid (tests compile them all). A sixth, internal bit
+// Every one of the 128 combinations is valid (tests compile them all). An eighth, internal bit
 // adds the G-buffer outputs that tests compare with the C++ twin.
 #pragma once
 
@@ -24,10 +31,12 @@ struct Effects {
     Texture = 1u << 2,
     Environment = 1u << 3,
     Ambient = 1u << 4,
-    GBuffer = 1u << 5,  // internal: tests and the CPU twin read these outputs
+    Translucent = 1u << 5,
+    Shadows = 1u << 6,
+    GBuffer = 1u << 7,  // internal: tests and the CPU twin read these outputs
   };
-  static constexpr uint32_t kUserBits = 0x1f;
-  static constexpr uint32_t kVariantCount = 32;
+  static constexpr uint32_t kUserBits = 0x7f;
+  static constexpr uint32_t kVariantCount = 128;
 
   uint32_t bits = 0;
 
@@ -43,16 +52,19 @@ struct Effects {
     if (has(Texture)) s += "#define LUCENT_TEXTURE 1\n";
     if (has(Environment)) s += "#define LUCENT_ENVIRONMENT 1\n";
     if (has(Ambient)) s += "#define LUCENT_AMBIENT 1\n";
+    if (has(Translucent)) s += "#define LUCENT_TRANSLUCENT 1\n";
+    if (has(Shadows)) s += "#define LUCENT_SHADOWS 1\n";
     if (has(GBuffer)) s += "#define LUCENT_GBUFFER 1\n";
     return s;
   }
   // "reversed+specular+environment" (or "opaque" alone) for logs and file names.
   std::string name() const {
-    std::string s = has(ReversedDiffuse) ? "reversed" : "opaque";
+    std::string s = has(Translucent) ? "translucent" : has(ReversedDiffuse) ? "reversed" : "opaque";
     if (has(Specular)) s += "+specular";
     if (has(Texture)) s += "+texture";
     s += has(Environment) ? "+environment" : "+directional";
     if (has(Ambient)) s += "+ambient";
+    if (has(Shadows)) s += "+shadows";
     if (has(GBuffer)) s += "+gbuffer";
     return s;
   }

@@ -198,13 +198,9 @@ glm::vec3 sh_irradiance(const std::array<glm::vec3, 9>& sh, const glm::vec3& n) 
 
 glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n) { return sh_irradiance(env.irradiance_sh, n); }
 
-glm::vec3 environment_lights(const Environment& env) {
-  // irradiance_sh[0] = pi * Y_00 * integral of L, Y_00 = 0.282095.
-  return env.irradiance_sh[0] / (kPi * kPi * 0.282095f);
-}
-
-std::array<glm::vec3, 9> observer_side_irradiance_sh(const Environment& env, const glm::vec3& w) {
+FoldedEnvironment fold_to_observer_side(const Environment& env, const glm::vec3& w) {
   std::array<glm::dvec3, 9> L{};
+  glm::dvec3 total(0.0);
   const int W = env.radiance_width, H = env.radiance_height;
   const double dphi = 2.0 * kPi / W, dtheta = kPi / H;
   for (int y = 0; y < H; ++y) {
@@ -218,11 +214,13 @@ std::array<glm::vec3, 9> observer_side_irradiance_sh(const Environment& env, con
       const auto Y = sh_basis(to);
       const glm::dvec3 c(env.radiance[size_t(y) * size_t(W) + size_t(x)]);
       for (int k = 0; k < 9; ++k) L[size_t(k)] += c * double(Y[size_t(k)]) * domega;
+      total += c * domega;
     }
   }
-  std::array<glm::vec3, 9> sh{};
-  for (int k = 0; k < 9; ++k) sh[size_t(k)] = glm::vec3(L[size_t(k)] * kCosineBand[k]);
-  return sh;
+  FoldedEnvironment f;
+  for (int k = 0; k < 9; ++k) f.irradiance_sh[size_t(k)] = glm::vec3(L[size_t(k)] * kCosineBand[k]);
+  f.lights = glm::vec3(total / double(kPi));
+  return f;
 }
 
 glm::vec3 environment_prefiltered(const Environment& env, const glm::vec3& d, float alpha) {

@@ -45,13 +45,14 @@ Image procedural_environment_image();
 glm::vec3 environment_irradiance(const Environment& env, const glm::vec3& n);
 glm::vec3 sh_irradiance(const std::array<glm::vec3, 9>& sh, const glm::vec3& n);
 
-// Irradiance SH of the environment with every direction behind the plane through the object that
-// faces the viewer (normal w, unit, towards the eye) mirrored to its front: L'(d) = L(d) + L(M d)
-// in front, 0 behind, with M d = d - 2 (d.w) w. Eq. 3's I_front under the environment.
-std::array<glm::vec3, 9> observer_side_irradiance_sh(const Environment& env, const glm::vec3& w);
-// The environment as a sum of lights of Eq. 3: the integral of its radiance over the sphere / pi
-// (4 for a uniform sky of radiance 1), from the irradiance SH's constant band.
-glm::vec3 environment_lights(const Environment& env);
+// The environment folded to the observer's side, for Eq. 3's I_front: every direction behind the
+// plane through the object that faces the viewer (normal w, unit, towards the eye) mirrored to
+// its front, L'(d) = L(d) + L(M d) in front and 0 behind, M d = d - 2 (d.w) w.
+struct FoldedEnvironment {
+  std::array<glm::vec3, 9> irradiance_sh{};  // of L'
+  glm::vec3 lights{0.0f};  // Eq. 3's sum of L_i: the integral of L' over the sphere / pi (4 for a uniform sky of 1)
+};
+FoldedEnvironment fold_to_observer_side(const Environment& env, const glm::vec3& w);
 // The prefiltered radiance towards direction d for roughness alpha: bilinear in each level, linear
 // between the two levels around alpha in log(alpha).
 glm::vec3 environment_prefiltered(const Environment& env, const glm::vec3& d, float alpha);

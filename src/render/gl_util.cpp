@@ -150,10 +150,10 @@ void GlTexture::bind(int unit) const {
   glBindTexture(target_, id_);
 }
 
-GpuMesh::GpuMesh(const Mesh& mesh) : index_count_(int32_t(mesh.indices.size())) {
+GpuMesh::GpuMesh(const Mesh& mesh, const std::vector<float>* thickness) : index_count_(int32_t(mesh.indices.size())) {
   glGenVertexArrays(1, &vao_);
   glBindVertexArray(vao_);
-  glGenBuffers(4, buffers_);
+  glGenBuffers(5, buffers_);
   auto attrib = [&](int slot, GLuint buf, const void* data, size_t bytes, int comps) {
     glBindBuffer(GL_ARRAY_BUFFER, buf);
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_STATIC_DRAW);
@@ -173,6 +173,12 @@ GpuMesh::GpuMesh(const Mesh& mesh) : index_count_(int32_t(mesh.indices.size())) 
     glDisableVertexAttribArray(2);
     glVertexAttrib2f(2, 0.0f, 0.0f);
   }
+  if (thickness && thickness->size() == mesh.positions.size()) {
+    attrib(3, buffers_[4], thickness->data(), thickness->size() * sizeof(float), 1);
+  } else {
+    glDisableVertexAttribArray(3);
+    glVertexAttrib1f(3, 0.0f);
+  }
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers_[3]);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(),
                GL_STATIC_DRAW);
@@ -180,7 +186,7 @@ GpuMesh::GpuMesh(const Mesh& mesh) : index_count_(int32_t(mesh.indices.size())) 
 }
 
 GpuMesh::~GpuMesh() {
-  glDeleteBuffers(4, buffers_);
+  glDeleteBuffers(5, buffers_);
   glDeleteVertexArrays(1, &vao_);
 }
 
@@ -188,6 +194,44 @@ void GpuMesh::draw() const {
   glBindVertexArray(vao_);
   glDrawElements(GL_TRIANGLES, index_count_, GL_UNSIGNED_INT, nullptr);
   glBindVertexArray(0);
+}
+
+DepthMap::DepthMap(int size) : size_(size) {
+  GLint previous = 0;  // left bound as it was
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &previous);
+  glGenTextures(1, &texture_);
+  glBindTexture(GL_TEXTURE_2D, texture_);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT32F, size, size, 0, GL_DEPTH_COMPONENT, GL_FLOAT, nullptr);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+  const float border[4] = {1.0f, 1.0f, 1.0f, 1.0f};
+  glTexParameterfv(GL_TEXTURE_2D, GL_TEXTURE_BORDER_COLOR, border);
+  glGenFramebuffers(1, &fbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, texture_, 0);
+  glDrawBuffer(GL_NONE);
+  glReadBuffer(GL_NONE);
+  glBindFramebuffer(GL_FRAMEBUFFER, GLuint(previous));
+}
+
+DepthMap::~DepthMap() {
+  glDeleteFramebuffers(1, &fbo_);
+  glDeleteTextures(1, &texture_);
+}
+
+void DepthMap::bind_for_drawing() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glViewport(0, 0, size_, size_);
+  glClearDepth(1.0);
+  glClear(GL_DEPTH_BUFFER_BIT);
+}
+
+void DepthMap::bind(int unit) const {
+  glActiveTexture(GLenum(GL_TEXTURE0 + unit));
+  glBindTexture(GL_TEXTURE_2D, texture_);
 }
 
 Framebuffer::Framebuffer(int width, int height, Format format, int attachments)

@@ -44,14 +44,15 @@ class ShaderProgram {
 // Attribute locations: 0 position, 1 normal, 2 UV0 (zeros when the mesh has none).
 class GpuMesh {
  public:
-  explicit GpuMesh(const Mesh& mesh);
+  // `thickness`, when given, is a float per vertex (attribute 3; 0 without it).
+  explicit GpuMesh(const Mesh& mesh, const std::vector<float>* thickness = nullptr);
   ~GpuMesh();
   GpuMesh(const GpuMesh&) = delete;
   GpuMesh& operator=(const GpuMesh&) = delete;
   void draw() const;
 
  private:
-  uint32_t vao_ = 0, buffers_[4] = {0, 0, 0, 0};
+  uint32_t vao_ = 0, buffers_[5] = {0, 0, 0, 0, 0};
   int32_t index_count_ = 0;
 };
 
@@ -71,6 +72,23 @@ class GlTexture {
 
  private:
   uint32_t id_ = 0, target_ = 0;
+};
+
+// A square depth texture to draw into from a light (a shadow map), read back in the shader as
+// linear depth in [0, 1], bilinearly filtered; outside it reads 1 (nothing in the way).
+class DepthMap {
+ public:
+  explicit DepthMap(int size);
+  ~DepthMap();
+  DepthMap(const DepthMap&) = delete;
+  DepthMap& operator=(const DepthMap&) = delete;
+  void bind_for_drawing() const;  // its framebuffer and viewport, depth cleared to 1
+  void bind(int unit) const;      // its texture, for sampling
+  int size() const { return size_; }
+
+ private:
+  int size_;
+  uint32_t fbo_ = 0, texture_ = 0;
 };
 
 // Colour attachments (RGBA8, or RGBA32F for linear radiance and G-buffers) and 24-bit depth,

@@ -1,5 +1,6 @@
 #include "render/medium.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lucent {
@@ -64,6 +65,12 @@ Status validate_medium(const Medium& m, const std::string& where) {
   if (!std::isfinite(m.size_mm) || !(m.size_mm > 0.0f))
     return Error::bad_input(where + ": size_mm must be a positive length");
   return {};
+}
+
+glm::vec3 Medium::sigma_tr() const {
+  glm::vec3 out;
+  for (int c = 0; c < 3; ++c) out[c] = std::sqrt(std::max(0.0f, 3.0f * sigma_a[c] * (sigma_a[c] + sigma_s[c] * (1.0f - g))));
+  return out;
 }
 
 }  // namespace lucent

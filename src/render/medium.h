@@ -24,6 +24,9 @@ struct Medium {
   std::string preset;       // the preset it came from, if any
 
   glm::vec3 sigma_t() const { return sigma_s + sigma_a; }
+  // The diffusion approximation's effective transport coefficient, 1/mm: how fast diffuse light
+  // falls with depth, sqrt(3 sigma_a (sigma_a + sigma_s (1 - g))) per channel.
+  glm::vec3 sigma_tr() const;
   bool empty() const;         // sigma_s = sigma_a = 0: no volume to trace
 };
 

@@ -1,6 +1,10 @@
 #include "render/shading.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include <glm/exponential.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <glm/geometric.hpp>
 
@@ -79,29 +83,61 @@ glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w) {
 }
 
 ShadingContext make_shading_context(Effects effects, const Lighting& lighting, const Camera& camera,
-                                    const Environment* environment) {
+                                    const Environment* environment, const Translucency& medium) {
   ShadingContext ctx;
   ctx.effects = effects;
   ctx.light_dir = light_direction(lighting, camera);
   ctx.environment = environment;
+  ctx.medium = medium;
   const glm::vec3 w = view_axis(camera);
   ctx.front_light_dir = observer_side(ctx.light_dir, w);
   if (environment && effects.has(Effects::Environment) && effects.has(Effects::ReversedDiffuse)) {
-    ctx.front_sh = observer_side_irradiance_sh(*environment, w);
-    ctx.lights = environment_lights(*environment);
+    const FoldedEnvironment f = fold_to_observer_side(*environment, w);
+    ctx.front_sh = f.irradiance_sh;
+    ctx.lights = f.lights;
   }
   return ctx;
+}
+
+LightView light_view(const glm::vec3& l, const glm::vec3& centre, float radius_in, int map_size) {
+  LightView v;
+  const float r = std::isfinite(radius_in) && radius_in > 0.0f ? radius_in : 1.0f;
+  const glm::vec3 up = std::abs(l.y) > 0.99f ? glm::vec3(0, 0, 1) : glm::vec3(0, 1, 0);
+  const glm::vec3 eye = centre + l * (2.0f * r);
+  v.near_plane = 0.5f * r;
+  v.far_plane = 3.5f * r;
+  v.view_proj = glm::ortho(-r, r, -r, r, v.near_plane, v.far_plane) * glm::lookAt(eye, centre, up);
+  v.epsilon = 2.0f * (2.0f * r / float(std::max(1, map_size)));
+  return v;
+}
+
+float shadow_visibility(float light_depth, float epsilon) {
+  if (!std::isfinite(light_depth)) return 1.0f;
+  const float t = std::clamp((light_depth - epsilon) / std::max(epsilon, 1e-30f), 0.0f, 1.0f);
+  return 1.0f - t * t * (3.0f - 2.0f * t);
+}
+
+float phase_lobe(float g_in, float cos_theta) {
+  const float g = std::isfinite(g_in) ? std::clamp(g_in, -0.95f, 0.95f) : 0.0f;
+  const float c = std::clamp(cos_theta, -1.0f, 1.0f);
+  const float denom = 1.0f + g * g - 2.0f * g * c;
+  return (1.0f - g * g) / (denom * std::sqrt(denom));
 }
 
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture) {
   Effects e;
   e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
+  e = e.with(Effects::Translucent, m.mode == ward::Mode::Translucent);
   e = e.with(Effects::Specular, m.rho_s > 0.0f);
   e = e.with(Effects::Texture, has_texture);
   bool environment = false;
   for (const LightingPresetInfo& info : lighting_presets())
     if (info.preset == lighting.preset) environment = info.environment;
   e = e.with(Effects::Environment, environment);
+  // A directional booth casts shadows on the opaque and translucent object (the translucent mode
+  // needs the light's path in any case); the reversed mode is the paper's Eq. 7, which has none.
+  e = e.with(Effects::Shadows, !environment && ((lighting.shadows && m.mode == ward::Mode::Opaque) ||
+                                                m.mode == ward::Mode::Translucent));
   e = e.with(Effects::Ambient, m.ambient > 0.0f);
   return e;
 }
@@ -109,7 +145,9 @@ Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_
 glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx) {
   const Effects& fx = ctx.effects;
   ward::Material mat = m;
-  mat.mode = fx.has(Effects::ReversedDiffuse) ? ward::Mode::Reversed : ward::Mode::Opaque;
+  mat.mode = fx.has(Effects::Translucent)       ? ward::Mode::Translucent
+             : fx.has(Effects::ReversedDiffuse) ? ward::Mode::Reversed
+                                                : ward::Mode::Opaque;
   ward::Sample sample = s;
   if (!fx.has(Effects::Texture)) sample.albedo = glm::vec3(1.0f);
   ward::Terms t;
@@ -124,6 +162,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
       constexpr float kInvPi = 0.318309886f;
       t.diffuse = mat.rho_d * albedo * mat.incident * environment_irradiance(*ctx.environment, n) * kInvPi;
       t.front = mat.rho_d * mat.incident * sh_irradiance(ctx.front_sh, n) * kInvPi;
+      t.behind = mat.incident * environment_irradiance(*ctx.environment, -n) * kInvPi;  // on the far side
       if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
         const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
         t.specular = mat.rho_s * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
@@ -131,6 +170,22 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     }
   } else {
     t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir);
+    if (fx.has(Effects::Shadows)) t.visibility = shadow_visibility(sample.light_depth, ctx.shadow_epsilon);
+  }
+  if (mat.mode == ward::Mode::Translucent) {
+    // Light from behind: through the thickness (Beer-Lambert in sigma_tr), concentrated towards
+    // the lamp by the phase function (light travelling along -l, leaving towards the eye).
+    // A directional light with its depth map: the path it takes through the object to the point,
+    // and half the diffuse it would give there (the other half scatters back out where it
+    // entered); otherwise the thickness behind the point and the light on the far side.
+    const bool env = fx.has(Effects::Environment) && ctx.environment;
+    const bool path = !env && fx.has(Effects::Shadows);
+    const float raw = path ? sample.light_depth : sample.thickness;
+    const float d = std::isfinite(raw) ? std::max(raw, 0.0f) : 0.0f;
+    if (path) t.behind = glm::vec3(0.5f * mat.rho_d * mat.incident * (1.0f - t.visibility));
+    const glm::vec3 tau = glm::exp(-ctx.medium.sigma_tr * d);
+    const float p = env ? 1.0f : phase_lobe(ctx.medium.g, glm::dot(-ctx.light_dir, sample.to_eye));
+    t.transmit = p * tau;
   }
   return ward::combine(t, mat, fx.has(Effects::Ambient), true, fx.has(Effects::Specular));
 }

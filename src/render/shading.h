@@ -39,6 +39,7 @@ Result<LightingPreset> parse_preset(const std::string& name);  // "diffused", "t
 struct Lighting {
   LightingPreset preset = LightingPreset::Diffused;
   glm::vec3 direction{0.3f, 1.0f, 0.4f};              // Directional: towards the light, world space
+  bool shadows = true;                                // directional light: the object shadows itself
   std::shared_ptr<const Environment> environment;     // Diffused; the procedural one when empty
 };
 
@@ -57,17 +58,43 @@ glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w);
 // What a scene calls for: only these terms are compiled and evaluated.
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture);
 
+// The medium as the translucent mode sees it, in the mesh's own units: light from behind falls
+// as exp(-sigma_tr d) through thickness d (the diffusion approximation's effective transport
+// coefficient sqrt(3 sigma_a (sigma_a + sigma_s (1 - g))) per RGB channel, converted from 1/mm at
+// the print size), and scatters forward by Henyey-Greenstein's g.
+struct Translucency {
+  glm::vec3 sigma_tr{0.0f};  // 1 / mesh unit
+  float g = 0.0f;
+};
+
 struct ShadingContext {
   Effects effects;
   glm::vec3 light_dir{0, 1, 0};  // unit; directional variants
   const Environment* environment = nullptr;  // environment variants
   glm::vec3 front_light_dir{0, 1, 0};  // observer_side(light_dir, view axis)
   std::array<glm::vec3, 9> front_sh{};  // observer_side_irradiance_sh (environment variants)
-  glm::vec3 lights{1.0f};               // Eq. 3's sum of L_i: 1, or environment_lights
+  glm::vec3 lights{1.0f};               // Eq. 3's sum of L_i: 1, or the folded environment's
+  Translucency medium;
+  float shadow_epsilon = 0.0f;  // light_depth below this is lit (the depth map's bias), mesh units
 };
+
+// The depth map's view from a directional light l onto a sphere (centre, radius) holding the
+// mesh: orthographic, the sphere between near and far; `epsilon` is the depth below which a point
+// counts as the first surface the light meets (two texels of the map, in mesh units).
+struct LightView {
+  glm::mat4 view_proj{1.0f};
+  float near_plane = 0, far_plane = 1, epsilon = 0;
+};
+LightView light_view(const glm::vec3& l, const glm::vec3& centre, float radius, int map_size);
+// Visibility from a light_depth: 1 below epsilon, 0 from 2 epsilon, smooth between.
+float shadow_visibility(float light_depth, float epsilon);
 // The context of one image: the light, and the light on the observer's side, for this camera.
 ShadingContext make_shading_context(Effects effects, const Lighting& lighting, const Camera& camera,
-                                    const Environment* environment);
+                                    const Environment* environment, const Translucency& medium = {});
+
+// Henyey-Greenstein's phase function relative to isotropic (4 pi p_HG): 1 for g = 0, above 1
+// towards the forward direction (cos_theta = 1) for g > 0; g clamped to [-0.95, 0.95].
+float phase_lobe(float g, float cos_theta);
 
 // Linear radiance of one pixel, exactly as the GPU computes it (finite, 0..kMaxRadiance).
 glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx);

@@ -7,14 +7,17 @@ std::string stimulus_vertex_source() {
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
+layout(location = 3) in float a_thickness;
 uniform mat4 u_view_proj;
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
+out float v_thickness;
 void main() {
   v_world = a_position;
   v_normal = a_normal;
   v_uv = a_uv;
+  v_thickness = a_thickness;
   gl_Position = u_view_proj * vec4(a_position, 1.0);
 }
 )";
@@ -26,11 +29,20 @@ std::string stimulus_fragment_source(Effects effects) {
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
+in float v_thickness;
 uniform vec3 u_eye;
 uniform float u_rho_d, u_rho_s, u_alpha, u_absorption, u_incident, u_ambient;
 uniform vec3 u_base_color;
 uniform vec3 u_light_dir;
 uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
+uniform vec3 u_sigma_tr;         // translucent: attenuation per mesh unit of thickness
+uniform float u_g;               // translucent: Henyey-Greenstein g
+#ifdef LUCENT_SHADOWS
+uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
+uniform mat4 u_light_vp;
+uniform float u_light_range;      // far - near of its view, mesh units
+uniform float u_shadow_eps;
+#endif
 uniform int u_display;       // 0: linear radiance out (offscreen); 1: display transform (a window)
 uniform float u_exposure;    // 2^stops, with u_display
 #ifdef LUCENT_TEXTURE
@@ -39,7 +51,7 @@ uniform sampler2D u_albedo;
 #ifdef LUCENT_ENVIRONMENT
 uniform vec3 u_sh[9];
 uniform vec3 u_front_sh[9];  // the environment folded to the observer's side
-uniform vec3 u_env_lights;   // the environment as Eq. 3's sum of lights
+uniform vec3 u_env_lights;   // the folded environment as Eq. 3's sum of lights
 uniform sampler2DArray u_prefiltered;
 uniform float u_level_alpha[8];
 uniform int u_levels;
@@ -55,6 +67,13 @@ const float kMinAlpha = 1e-4;
 const float kMinCos = 1e-4;
 const float kMaxRadiance = 1e6;
 const float kPi = 3.14159265358979;
+
+float phase_lobe(float g_in, float c_in) {
+  float g = (isnan(g_in) || isinf(g_in)) ? 0.0 : clamp(g_in, -0.95, 0.95);
+  float c = clamp(c_in, -1.0, 1.0);
+  float denom = 1.0 + g * g - 2.0 * g * c;
+  return (1.0 - g * g) / (denom * sqrt(denom));
+}
 
 float clamp_alpha(float a) { return (isnan(a) || isinf(a)) ? 1.0 : clamp(a, kMinAlpha, 1.0); }
 
@@ -108,7 +127,19 @@ void main() {
 #endif
   vec3 albedo = u_base_color * albedo_tex;
   vec3 amb = u_ambient * u_rho_d * albedo;
-  vec3 diff = vec3(0.0), spec = vec3(0.0), front = vec3(0.0);
+  vec3 diff = vec3(0.0), spec = vec3(0.0), front = vec3(0.0), behind = vec3(0.0);
+  float vis = 1.0, light_depth = 0.0;
+#if defined(LUCENT_SHADOWS) && !defined(LUCENT_ENVIRONMENT)
+  {  // How far the light travels through the object to this point: its depth behind the first surface.
+    vec4 lc = u_light_vp * vec4(v_world, 1.0);
+    vec3 ndc = lc.xyz / lc.w;
+    float zx = ndc.z * 0.5 + 0.5;
+    float zm = texture(u_light_depth, ndc.xy * 0.5 + 0.5).r;
+    light_depth = max(zx - zm, 0.0) * u_light_range;
+    float t = clamp((light_depth - u_shadow_eps) / max(u_shadow_eps, 1e-30), 0.0, 1.0);
+    vis = 1.0 - t * t * (3.0 - 2.0 * t);
+  }
+#endif
   float len = length(n);
   vec3 nn = n;
   if (len > 1e-20 && !isinf(len) && !isnan(len)) {
@@ -117,6 +148,9 @@ void main() {
     diff = u_rho_d * albedo * u_incident * sh_irradiance(u_sh, nn) * (1.0 / kPi);
 #ifdef LUCENT_REVERSED
     front = u_rho_d * u_incident * sh_irradiance(u_front_sh, nn) * (1.0 / kPi);
+#endif
+#ifdef LUCENT_TRANSLUCENT
+    behind = u_incident * sh_irradiance(u_sh, -nn) * (1.0 / kPi);
 #endif
 #ifdef LUCENT_SPECULAR
     if (dot(nn, to_eye) > 0.0) {
@@ -128,6 +162,7 @@ void main() {
     float ci = max(dot(nn, u_light_dir), 0.0);
     diff = u_rho_d * albedo * (u_incident * ci);
     front = vec3(u_rho_d * u_incident * max(dot(nn, u_front_light_dir), 0.0));
+    behind = vec3(u_incident * max(-dot(nn, u_light_dir), 0.0));
 #ifdef LUCENT_SPECULAR
     spec = vec3(u_rho_s * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
 #endif
@@ -137,6 +172,24 @@ void main() {
 #ifdef LUCENT_AMBIENT
   outc += amb;
 #endif
+#ifdef LUCENT_TRANSLUCENT
+  {
+    // The front form (the light's own diffuse where it arrives) and the back form: the light that
+    // enters elsewhere, through its path (or the thickness behind the point), concentrated towards
+    // the lamp by the phase function (environment: averaged, 1).
+    float p = phase_lobe(u_g, dot(-u_light_dir, to_eye));
+    float raw = v_thickness;
+#ifdef LUCENT_ENVIRONMENT
+    p = 1.0;
+#elif defined(LUCENT_SHADOWS)
+    raw = light_depth;
+    behind = vec3(0.5 * u_rho_d * u_incident * (1.0 - vis));
+#endif
+    float d = (isnan(raw) || isinf(raw)) ? 0.0 : max(raw, 0.0);
+    vec3 transmit = p * exp(-u_sigma_tr * d);
+    outc += vis * diff + albedo * transmit * (1.0 - u_absorption) * behind;
+  }
+#else
 #ifdef LUCENT_REVERSED
   vec3 lights = vec3(1.0);
 #ifdef LUCENT_ENVIRONMENT
@@ -144,10 +197,11 @@ void main() {
 #endif
   outc += albedo * max((u_incident - u_absorption * u_incident) * lights - front, vec3(0.0));
 #else
-  outc += diff;
+  outc += vis * diff;
+#endif
 #endif
 #ifdef LUCENT_SPECULAR
-  outc += spec;
+  outc += vis * spec;
 #endif
   for (int c = 0; c < 3; ++c) outc[c] = (isnan(outc[c]) || isinf(outc[c])) ? 0.0 : clamp(outc[c], 0.0, kMaxRadiance);
   if (u_display != 0) {  // the twin of display_transform(): exposure, clamp, sRGB
@@ -158,11 +212,25 @@ void main() {
   }
   o_color = vec4(outc, 1.0);
 #ifdef LUCENT_GBUFFER
-  o_normal = vec4(n, 1.0);
+  o_normal = vec4(n, light_depth);
   o_world = vec4(v_world, 1.0);
-  o_albedo = vec4(albedo_tex, 1.0);
+  o_albedo = vec4(albedo_tex, v_thickness);
 #endif
 }
+)";
+}
+
+std::string depth_vertex_source() {
+  return R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_view_proj;
+void main() { gl_Position = u_view_proj * vec4(a_position, 1.0); }
+)";
+}
+
+std::string depth_fragment_source() {
+  return R"(#version 330 core
+void main() {}
 )";
 }
 

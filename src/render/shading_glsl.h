@@ -10,5 +10,8 @@ namespace lucent {
 std::string stimulus_vertex_source();
 // The fragment shader with the variant's #defines in its preamble.
 std::string stimulus_fragment_source(Effects effects);
+// The depth-only program that draws the shadow map from a directional light.
+std::string depth_vertex_source();
+std::string depth_fragment_source();
 
 }  // namespace lucent

@@ -1,6 +1,7 @@
 #include "render/stimulus_file.h"
 #include "core/check.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -8,6 +9,7 @@
 #include "io/detail/toml_fields.h"
 #include "io/image_io.h"
 #include "io/mesh_import.h"
+#include "raytrace/thickness.h"
 
 namespace lucent {
 
@@ -53,8 +55,8 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   s.flip_inward = flip;
 
   ward::Material& m = s.material;
-  LUCENT_TRY(mode, r.choice("material.mode", "reversed", {"reversed", "opaque"}));
-  m.mode = mode == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+  LUCENT_TRY(mode, r.choice("material.mode", "reversed", {"reversed", "opaque", "translucent"}));
+  ward::parse_mode(mode, m.mode);
   LUCENT_TRY(rho_d, r.number("material.rho_d", m.rho_d, 0.0, 1.0));
   LUCENT_TRY(rho_s, r.number("material.rho_s", m.rho_s, 0.0, 1.0));
   LUCENT_TRY(alpha, r.number("material.alpha", m.alpha, ward::kMinAlpha, 1.0));
@@ -154,7 +156,7 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
   if (s.texture) t += "texture = " + quoted(std::filesystem::absolute(*s.texture).string()) + "\n";
   t += std::string("flip_inward = ") + (s.flip_inward ? "true" : "false") + "\n";
   const ward::Material& m = s.material;
-  t += "\n[material]\nmode = " + quoted(m.mode == ward::Mode::Opaque ? "opaque" : "reversed") +
+  t += "\n[material]\nmode = " + quoted(ward::mode_name(m.mode)) +
        "\nrho_d = " + num(m.rho_d) + "\nrho_s = " + num(m.rho_s) + "\nalpha = " + num(m.alpha) +
        "\nabsorption = " + num(m.absorption) + "\nincident = " + num(m.incident) + "\nambient = " + num(m.ambient) +
        "\nbase_color = " + vec(m.base_color) + "\n";
@@ -191,6 +193,20 @@ StimulusScene LoadedStimulus::scene() const {
   }
   sc.camera = frame_sphere(b.centre(), radius_, aspect, view_direction(spec.azimuth_deg, spec.elevation_deg), spec.margin,
                            spec.fov_deg);
+  // The translucent mode's medium (the path-traced reference's, Medium{} without a [medium]) in
+  // mesh units at the print size, and the thickness behind each vertex, measured once per mesh.
+  const Medium md = spec.medium.value_or(Medium{});
+  const float extent = std::max({b.extent().x, b.extent().y, b.extent().z, 1e-12f});
+  sc.translucency = {md.sigma_tr() * (md.size_mm / extent), md.g};
+  if (spec.material.mode == ward::Mode::Translucent) {
+    if (thickness_of_ != mesh.get() || !thickness_ || thickness_->size() != mesh->positions.size()) {
+      thickness_of_ = mesh.get();
+      thickness_.reset();
+      if (Result<std::unique_ptr<raytrace::RayScene>> rs = raytrace::RayScene::build(*mesh))
+        thickness_ = std::make_shared<const std::vector<float>>(raytrace::vertex_thickness(**rs, *mesh));
+    }
+    sc.thickness = thickness_.get();
+  }
   // A local view looks at a point of the bounding box instead of its centre (same distance).
   const glm::vec3 shift = b.lo + spec.target * b.extent() - b.centre();
   sc.camera.eye += shift;

@@ -63,6 +63,8 @@ struct LoadedStimulus {
  private:
   mutable const Mesh* radius_of_ = nullptr;  // the mesh radius_ was measured on
   mutable size_t radius_vertices_ = 0;
+  mutable const Mesh* thickness_of_ = nullptr;
+  mutable std::shared_ptr<const std::vector<float>> thickness_;
   mutable float radius_ = 1.0f;
 };
 

@@ -31,20 +31,59 @@ Status StimulusRenderer::prepare(Effects effects) {
   return {};
 }
 
+LightView scene_light_view(const StimulusScene& scene) {
+  const Bounds b = compute_bounds(*scene.mesh);
+  return light_view(light_direction(scene.lighting, scene.camera), b.centre(), bounding_radius(*scene.mesh, b.centre()),
+                    kShadowMapSize);
+}
+
 Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display,
                                     float exposure) {
   if (!scene.mesh) return Error::runtime("stimulus renderer: no mesh");
   Result<const ShaderProgram*> pr = program(fx);
   if (!pr) return pr.error();
   const ShaderProgram& prog = **pr;
-
+  // The shadow map first, into its own framebuffer; then back to the caller's.
+  const bool shadows = fx.has(Effects::Shadows) && !fx.has(Effects::Environment);
+  LightView lv;
+  if (shadows) {
+    if (!depth_program_) {
+      Result<ShaderProgram> dp = ShaderProgram::build("shadow map", depth_vertex_source(), depth_fragment_source());
+      if (!dp) return dp.error();
+      depth_program_ = std::make_unique<ShaderProgram>(std::move(dp).value());
+    }
+    if (!shadow_map_) shadow_map_ = std::make_unique<DepthMap>(kShadowMapSize);
+  }
   // Re-upload only what changed: the viewer draws the same mesh every frame.
-  if (!mesh_ || mesh_key_ != scene.mesh || mesh_key_size_ != scene.mesh->indices.size()) {
-    mesh_ = std::make_unique<GpuMesh>(*scene.mesh);
+  const std::vector<float>* thickness = fx.has(Effects::Translucent) ? scene.thickness : nullptr;
+  if (!mesh_ || mesh_key_ != scene.mesh || mesh_key_size_ != scene.mesh->indices.size() || thickness_key_ != thickness) {
+    mesh_ = std::make_unique<GpuMesh>(*scene.mesh, thickness);
     mesh_key_ = scene.mesh;
     mesh_key_size_ = scene.mesh->indices.size();
+    thickness_key_ = thickness;
+  }
+  if (shadows) {
+    GLint fbo = 0, viewport[4] = {0, 0, 0, 0};
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
+    glGetIntegerv(GL_VIEWPORT, viewport);
+    lv = scene_light_view(scene);
+    shadow_map_->bind_for_drawing();
+    depth_program_->use();
+    depth_program_->set("u_view_proj", lv.view_proj);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    mesh_->draw();
+    glBindFramebuffer(GL_FRAMEBUFFER, GLuint(fbo));
+    glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
   }
   prog.use();
+  if (shadows) {
+    shadow_map_->bind(2);
+    prog.set("u_light_depth", 2);
+    prog.set("u_light_vp", lv.view_proj);
+    prog.set("u_light_range", lv.far_plane - lv.near_plane);
+    prog.set("u_shadow_eps", lv.epsilon);
+  }
   const float aspect = float(size.width) / float(size.height);
   prog.set("u_view_proj", scene.camera.projection(aspect) * scene.camera.view());
   prog.set("u_eye", scene.camera.eye);
@@ -58,7 +97,10 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_base_color", m.base_color);
   const glm::vec3 light = light_direction(scene.lighting, scene.camera);
   prog.set("u_light_dir", light);
-  prog.set("u_front_light_dir", observer_side(light, view_axis(scene.camera)));
+  const glm::vec3 w = view_axis(scene.camera);
+  prog.set("u_front_light_dir", observer_side(light, w));
+  prog.set("u_sigma_tr", scene.translucency.sigma_tr);
+  prog.set("u_g", scene.translucency.g);
   prog.set("u_display", display);
   prog.set("u_exposure", exposure);
   if (fx.has(Effects::Texture)) {
@@ -88,9 +130,9 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     prog.set("u_prefiltered", 1);
     prog.set_array("u_sh", env->irradiance_sh.data(), 9);
     if (fx.has(Effects::ReversedDiffuse)) {
-      const std::array<glm::vec3, 9> front = observer_side_irradiance_sh(*env, view_axis(scene.camera));
-      prog.set_array("u_front_sh", front.data(), 9);
-      prog.set("u_env_lights", environment_lights(*env));
+      const FoldedEnvironment f = fold_to_observer_side(*env, w);
+      prog.set_array("u_front_sh", f.irradiance_sh.data(), 9);
+      prog.set("u_env_lights", f.lights);
     }
     prog.set_array("u_level_alpha", env->level_alpha.data(), int(env->level_alpha.size()));
     prog.set("u_levels", int(env->level_alpha.size()));
@@ -159,7 +201,9 @@ Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
   Image out(g.normal.width, g.normal.height, 4, 0.0f);
   std::shared_ptr<const Environment> env = scene.lighting.environment;
   static const Environment procedural = make_procedural_environment();
-  const ShadingContext ctx = make_shading_context(g.effects, scene.lighting, scene.camera, env ? env.get() : &procedural);
+  ShadingContext ctx =
+      make_shading_context(g.effects, scene.lighting, scene.camera, env ? env.get() : &procedural, scene.translucency);
+  if (g.effects.has(Effects::Shadows)) ctx.shadow_epsilon = scene_light_view(scene).epsilon;
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x) {
       if (g.world.at(x, y, 3) <= 0.0f) {
@@ -171,6 +215,8 @@ Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
       s.normal = {g.normal.at(x, y, 0), g.normal.at(x, y, 1), g.normal.at(x, y, 2)};
       s.to_eye = glm::normalize(scene.camera.eye - p);
       s.albedo = {g.albedo.at(x, y, 0), g.albedo.at(x, y, 1), g.albedo.at(x, y, 2)};
+      s.thickness = g.albedo.at(x, y, 3);
+      s.light_depth = g.normal.at(x, y, 3);
       const glm::vec3 c = shade(s, scene.material, ctx);
       out.at(x, y, 0) = c.r;
       out.at(x, y, 1) = c.g;

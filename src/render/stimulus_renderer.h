@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <memory>
+#include <vector>
 
 #include "core/image.h"
 #include "core/mesh.h"
@@ -16,9 +17,14 @@
 
 namespace lucent {
 
+class DepthMap;
 class GpuMesh;
 class GlTexture;
 class ShaderProgram;
+
+// The side of the depth map drawn from a directional light (shadows, the translucent path).
+inline constexpr int kShadowMapSize = 1024;
+
 
 struct StimulusScene {
   const Mesh* mesh = nullptr;
@@ -27,13 +33,22 @@ struct StimulusScene {
   Lighting lighting;
   Camera camera;
   glm::vec3 background{0.0f};      // linear radiance behind the object
+  // Translucent mode: the material behind each vertex (mesh units; raytrace/thickness.h) and
+  // the medium's attenuation and phase. Without thickness, nothing attenuates.
+  const std::vector<float>* thickness = nullptr;
+  Translucency translucency;
   // The variant is derived from the scene (effects_for); tests and benchmarks may force one.
   std::optional<Effects> effects_override;
 };
 
+// The depth map's view for a scene: its light onto the mesh's bounding sphere.
+LightView scene_light_view(const StimulusScene& scene);
+
 struct RenderOutput {
   Image color;                     // linear radiance, RGBA (alpha 1 on the object, 0 behind it)
-  Image normal, world, albedo;     // G-buffer, when asked for: what the C++ twin shades
+  // G-buffer, when asked for: what the C++ twin shades (albedo's alpha: thickness; normal's
+  // alpha: the light's depth behind the first surface, from the depth map)
+  Image normal, world, albedo;
   Effects effects;
 };
 
@@ -60,10 +75,13 @@ class StimulusRenderer {
   std::map<uint32_t, std::unique_ptr<ShaderProgram>> programs_;
   std::unique_ptr<GpuMesh> mesh_;
   const Mesh* mesh_key_ = nullptr;
+  const std::vector<float>* thickness_key_ = nullptr;
   size_t mesh_key_size_ = 0;
   std::unique_ptr<GlTexture> texture_, env_texture_;
   const Image* texture_key_ = nullptr;
   std::shared_ptr<const Environment> env_key_, default_env_;
+  std::unique_ptr<DepthMap> shadow_map_;
+  std::unique_ptr<ShaderProgram> depth_program_;
 };
 
 // The display transform of Lucent's stimuli: linear radiance times 2^exposure, clamped to [0, 1],

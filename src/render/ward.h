@@ -23,13 +23,30 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 namespace lucent::ward {
 
-enum class Mode { Opaque, Reversed };
+// opaque: Eq. 6; reversed: Eq. 3/7 as the paper defines them; translucent: the paper's forms
+// lifted past its limits (thickness, phase function, oblique light; see combine()).
+enum class Mode { Opaque, Reversed, Translucent };
+
+inline const char* mode_name(Mode m) {
+  return m == Mode::Opaque ? "opaque" : m == Mode::Reversed ? "reversed" : "translucent";
+}
+// "opaque", "reversed" or "translucent"; false for anything else.
+inline bool parse_mode(const std::string& s, Mode& out) {
+  for (Mode m : {Mode::Opaque, Mode::Reversed, Mode::Translucent})
+    if (s == mode_name(m)) {
+      out = m;
+      return true;
+    }
+  return false;
+}
+inline constexpr const char* kModeList = "opaque, reversed or translucent";
 
 struct Material {
   float rho_d = 0.7f;       // diffuse reflectance
@@ -70,6 +87,10 @@ struct Sample {
   glm::vec3 normal;        // shading normal, any length (0: no light but ambient)
   glm::vec3 to_eye;        // unit
   glm::vec3 albedo{1.0f};  // texture value (linear), 1 without texture
+  float thickness = 0.0f;  // material behind the point, mesh units (translucent mode)
+  // With shadows: how far the directional light travels through the object to reach the point
+  // (mesh units; 0: the first surface it meets, lit), from the depth map.
+  float light_depth = 0.0f;
 };
 
 struct Terms {
@@ -77,6 +98,10 @@ struct Terms {
   glm::vec3 front{0.0f};      // I_front of Eq. 3: rho_d L_i cos with the light on the observer's side, uncoloured
   glm::vec3 colour{1.0f};     // the medium's colour: base colour times texture
   glm::vec3 lights{1.0f};     // the sum of the lights' scales (one lamp: 1; an environment: its integral / pi)
+  float visibility = 1.0f;    // of the directional light (shadows), 1 without them
+  // Translucent mode: the light that enters the object on the way to the point (uncoloured),
+  // and what of it comes through (attenuation along its path times the phase lobe).
+  glm::vec3 behind{0.0f}, transmit{0.0f};
 };
 
 // Directional light (top, front, back, free): l unit, towards the light; l_front the same light
@@ -92,6 +117,7 @@ inline Terms directional_terms(const Sample& s, const Material& m, const glm::ve
   const float ci = std::max(glm::dot(n, l), 0.0f);
   t.diffuse = m.rho_d * albedo * (m.incident * ci);
   t.front = glm::vec3(m.rho_d * m.incident * std::max(glm::dot(n, l_front), 0.0f));
+  t.behind = glm::vec3(m.incident * std::max(-glm::dot(n, l), 0.0f));
   t.specular = glm::vec3(m.rho_s * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
   return t;
 }
@@ -101,14 +127,16 @@ inline glm::vec3 combine(const Terms& t, const Material& m, bool use_ambient = t
                          bool use_specular = true) {
   glm::vec3 out = use_ambient ? t.ambient : glm::vec3(0.0f);
   if (use_diffuse) {
-    if (m.mode == Mode::Opaque) {
-      out += t.diffuse;
-    } else {
-      const float li = m.incident, a = m.absorption;
-      out += t.colour * glm::max((li - a * li) * t.lights - t.front, glm::vec3(0.0f));
-    }
+    const float li = m.incident, a = m.absorption;
+    const glm::vec3 reversed = t.colour * glm::max((li - a * li) * t.lights - t.front, glm::vec3(0.0f));
+    if (m.mode == Mode::Opaque) out += t.visibility * t.diffuse;
+    else if (m.mode == Mode::Reversed) out += reversed;
+    // The front form (Eq. 1: the light's own diffuse where it arrives) and the back form (Eq. 2's
+    // transmitted light, L_i - t L_i, lifted to a path of length d: exp(-sigma_tr d), concentrated
+    // by the phase lobe) for the light that enters elsewhere on its way to the point.
+    else out += t.visibility * t.diffuse + t.colour * t.transmit * (1.0f - a) * t.behind;
   }
-  if (use_specular) out += t.specular;
+  if (use_specular) out += t.visibility * t.specular;
   for (int c = 0; c < 3; ++c) {
     float& x = out[c];
     x = std::isfinite(x) ? std::clamp(x, 0.0f, kMaxRadiance) : 0.0f;

@@ -245,7 +245,7 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   SET_TRY(h, r.integer("renders.height", s.height, 16, 8192));
   s.width = int(w);
   s.height = int(h);
-  SET_TRY(mode, r.choice("renders.mode", s.mode, {"opaque", "reversed"}));
+  SET_TRY(mode, r.choice("renders.mode", s.mode, {"opaque", "reversed", "translucent"}));
   s.mode = mode;
   // Geometries: [[geometry]] tables.
   const toml::node* gn = r.node("geometry");
@@ -555,7 +555,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
             StimulusSpec spec = base;
             spec.name = kind + "_" + preset_name(light) + "_" + area;
             spec.lighting = light;
-            spec.material.mode = set.mode == "opaque" ? ward::Mode::Opaque : ward::Mode::Reversed;
+            ward::parse_mode(set.mode, spec.material.mode);
             spec.width = set.width;
             spec.height = set.height;
             if (area == "local") {
