@@ -438,6 +438,23 @@ TEST(CliFit, FitsBothModesAndWritesALoadableStimulus) {
   EXPECT_EQ(lucent_run("fit --fit-mode sideways").code, 2);
 }
 
+TEST(CliBenchRender, ListsEveryVariantsFrameTimeAndTheTranslucentRatio) {
+  TempDir dir;
+  CliRun r = lucent_run("bench render --lighting back --width 64 --height 48 --frames 2 --json '" +
+                        (dir / "render.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "render.json"));
+  ASSERT_EQ(j["rows"].size(), 1u);
+  const nlohmann::json& row = j["rows"][0];
+  for (const char* v : {"opaque", "reversed", "opaque+shadows", "translucent"}) {
+    ASSERT_TRUE(row["ms"].contains(v)) << v;
+    EXPECT_GT(row["ms"][v].get<double>(), 0.0) << v;
+  }
+  EXPECT_NEAR(row["translucent_over_reversed"].get<double>(),
+              row["ms"]["translucent"].get<double>() / row["ms"]["reversed"].get<double>(), 1e-9);
+  EXPECT_EQ(row["lighting"], "back");
+}
+
 TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   TempDir dir;
   CliRun r = lucent_run("bench translucency --lighting diffused --media skin1 --width 48 --height 36 "

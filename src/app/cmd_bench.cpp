@@ -46,11 +46,25 @@ int bench_render(const Args& args) {
   const GlContextInfo info = (*ctx)->info();
   std::printf("lucent bench render: %s (OpenGL %d.%d), %ld frames per variant, alternating\n", info.renderer.c_str(),
               info.major, info.minor, *frames);
-  std::printf("%-34s %9s %10s %11s %9s %12s %9s\n", "mesh", "triangles", "opaque ms", "reversed ms", "rev/opq",
-              "CPU twin ms", "GPU fps");
+  // The variants, alternating frame by frame so that their ratios are fair on a busy machine:
+  // the paper's two modes, then the translucent mode and what each of its effects costs.
+  struct Variant {
+    const char* name;
+    ward::Mode mode;
+    bool shadows;
+  };
+  const Variant variants[] = {{"opaque", ward::Mode::Opaque, false},
+                              {"reversed", ward::Mode::Reversed, false},
+                              {"opaque+shadows", ward::Mode::Opaque, true},
+                              {"translucent", ward::Mode::Translucent, true}};
+  constexpr int kVariants = 4;
+  std::printf("%-24s %9s", "mesh", "triangles");
+  for (const Variant& v : variants) std::printf(" %15s", (std::string(v.name) + " ms").c_str());
+  std::printf(" %9s %9s %12s %9s\n", "rev/opq", "trl/rev", "CPU twin ms", "GPU fps");
 
   nlohmann::json rows = nlohmann::json::array();
   StimulusRenderer renderer;
+  std::vector<std::shared_ptr<std::vector<float>>> thickness_keep;
   for (StimulusSpec spec : *specs_r) {
     // Speed is about the shader: the default is the paper's 1920 x 1080.
     if (!args.value("width")) spec.width = 1920;
@@ -61,12 +75,21 @@ int bench_render(const Args& args) {
     Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
     if (Status s = fb.check(); !s) return report(s.error());
 
-    StimulusScene scenes[2] = {stim->scene(), stim->scene()};
-    scenes[0].material.mode = ward::Mode::Opaque;
-    scenes[1].material.mode = ward::Mode::Reversed;
-    std::vector<double> ms[2];
+    std::vector<StimulusScene> scenes;
+    for (const Variant& v : variants) {
+      LoadedStimulus moded = *stim;
+      moded.spec.material.mode = v.mode;
+      moded.spec.lighting = spec.lighting;
+      StimulusScene sc = moded.scene();
+      sc.lighting.shadows = v.shadows;
+      // The thickness lives in `moded`'s cache: keep it alive with the scene.
+      if (sc.thickness) thickness_keep.push_back(std::make_shared<std::vector<float>>(*sc.thickness));
+      if (sc.thickness) sc.thickness = thickness_keep.back().get();
+      scenes.push_back(sc);
+    }
+    std::vector<double> ms[kVariants];
     for (long f = -2; f < *frames; ++f) {  // two warm-up rounds compile and upload
-      for (int v = 0; v < 2; ++v) {
+      for (int v = 0; v < kVariants; ++v) {
         fb.bind();
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         const auto t0 = Clock::now();
@@ -85,13 +108,17 @@ int bench_render(const Args& args) {
       cpu.push_back(ms_since(t0));
       if (img.empty()) return report(Error::runtime("CPU twin produced no image"));
     }
-    const double mo = median(ms[0]), mr = median(ms[1]), mc = median(cpu);
+    const double mo = median(ms[0]), mr = median(ms[1]), mt = median(ms[3]), mc = median(cpu);
     const std::string name = spec.mesh ? spec.mesh->filename().string() : "default scene";
-    std::printf("%-34s %9zu %10.2f %11.2f %9.3f %12.1f %9.1f\n", name.c_str(), stim->mesh->triangle_count(), mo, mr,
-                mr / mo, mc, 1000.0 / mr);
-    rows.push_back({{"mesh", name}, {"triangles", stim->mesh->triangle_count()}, {"width", size.width},
-                    {"height", size.height}, {"opaque_ms", mo}, {"reversed_ms", mr}, {"reversed_over_opaque", mr / mo},
-                    {"cpu_twin_ms", mc}, {"gpu_fps", 1000.0 / mr}});
+    std::printf("%-24s %9zu", name.c_str(), stim->mesh->triangle_count());
+    for (int v = 0; v < kVariants; ++v) std::printf(" %15.2f", median(ms[v]));
+    std::printf(" %9.3f %9.3f %12.1f %9.1f\n", mr / mo, mt / mr, mc, 1000.0 / mr);
+    nlohmann::json row = {{"mesh", name}, {"triangles", stim->mesh->triangle_count()}, {"width", size.width},
+                          {"height", size.height}, {"lighting", preset_name(spec.lighting)}, {"opaque_ms", mo},
+                          {"reversed_ms", mr}, {"reversed_over_opaque", mr / mo}, {"translucent_over_reversed", mt / mr},
+                          {"cpu_twin_ms", mc}, {"gpu_fps", 1000.0 / mr}};
+    for (int v = 0; v < kVariants; ++v) row["ms"][variants[v].name] = median(ms[v]);
+    rows.push_back(row);
   }
   if (auto json = args.value("json")) {
     nlohmann::json j = {{"renderer", info.renderer}, {"gl_version", info.version}, {"frames", *frames}, {"rows", rows}};
