@@ -34,25 +34,7 @@ using pathtrace::ReferenceScene;
 
 using test::icosphere;
 
-// An axis-aligned box, outward, flat normals (four vertices per face).
-Mesh box(const glm::vec3& lo, const glm::vec3& hi) {
-  Mesh m;
-  auto quad = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n) {
-    const uint32_t base = uint32_t(m.positions.size());
-    m.positions.insert(m.positions.end(), {a, b, c, d});
-    m.normals.insert(m.normals.end(), {n, n, n, n});
-    m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
-  };
-  const glm::vec3 l = lo, h = hi;
-  quad({l.x, l.y, h.z}, {h.x, l.y, h.z}, {h.x, h.y, h.z}, {l.x, h.y, h.z}, {0, 0, 1});
-  quad({h.x, l.y, l.z}, {l.x, l.y, l.z}, {l.x, h.y, l.z}, {h.x, h.y, l.z}, {0, 0, -1});
-  quad({h.x, l.y, h.z}, {h.x, l.y, l.z}, {h.x, h.y, l.z}, {h.x, h.y, h.z}, {1, 0, 0});
-  quad({l.x, l.y, l.z}, {l.x, l.y, h.z}, {l.x, h.y, h.z}, {l.x, h.y, l.z}, {-1, 0, 0});
-  quad({l.x, h.y, h.z}, {h.x, h.y, h.z}, {h.x, h.y, l.z}, {l.x, h.y, l.z}, {0, 1, 0});
-  quad({l.x, l.y, l.z}, {h.x, l.y, l.z}, {h.x, l.y, h.z}, {l.x, l.y, h.z}, {0, -1, 0});
-  m.submeshes = {{"box", 0, uint32_t(m.indices.size())}};
-  return m;
-}
+using test::box;
 
 // A constant environment (radiance `value` everywhere), or only above the horizon.
 textures::EnvironmentSampler environment(float value, bool upper_only = false) {

@@ -271,6 +271,55 @@ TEST_F(Shader, ReversedModeKeepsTheMaterialsColourUnderEveryBooth) {
     }
 }
 
+TEST_F(Shader, TranslucentThinPartsLightUpWhenBackLitAndThickPartsDoNot) {
+  // A slab 0.2 thick and a block 4 thick side by side, lit from straight behind: in the
+  // translucent mode the light comes through each along its own path, exp(-sigma_tr d), so the
+  // slab's face is far brighter than the block's; opaque, both faces are in shadow alike.
+  Mesh two = test::box({-2.2f, -1, -0.1f}, {-0.2f, 1, 0.1f});
+  const Mesh block = test::box({0.2f, -1, -2.0f}, {2.2f, 1, 2.0f});
+  const uint32_t base = uint32_t(two.positions.size());
+  two.positions.insert(two.positions.end(), block.positions.begin(), block.positions.end());
+  two.normals.insert(two.normals.end(), block.normals.begin(), block.normals.end());
+  for (uint32_t i : block.indices) two.indices.push_back(base + i);
+  two.submeshes = {{"two", 0, uint32_t(two.indices.size())}};
+  auto face_means = [&](Mode mode) {
+    StimulusScene s = scene(mode, LightingPreset::Directional);
+    s.mesh = &two;
+    s.thickness = nullptr;
+    s.material.rho_s = 0.0f;
+    s.material.ambient = 0.0f;
+    s.material.base_color = glm::vec3(1.0f);
+    s.camera = Camera{};
+    s.camera.eye = {0, 0, 12};
+    s.camera.target = {0, 0, 0};
+    s.camera.near_plane = 1.0f;
+    s.camera.far_plane = 30.0f;
+    s.lighting.direction = {0, 0, -1};  // towards the light: behind the objects
+    s.translucency = {glm::vec3(0.8f), 0.0f};
+    Result<RenderOutput> out = renderer_->render(s, {96, 48});
+    EXPECT_TRUE(out.ok());
+    double sum[2] = {0, 0};
+    int n[2] = {0, 0};
+    for (int y = 18; y < 30; ++y)
+      for (int x = 0; x < 96; ++x)
+        if (out->color.at(x, y, 3) > 0.0f) {
+          const int k = x < 48 ? 0 : 1;
+          sum[k] += out->color.at(x, y, 1);
+          ++n[k];
+        }
+    EXPECT_GT(n[0], 50);
+    EXPECT_GT(n[1], 50);
+    return std::pair<double, double>(sum[0] / std::max(n[0], 1), sum[1] / std::max(n[1], 1));
+  };
+  const auto [thin, thick] = face_means(Mode::Translucent);
+  // exp(-0.8 * 0.2) = 0.85 against exp(-0.8 * 4) = 0.04, times half the diffuse (0.35).
+  EXPECT_NEAR(thin, 0.5 * 0.7 * std::exp(-0.8 * 0.2), 0.03);
+  EXPECT_LT(thick, 0.05);
+  const auto [thin_o, thick_o] = face_means(Mode::Opaque);
+  EXPECT_LT(thin_o, 0.01);
+  EXPECT_LT(thick_o, 0.01);
+}
+
 TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {
   // Grazing view all around the silhouette, alpha at its floor, rho at 0 and 1, zero-length
   // normals (a mesh whose normals are all zero), and faces seen from behind.
