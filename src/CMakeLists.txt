@@ -20,7 +20,7 @@ set_source_files_properties(io/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w"
 target_link_libraries(lucent_io INTERFACE lucent_sanitizers)
 
 add_library(lucent_render STATIC
-  render/camera.cpp render/egl_context.cpp render/environment.cpp render/gl_util.cpp
+  render/camera.cpp render/effect_choice.cpp render/egl_context.cpp render/environment.cpp render/gl_util.cpp
   render/glfw_context.cpp render/lambert_renderer.cpp render/medium.cpp render/shading.cpp render/shading_glsl.cpp
   render/stimulus_file.cpp render/stimulus_renderer.cpp)
 target_link_libraries(lucent_render PUBLIC lucent_core lucent_io lucent_raytrace

@@ -184,6 +184,58 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   EXPECT_TRUE(has(r, "denoise")) << r.output;
 }
 
+TEST(Cli, BakeThicknessWritesTheDistanceThroughTheObjectInTheAtlas) {
+  // --thickness adds thickness.exr in the same atlas. On a sphere of radius 1 every texel's is the
+  // cosine-weighted mean chord, 4/3 (raytrace/thickness.h), within the 64 samples' noise.
+  TempDir dir;
+  const Mesh sphere = test::icosphere(1.0f, 3);
+  std::string obj;
+  for (const glm::vec3& p : sphere.positions) obj += "v " + std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + "\n";
+  for (size_t i = 0; i < sphere.indices.size(); i += 3)
+    obj += "f " + std::to_string(sphere.indices[i] + 1) + " " + std::to_string(sphere.indices[i + 1] + 1) + " " +
+           std::to_string(sphere.indices[i + 2] + 1) + "\n";
+  test::write_file(dir / "sphere.obj", obj);
+  CliRun r = lucent("bake '" + (dir / "sphere.obj").string() + "' --out '" + (dir / "bake").string() +
+                    "' --res 128 --samples 16 --thickness");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<Image> t = read_image(dir / "bake" / "thickness.exr");
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  EXPECT_EQ(t->width, 128);
+  size_t covered = 0;
+  double sum = 0;
+  for (float x : t->pixels) {
+    ASSERT_TRUE(std::isfinite(x));
+    if (x <= 0.0f) continue;  // outside the charts and their dilation
+    ++covered;
+    sum += x;
+    EXPECT_NEAR(x, 4.0 / 3.0, 0.2);
+  }
+  ASSERT_GT(covered, 2000u);
+  EXPECT_NEAR(sum / double(covered), 4.0 / 3.0, 0.02);
+  const auto j = nlohmann::json::parse(test::read_file(dir / "bake" / "bake.json"));
+  EXPECT_EQ(j["thickness"]["file"], "thickness.exr");
+  EXPECT_EQ(j["thickness"]["units"], "mesh");
+}
+
+TEST(Cli, RenderEffectsAutoLeavesOutWhatCostsLessThanTheTolerance) {
+  // A matte stimulus (rho_s 0) has no specular to leave out; under the top lamp its shadows and
+  // ambient are measured: a huge tolerance leaves both out, a zero one keeps both.
+  TempDir dir;
+  CliRun r = lucent("render --lighting top --mode opaque --rho-s 0 --effects auto --tolerance 10 --width 96 --height 72 --out '" +
+                    (dir / "a.png").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "left out ambient")) << r.output;
+  EXPECT_TRUE(has(r, "left out shadows")) << r.output;
+  EXPECT_FALSE(has(r, "specular")) << r.output;
+  EXPECT_TRUE(has(r, "opaque+directional, top)")) << r.output;  // the variant it rendered with
+  r = lucent("render --lighting top --mode opaque --rho-s 0 --effects auto --tolerance 0 --width 96 --height 72 --out '" +
+             (dir / "b.png").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "kept ambient")) << r.output;
+  EXPECT_TRUE(has(r, "kept shadows")) << r.output;
+  EXPECT_EQ(lucent("render --effects some --out '" + (dir / "c.png").string() + "'").code, 2);
+}
+
 TEST(Cli, BenchAoWritesItsAccuracyAgainstTimeTable) {
   // The table's machinery on the default scene, small: every row with its error, time and
   // throughput, the error falling with the samples, the denoised error below the plain one at

@@ -162,6 +162,7 @@ const std::vector<Command>& commands() {
         {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", num(bake_defaults.max_distance)},
         {"seed", "S", "sample seed", std::to_string(bake_defaults.seed)},
         {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},
+        {"thickness", "", "also thickness.exr: the distance through the object behind each texel (mesh units)", ""},
         {"dilate", "N", "texels of dilation into the gutters", std::to_string(bake_defaults.dilation)},
         {"threads", "N", "threads (0: all cores)", std::to_string(bake_defaults.threads)}},
        0, 1, run_bake},
@@ -233,7 +234,11 @@ const std::vector<Command>& commands() {
        "IMAGE.exr is linear radiance. Options override the stimulus files' values.",
        with_stimulus_options({{"out", "IMAGE|DIR", "output image, or folder for several stimuli", ""},
                               {"format", "png|exr", "file type when writing to a folder", "png"},
-                              {"lambert", "", "plain Lambert preview of the geometry instead", ""}}),
+                              {"lambert", "", "plain Lambert preview of the geometry instead", ""},
+                              {"effects", "all|auto", "auto: leave out each optional effect (specular, texture, ambient, "
+                               "shadows) whose omission changes a 160 x 120 probe by less than --tolerance; reports "
+                               "what it kept and the time saved", "all"},
+                              {"tolerance", "E", "relative RMSE an omitted effect may cost (--effects auto)", "0.01"}}),
        0, 1000, run_render},
       {"reference", "path-traced reference of a stimulus (volumetric, physically based)",
        "lucent reference [STIMULUS.toml | MESH] --out IMAGE.exr|png [--spp N] [--medium PRESET] [options]",

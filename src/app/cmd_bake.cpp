@@ -35,6 +35,7 @@ int run_bake(const Args& args) {
   o.threads = int(*threads);
   o.max_distance = float(*maxd);
   o.ignore_backfaces = args.flag("ignore-backfaces");
+  o.thickness = args.flag("thickness");
   study::MeshSource mesh_source;
   if (!args.positional.empty()) mesh_source.mesh = args.positional[0];
   const std::string source = mesh_source.name();

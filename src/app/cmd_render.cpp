@@ -7,7 +7,10 @@
 #include "core/atomic_file.h"
 #include "io/image_io.h"
 #include "render/gl_context.h"
+#include "render/effect_choice.h"
 #include "render/lambert_renderer.h"
+
+#include <cstdio>
 
 namespace lucent::cli {
 
@@ -118,13 +121,30 @@ int run_render(const Args& args) {
   StimulusRenderer renderer;  // one program cache for the whole set
   const std::string ext = many ? args.value_or("format", "png") : "";
   if (many && ext != "png" && ext != "exr") return report(Error::bad_input("--format: '" + ext + "' is not png or exr"));
+  const std::string effects_mode = args.value_or("effects", "all");
+  if (effects_mode != "all" && effects_mode != "auto")
+    return report(Error::bad_input("--effects: '" + effects_mode + "' is not all or auto"));
+  Result<double> tolerance = args.number("tolerance", 0.01, 0.0, 10.0);
+  if (!tolerance) return report(tolerance.error());
   for (const StimulusSpec& spec : *specs) {
     Result<LoadedStimulus> stim = load_stimulus_files(spec);
     if (!stim) return report(stim.error());
     const std::filesystem::path file = many ? std::filesystem::path(*out) / (spec.name + "." + ext) : std::filesystem::path(*out);
-    if (Status s = render_stimulus_to_file(renderer, *stim, file); !s) return report(s.error());
+    std::optional<Effects> fx;
+    if (effects_mode == "auto") {
+      Result<EffectChoice> ch = choose_effects(renderer, *stim, *tolerance);
+      if (!ch) return report(ch.error());
+      fx = ch->chosen;
+      std::printf("%s: effects auto (tolerance %.4g on a 160 x 120 probe):", spec.name.c_str(), *tolerance);
+      for (const EffectChoice::Item& it : ch->items)
+        std::printf(" %s %s (%.4f)", it.kept ? "kept" : "left out", it.name.c_str(), it.difference);
+      if (ch->items.empty()) std::printf(" nothing optional to leave out");
+      std::printf("; %.4f from all effects; %.2f -> %.2f ms a frame (%.0f %% saved)\n", ch->difference, ch->ms_full,
+                  ch->ms_chosen, ch->ms_full > 0 ? 100.0 * (1.0 - ch->ms_chosen / ch->ms_full) : 0.0);
+    }
+    if (Status s = render_stimulus_to_file(renderer, *stim, file, fx); !s) return report(s.error());
     std::cout << "wrote " << file.string() << " (" << spec.width << "x" << spec.height << ", "
-              << effects_for(spec.material, stim->scene().lighting, stim->texture.has_value()).name() << ", "
+              << fx.value_or(effects_for(spec.material, stim->scene().lighting, stim->texture.has_value())).name() << ", "
               << preset_name(spec.lighting) << ")\n";
   }
   return kOk;

@@ -8,6 +8,8 @@
 
 #include "bake/texels.h"
 #include "core/atomic_file.h"
+#include "core/parallel.h"
+#include "raytrace/thickness.h"
 #include "core/version.h"
 #include "io/image_io.h"
 
@@ -68,8 +70,24 @@ Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
     out.ao.pixels[ts.texel[i]] = (*values)[i];
     covered[ts.texel[i]] = 1;
   }
+  std::vector<uint8_t> covered_before = o.thickness ? covered : std::vector<uint8_t>{};  // dilate marks what it fills
   dilate(out.ao, covered, o.dilation);
   out.seconds_dilate = since(t);
+  if (o.thickness) {
+    t = Clock::now();
+    phase("thickness", 0);
+    raytrace::ThicknessOptions to;
+    to.samples = o.thickness_samples;
+    to.seed = o.seed;
+    to.threads = o.threads;
+    std::vector<float> d(ts.texel.size());
+    parallel_for(ts.texel.size(), o.threads,
+                 [&](size_t i) { d[i] = raytrace::thickness_at(**scene, ts.position[i], ts.normal[i], i, to); });
+    out.thickness = Image(o.resolution, o.resolution, 1, 0.0f);
+    for (size_t i = 0; i < ts.texel.size(); ++i) out.thickness.pixels[ts.texel[i]] = d[i];
+    dilate(out.thickness, covered_before, o.dilation);
+    out.seconds_thickness = since(t);
+  }
   out.mesh = std::move(mesh);
   phase("done", 1);
   return out;
@@ -173,6 +191,8 @@ Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesyst
   if (Status s = write_image(dir / "ao.png", b.ao, PixelFormat::UInt16); !s) return s;
   if (Status s = write_image(dir / "ao.exr", b.ao, PixelFormat::Float32); !s) return s;
   if (Status s = write_glb(b.mesh, dir / "mesh.glb"); !s) return s;
+  if (!b.thickness.empty())
+    if (Status s = write_image(dir / "thickness.exr", b.thickness, PixelFormat::Float32); !s) return s;
   const double ao_s = std::max(b.seconds_ao, 1e-9);
   const nlohmann::json j = {
       {"source", source},
@@ -186,7 +206,11 @@ Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesyst
       {"rays_per_second", double(b.rays) / ao_s},
       {"seconds", {{"atlas", b.seconds_atlas}, {"texels", b.seconds_texels}, {"bvh", b.seconds_bvh}, {"ao", b.seconds_ao},
                    {"denoise", b.seconds_denoise}, {"dilate", b.seconds_dilate}}}};
-  return write_text_file(dir / "bake.json", j.dump(2) + "\n");
+  nlohmann::json out = j;
+  if (!b.thickness.empty())
+    out["thickness"] = {{"file", "thickness.exr"}, {"units", "mesh"}, {"samples", o.thickness_samples},
+                        {"seconds", b.seconds_thickness}};
+  return write_text_file(dir / "bake.json", out.dump(2) + "\n");
 }
 
 }  // namespace lucent::bake

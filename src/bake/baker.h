@@ -24,6 +24,10 @@ struct BakeOptions {
   float adaptive_tolerance = 0.0f;  // see AoOptions; 0: every texel takes `samples`
   float denoise = 0.7f;       // sigma in texels of the denoiser (bake/texels.h); 0: off
   int dilation = 16;          // texels
+  // Also the thickness behind every texel (raytrace/thickness.h: the cosine-weighted distance
+  // through the solid, mesh units), in the same atlas: thickness.exr.
+  bool thickness = false;
+  int thickness_samples = 64;
   int threads = 0;
   std::function<void(const char* phase, double fraction)> progress{};
   const std::atomic<bool>* cancel = nullptr;  // stops the AO phase; the bake then fails with "cancelled"
@@ -32,14 +36,16 @@ struct BakeOptions {
 struct BakeResult {
   Mesh mesh;       // with the atlas
   Image ao;        // 1 channel, resolution^2, dilated
+  Image thickness; // 1 channel, mesh units, dilated; empty unless asked for
   AtlasReport atlas;
   size_t texels = 0, rays = 0;
-  double seconds_atlas = 0, seconds_texels = 0, seconds_bvh = 0, seconds_ao = 0, seconds_denoise = 0, seconds_dilate = 0;
+  double seconds_atlas = 0, seconds_texels = 0, seconds_bvh = 0, seconds_ao = 0, seconds_denoise = 0, seconds_dilate = 0,
+         seconds_thickness = 0;
 };
 
 Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& options);
 
-// Writes ao.png, ao.exr, mesh.glb and bake.json into `dir` (created if needed).
+// Writes ao.png, ao.exr, mesh.glb, bake.json (and thickness.exr) into `dir` (created if needed).
 Status write_bake(const BakeResult& bake, const BakeOptions& options, const std::filesystem::path& dir,
                   const std::string& source);
 

@@ -91,6 +91,7 @@ ShadingContext make_shading_context(Effects effects, const Lighting& lighting, c
   ctx.medium = medium;
   const glm::vec3 w = view_axis(camera);
   ctx.front_light_dir = observer_side(ctx.light_dir, w);
+  ctx.back_weight = effects.has(Effects::Environment) ? 1.0f : std::max(0.0f, -glm::dot(ctx.light_dir, w));
   if (environment && effects.has(Effects::Environment) && effects.has(Effects::ReversedDiffuse)) {
     const FoldedEnvironment f = fold_to_observer_side(*environment, w);
     ctx.front_sh = f.irradiance_sh;
@@ -165,11 +166,12 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
       t.behind = mat.incident * environment_irradiance(*ctx.environment, -n) * kInvPi;  // on the far side
       if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
         const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
-        t.specular = mat.rho_s * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
+        const float ks = mat.mode == ward::Mode::Translucent ? ward::schlick(mat.rho_s, glm::dot(n, sample.to_eye)) : mat.rho_s;
+        t.specular = ks * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
       }
     }
   } else {
-    t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir);
+    t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir, ctx.back_weight);
     if (fx.has(Effects::Shadows)) t.visibility = shadow_visibility(sample.light_depth, ctx.shadow_epsilon);
   }
   if (mat.mode == ward::Mode::Translucent) {
@@ -185,7 +187,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     if (path) t.behind = glm::vec3(0.5f * mat.rho_d * mat.incident * (1.0f - t.visibility));
     const glm::vec3 tau = glm::exp(-ctx.medium.sigma_tr * d);
     const float p = env ? 1.0f : phase_lobe(ctx.medium.g, glm::dot(-ctx.light_dir, sample.to_eye));
-    t.transmit = p * tau;
+    t.transmit = ctx.back_weight * p * tau;
   }
   return ward::combine(t, mat, fx.has(Effects::Ambient), true, fx.has(Effects::Specular));
 }

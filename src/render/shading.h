@@ -75,6 +75,10 @@ struct ShadingContext {
   std::array<glm::vec3, 9> front_sh{};  // observer_side_irradiance_sh (environment variants)
   glm::vec3 lights{1.0f};               // Eq. 3's sum of L_i: 1, or the folded environment's
   Translucency medium;
+  // Translucent mode: the back form's share, by the angle between light and view: max(0, -l.w)
+  // for a lamp (0 in front of the plane facing the viewer, 1 straight behind), 1 under the
+  // environment (its light from behind comes through the thickness).
+  float back_weight = 0.0f;
   float shadow_epsilon = 0.0f;  // light_depth below this is lit (the depth map's bias), mesh units
 };
 

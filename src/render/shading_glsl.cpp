@@ -37,6 +37,7 @@ uniform vec3 u_light_dir;
 uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
 uniform vec3 u_sigma_tr;         // translucent: attenuation per mesh unit of thickness
 uniform float u_g;               // translucent: Henyey-Greenstein g
+uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 #ifdef LUCENT_SHADOWS
 uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
 uniform mat4 u_light_vp;
@@ -73,6 +74,12 @@ float phase_lobe(float g_in, float c_in) {
   float c = clamp(c_in, -1.0, 1.0);
   float denom = 1.0 + g * g - 2.0 * g * c;
   return (1.0 - g * g) / (denom * sqrt(denom));
+}
+
+float schlick(float f0, float cos_theta) {
+  float c = clamp(1.0 - cos_theta, 0.0, 1.0);
+  float c2 = c * c;
+  return f0 + (1.0 - f0) * c2 * c2 * c;
 }
 
 float clamp_alpha(float a) { return (isnan(a) || isinf(a)) ? 1.0 : clamp(a, kMinAlpha, 1.0); }
@@ -128,7 +135,7 @@ void main() {
   vec3 albedo = u_base_color * albedo_tex;
   vec3 amb = u_ambient * u_rho_d * albedo;
   vec3 diff = vec3(0.0), spec = vec3(0.0), front = vec3(0.0), behind = vec3(0.0);
-  float vis = 1.0, light_depth = 0.0;
+  float vis = 1.0, light_depth = 0.0, through_in = 1.0, through_out = 1.0;
 #if defined(LUCENT_SHADOWS) && !defined(LUCENT_ENVIRONMENT)
   {  // How far the light travels through the object to this point: its depth behind the first surface.
     vec4 lc = u_light_vp * vec4(v_world, 1.0);
@@ -155,7 +162,11 @@ void main() {
 #ifdef LUCENT_SPECULAR
     if (dot(nn, to_eye) > 0.0) {
       vec3 r = 2.0 * dot(nn, to_eye) * nn - to_eye;
-      spec = u_rho_s * u_incident * prefiltered(r, clamp_alpha(u_alpha));
+      float ks = u_rho_s;
+#ifdef LUCENT_TRANSLUCENT
+      ks = schlick(u_rho_s, dot(nn, to_eye));
+#endif
+      spec = ks * u_incident * prefiltered(r, clamp_alpha(u_alpha));
     }
 #endif
 #else
@@ -163,8 +174,24 @@ void main() {
     diff = u_rho_d * albedo * (u_incident * ci);
     front = vec3(u_rho_d * u_incident * max(dot(nn, u_front_light_dir), 0.0));
     behind = vec3(u_incident * max(-dot(nn, u_light_dir), 0.0));
+#ifdef LUCENT_TRANSLUCENT
+    if (u_back_weight > 0.0) {
+      float f0 = min(u_rho_s, 0.999);
+      through_out = 1.0 + u_back_weight * ((1.0 - schlick(f0, max(dot(nn, to_eye), 0.0))) / (1.0 - f0) - 1.0);
+      through_in = 1.0 + u_back_weight * ((1.0 - schlick(f0, ci)) / (1.0 - f0) - 1.0);
+    }
+#endif
 #ifdef LUCENT_SPECULAR
-    spec = vec3(u_rho_s * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
+    float ks = u_rho_s;
+#ifdef LUCENT_TRANSLUCENT
+    {
+      vec3 h = u_light_dir + to_eye;
+      float hl = length(h);
+      float f = hl > 1e-12 ? schlick(u_rho_s, max(dot(h / hl, to_eye), 0.0)) : u_rho_s;
+      if (u_back_weight > 0.0) ks += u_back_weight * (f - u_rho_s);
+    }
+#endif
+    spec = vec3(ks * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
 #endif
 #endif
   }
@@ -186,8 +213,8 @@ void main() {
     behind = vec3(0.5 * u_rho_d * u_incident * (1.0 - vis));
 #endif
     float d = (isnan(raw) || isinf(raw)) ? 0.0 : max(raw, 0.0);
-    vec3 transmit = p * exp(-u_sigma_tr * d);
-    outc += vis * diff + albedo * transmit * (1.0 - u_absorption) * behind;
+    vec3 transmit = u_back_weight * p * exp(-u_sigma_tr * d);
+    outc += through_out * (through_in * vis * diff + albedo * transmit * (1.0 - u_absorption) * behind);
   }
 #else
 #ifdef LUCENT_REVERSED

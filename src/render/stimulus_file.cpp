@@ -193,9 +193,10 @@ StimulusScene LoadedStimulus::scene() const {
   }
   sc.camera = frame_sphere(b.centre(), radius_, aspect, view_direction(spec.azimuth_deg, spec.elevation_deg), spec.margin,
                            spec.fov_deg);
-  // The translucent mode's medium (the path-traced reference's, Medium{} without a [medium]) in
+  // The translucent mode's medium (the path-traced reference's: marble without a [medium]) in
   // mesh units at the print size, and the thickness behind each vertex, measured once per mesh.
-  const Medium md = spec.medium.value_or(Medium{});
+  static const Medium marble = LUCENT_VALUE(medium_preset("marble"));
+  const Medium md = spec.medium.value_or(marble);
   const float extent = std::max({b.extent().x, b.extent().y, b.extent().z, 1e-12f});
   sc.translucency = {md.sigma_tr() * (md.size_mm / extent), md.g};
   if (spec.material.mode == ward::Mode::Translucent) {
@@ -244,8 +245,10 @@ Result<LoadedStimulus> load_stimulus_files(const StimulusSpec& spec) {
 }
 
 Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
-                               const std::filesystem::path& out) {
-  Result<RenderOutput> r = renderer.render(stim.scene(), {stim.spec.width, stim.spec.height});
+                               const std::filesystem::path& out, std::optional<Effects> effects) {
+  StimulusScene sc = stim.scene();
+  if (effects) sc.effects_override = effects;
+  Result<RenderOutput> r = renderer.render(sc, {stim.spec.width, stim.spec.height});
   if (!r) return r.error();
   return write_stimulus_image(out, r->color, stim.spec.exposure);
 }

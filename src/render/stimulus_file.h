@@ -79,6 +79,6 @@ Status write_stimulus_image(const std::filesystem::path& out, const Image& linea
 // Renders one loaded stimulus with `renderer` (a current GL context is needed) and writes it as
 // write_stimulus_image does.
 Status render_stimulus_to_file(StimulusRenderer& renderer, const LoadedStimulus& stim,
-                               const std::filesystem::path& out);
+                               const std::filesystem::path& out, std::optional<Effects> effects = std::nullopt);
 
 }  // namespace lucent

@@ -82,6 +82,14 @@ inline float ward_specular(const glm::vec3& n, const glm::vec3& l, const glm::ve
   return std::min(lobe * ratio, kMaxRadiance);
 }
 
+// Schlick's Fresnel reflectance for reflectance f0 at normal incidence and cos of the angle
+// between the view and the half vector (or the normal): f0 at 0 degrees, 1 at grazing.
+inline float schlick(float f0, float cos_theta) {
+  const float c = std::clamp(1.0f - cos_theta, 0.0f, 1.0f);
+  const float c2 = c * c;
+  return f0 + (1.0f - f0) * c2 * c2 * c;
+}
+
 // Per pixel inputs that both the GPU and the twin see.
 struct Sample {
   glm::vec3 normal;        // shading normal, any length (0: no light but ambient)
@@ -99,6 +107,9 @@ struct Terms {
   glm::vec3 colour{1.0f};     // the medium's colour: base colour times texture
   glm::vec3 lights{1.0f};     // the sum of the lights' scales (one lamp: 1; an environment: its integral / pi)
   float visibility = 1.0f;    // of the directional light (shadows), 1 without them
+  // Translucent: what the boundary lets through (1 - Fresnel, relative to normal incidence) on
+  // the light's way in at this point (the direct diffuse) and on its way out towards the eye.
+  float through_in = 1.0f, through_out = 1.0f;
   // Translucent mode: the light that enters the object on the way to the point (uncoloured),
   // and what of it comes through (attenuation along its path times the phase lobe).
   glm::vec3 behind{0.0f}, transmit{0.0f};
@@ -106,7 +117,10 @@ struct Terms {
 
 // Directional light (top, front, back, free): l unit, towards the light; l_front the same light
 // on the observer's side (observer_side in shading.h).
-inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l, const glm::vec3& l_front) {
+// `back` (translucent mode): how far the light is behind the object, 0 in front of the plane
+// facing the viewer to 1 straight behind it; the back form's terms are blended in by it.
+inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l, const glm::vec3& l_front,
+                               float back = 0.0f) {
   Terms t;
   const glm::vec3 albedo = m.base_color * s.albedo;
   t.colour = albedo;
@@ -118,7 +132,22 @@ inline Terms directional_terms(const Sample& s, const Material& m, const glm::ve
   t.diffuse = m.rho_d * albedo * (m.incident * ci);
   t.front = glm::vec3(m.rho_d * m.incident * std::max(glm::dot(n, l_front), 0.0f));
   t.behind = glm::vec3(m.incident * std::max(-glm::dot(n, l), 0.0f));
-  t.specular = glm::vec3(m.rho_s * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
+  // The translucent mode's back form: the boundary is a dielectric, its reflectance rising from
+  // rho_s at normal incidence towards 1 at grazing (Fresnel; most of what a back lamp shows on
+  // it), and the light's way in and out through it losing what Fresnel reflects.
+  float ks = m.rho_s;
+  if (m.mode == Mode::Translucent && back > 0.0f) {
+    const glm::vec3 h = l + s.to_eye;
+    const float hl = glm::length(h);
+    const float f = hl > 1e-12f ? schlick(m.rho_s, std::max(glm::dot(h / hl, s.to_eye), 0.0f)) : m.rho_s;
+    const float f0 = std::min(m.rho_s, 0.999f);
+    const float out = (1.0f - schlick(f0, std::max(glm::dot(n, s.to_eye), 0.0f))) / (1.0f - f0);
+    const float in = (1.0f - schlick(f0, ci)) / (1.0f - f0);
+    ks += back * (f - m.rho_s);
+    t.through_out = 1.0f + back * (out - 1.0f);
+    t.through_in = 1.0f + back * (in - 1.0f);
+  }
+  t.specular = glm::vec3(ks * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
   return t;
 }
 
@@ -134,7 +163,7 @@ inline glm::vec3 combine(const Terms& t, const Material& m, bool use_ambient = t
     // The front form (Eq. 1: the light's own diffuse where it arrives) and the back form (Eq. 2's
     // transmitted light, L_i - t L_i, lifted to a path of length d: exp(-sigma_tr d), concentrated
     // by the phase lobe) for the light that enters elsewhere on its way to the point.
-    else out += t.visibility * t.diffuse + t.colour * t.transmit * (1.0f - a) * t.behind;
+    else out += t.through_out * (t.through_in * t.visibility * t.diffuse + t.colour * t.transmit * (1.0f - a) * t.behind);
   }
   if (use_specular) out += t.visibility * t.specular;
   for (int c = 0; c < 3; ++c) {
