@@ -31,7 +31,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
            {"", {"stimulus", "material", "lighting", "camera", "image", "medium"}},
            {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
            {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
-           {"lighting", {"preset", "direction", "environment", "lamp_radius_deg"}},
+           {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows"}},
            {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
            {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target"}},
            {"image", {"width", "height", "exposure", "background"}}}) {
@@ -82,6 +82,8 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   s.environment = rel(env);
   LUCENT_TRY(lamp, r.number("lighting.lamp_radius_deg", s.lamp_radius_deg, 0.01, 45.0));
   s.lamp_radius_deg = float(lamp);
+  LUCENT_TRY(shadows, r.boolean("lighting.shadows", s.shadows));
+  s.shadows = shadows;
 
   if (r.node("medium")) {
     Medium md;
@@ -161,7 +163,7 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
        "\nabsorption = " + num(m.absorption) + "\nincident = " + num(m.incident) + "\nambient = " + num(m.ambient) +
        "\nbase_color = " + vec(m.base_color) + "\n";
   t += "\n[lighting]\npreset = " + quoted(preset_name(s.lighting)) + "\ndirection = " + vec(s.light_direction) +
-       "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\n";
+       "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\nshadows = " + (s.shadows ? "true" : "false") + "\n";
   if (s.environment) t += "environment = " + quoted(std::filesystem::absolute(*s.environment).string()) + "\n";
   t += "\n[camera]\nazimuth_deg = " + num(s.azimuth_deg) + "\nelevation_deg = " + num(s.elevation_deg) +
        "\nfov_deg = " + num(s.fov_deg) + "\nmargin = " + num(s.margin) + "\ntarget = " + vec(s.target) + "\n";
@@ -183,6 +185,7 @@ StimulusScene LoadedStimulus::scene() const {
   sc.lighting.preset = spec.lighting;
   sc.lighting.direction = spec.light_direction;
   sc.lighting.environment = environment;
+  sc.lighting.shadows = spec.shadows;
   const float aspect = float(spec.width) / float(spec.height);
   const Bounds b = compute_bounds(*mesh);
   // The stimulus fills the frame: the mesh's own bounding sphere, not its box's, fits the view.

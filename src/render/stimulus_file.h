@@ -34,6 +34,7 @@ struct StimulusSpec {
   // lamp's angular radius. The shader ignores both.
   std::optional<Medium> medium;
   float lamp_radius_deg = 1.0f;
+  bool shadows = true;  // a directional booth's shadows on the opaque object (the translucent mode always has them)
 };
 
 Result<StimulusSpec> load_stimulus(const std::filesystem::path& path);
