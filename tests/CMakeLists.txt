@@ -2,14 +2,20 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One executable per area; each test carries labels: quick (seconds, no data), full (shared data
-# or heavier work), needs_display (a GLFW window under Xvfb).
+# or heavier work), needs_display (a GLFW window under Xvfb), fault (killed processes, a full
+# disk, an unwritable place: the tests named by FAULTS, a gtest filter, carry it instead).
 function(lucent_test name)
-  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL;FAULTS" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main lucent_warnings lucent_sanitizers)
   target_compile_definitions(${name} PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}"
     LUCENT_BINARY="$<TARGET_FILE:lucent>")
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" DISCOVERY_TIMEOUT 60)
+  if(T_FAULTS)
+    gtest_discover_tests(${name} TEST_FILTER "-${T_FAULTS}" PROPERTIES LABELS "${T_LABEL}" DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} TEST_FILTER "${T_FAULTS}" PROPERTIES LABELS fault DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)
@@ -26,7 +32,7 @@ find_program(XVFB_RUN xvfb-run REQUIRED)
 add_test(NAME GlWindow.OpensWithACoreContextAndPresents
   COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:test_gl_window>)
 set_tests_properties(GlWindow.OpensWithACoreContextAndPresents PROPERTIES LABELS needs_display)
-lucent_test(test_cli LABEL quick SOURCES test_cli.cpp LIBS lucent_io lucent_render nlohmann_json::nlohmann_json)
+lucent_test(test_cli LABEL quick FAULTS "Cli.RenderToAnUnwritablePlaceFailsCleanly" SOURCES test_cli.cpp LIBS lucent_io lucent_render nlohmann_json::nlohmann_json)
 add_dependencies(test_cli lucent)
 target_compile_definitions(test_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_demo LABEL integration SOURCES test_demo.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
@@ -45,9 +51,9 @@ add_test(NAME ViewE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24" $<TARGET
 set_tests_properties(ViewE2E PROPERTIES LABELS needs_display TIMEOUT 120)
 lucent_test(test_stimulus_file LABEL quick SOURCES test_stimulus_file.cpp LIBS lucent_render)
 target_compile_definitions(test_stimulus_file PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-lucent_test(test_experiment LABEL quick SOURCES test_experiment.cpp LIBS lucent_experiment SQLite::SQLite3)
+lucent_test(test_experiment LABEL quick FAULTS "Store.AFullDatabaseIsReportedBeforeTheFirstTrial" SOURCES test_experiment.cpp LIBS lucent_experiment SQLite::SQLite3)
 target_compile_definitions(test_experiment PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-lucent_test(test_session_cli LABEL full SOURCES test_session_cli.cpp LIBS lucent_experiment SQLite::SQLite3)
+lucent_test(test_session_cli LABEL full FAULTS "SessionFaults.*" SOURCES test_session_cli.cpp LIBS lucent_experiment SQLite::SQLite3)
 target_compile_definitions(test_session_cli PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_session_cli lucent)
 

@@ -33,7 +33,7 @@ struct KeyHelp {
 // reflectance and roughness by keyboard; these are those three, and the rest of the scene.
 constexpr KeyHelp kKeys[] = {
     {"Q / A", "rho_d up / down (0.05)"},       {"W / S", "rho_s up / down (0.02)"},
-    {"E / D", "alpha up / down (x1.25)"},      {"M", "mode: reversed <-> opaque"},
+    {"E / D", "alpha up / down (x1.25)"},      {"M", "mode: opaque -> reversed -> translucent"},
     {"L", "next lighting preset"},             {"arrows", "orbit the camera"},
     {"mesh / texture", "type paths, then load"},
     {"mouse drag", "orbit the camera"},        {"P", "screenshot (the stimulus, without the UI)"},
