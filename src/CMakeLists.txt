@@ -69,7 +69,7 @@ target_link_libraries(lucent_experiment INTERFACE lucent_sanitizers)
 
 add_library(lucent_analysis STATIC analysis/plots.cpp analysis/report.cpp analysis/stats.cpp analysis/tables.cpp)
 target_link_libraries(lucent_analysis PUBLIC lucent_core lucent_experiment
-  PRIVATE SQLite::SQLite3 PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
+  PRIVATE PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)
 
 add_library(lucent_study STATIC study/stages.cpp study/stimulus_set.cpp)

@@ -1,6 +1,5 @@
 #include "analysis/report.h"
 
-#include <sqlite3.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -12,6 +11,7 @@
 #include "analysis/plots.h"
 #include "core/atomic_file.h"
 #include "core/version.h"
+#include "experiment/store.h"
 
 namespace lucent::analysis {
 
@@ -257,36 +257,20 @@ Result<std::vector<std::filesystem::path>> write_report(const Analysis& a, const
 
 Result<std::vector<std::filesystem::path>> write_psych_ds(const std::filesystem::path& db, const Analysis& a,
                                                           const std::filesystem::path& dir) {
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    sqlite3_close(h);
-    return Error::bad_input(db.string() + ": cannot open the database");
-  }
-  const char* sql =
-      "SELECT s.participant_id, s.number, s.kind, s.status, t.trial_index, t.block, t.repetition, t.geometry, t.texture, "
-      "t.lighting, t.area, t.view, r.rating, r.rt_ms, r.shown_at, r.answered_at FROM response r "
-      "JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
-      "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ? "
-      "ORDER BY s.participant_id, s.number, t.trial_index";
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h, sql, -1, &st, nullptr);
-  sqlite3_bind_text(st, 1, a.protocol.hash.c_str(), -1, SQLITE_TRANSIENT);
-  const char* cols[] = {"participant_id", "session", "session_kind", "session_status", "trial", "block", "repetition",
-                        "geometry", "texture", "lighting", "area", "view", "rating", "rt_ms", "shown_at", "answered_at"};
+  Result<std::unique_ptr<experiment::StoreReader>> reader = experiment::StoreReader::open(db);
+  if (!reader) return reader.error();
+  Result<std::vector<std::vector<std::string>>> rows = (*reader)->response_rows(a.protocol.hash);
+  if (!rows) return rows.error();
+  const std::vector<std::string>& cols = experiment::StoreReader::response_columns();
   std::string csv;
-  for (size_t i = 0; i < 16; ++i) csv += std::string(i ? "," : "") + cols[i];
+  for (size_t i = 0; i < cols.size(); ++i) csv += std::string(i ? "," : "") + cols[i];
   csv += "\n";
-  while (sqlite3_step(st) == SQLITE_ROW) {
-    for (int i = 0; i < 16; ++i) {
-      const unsigned char* t = sqlite3_column_text(st, i);
-      csv += std::string(i ? "," : "") + csv_field(t ? reinterpret_cast<const char*>(t) : "NA");
-    }
+  for (const std::vector<std::string>& row : *rows) {
+    for (size_t i = 0; i < row.size(); ++i) csv += std::string(i ? "," : "") + csv_field(row[i]);
     csv += "\n";
   }
-  sqlite3_finalize(st);
-  sqlite3_close(h);
   nlohmann::json variables = nlohmann::json::array();
-  for (const char* c : cols) variables.push_back(c);
+  for (const std::string& c : cols) variables.push_back(c);
   const nlohmann::json desc = {
       {"@context", "https://schema.org/"},
       {"@type", "Dataset"},

@@ -1,6 +1,6 @@
 #include "analysis/tables.h"
 
-#include <sqlite3.h>
+#include "experiment/store.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,35 +10,6 @@
 namespace lucent::analysis {
 
 namespace {
-
-struct Db {
-  sqlite3* h = nullptr;
-  ~Db() {
-    if (h) sqlite3_close_v2(h);
-  }
-};
-
-class Query {
- public:
-  Query(sqlite3* db, const std::string& sql) { ok_ = sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) == SQLITE_OK; }
-  ~Query() { sqlite3_finalize(s_); }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-  bool ok() const { return ok_; }
-  void bind(int i, const std::string& v) { sqlite3_bind_text(s_, i, v.c_str(), int(v.size()), SQLITE_TRANSIENT); }
-  void bind(int i, int v) { sqlite3_bind_int(s_, i, v); }
-  bool row() { return sqlite3_step(s_) == SQLITE_ROW; }
-  std::string text(int c) const {
-    const unsigned char* t = sqlite3_column_text(s_, c);
-    return t ? reinterpret_cast<const char*>(t) : "";
-  }
-  double num(int c) const { return sqlite3_column_double(s_, c); }
-  int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
-
- private:
-  sqlite3_stmt* s_ = nullptr;
-  bool ok_ = false;
-};
 
 size_t index_of(const std::vector<std::string>& v, const std::string& s) {
   return size_t(std::find(v.begin(), v.end(), s) - v.begin());
@@ -72,13 +43,9 @@ void mark_row_max(Table& t) {
 }  // namespace
 
 Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOptions& options) {
-  Db db;
-  if (!std::filesystem::exists(path)) return Error::bad_input(path.string() + ": no such database");
-  if (sqlite3_open_v2(path.c_str(), &db.h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-    return Error::bad_input(path.string() + ": cannot open the database");
-  auto fail = [&](const std::string& what) {
-    return Error::runtime(path.string() + ": " + what + ": " + sqlite3_errmsg(db.h));
-  };
+  Result<std::unique_ptr<experiment::StoreReader>> reader = experiment::StoreReader::open(path);
+  if (!reader) return reader.error();
+  const experiment::StoreReader& db = **reader;
 
   Analysis an;
   an.complete_only = options.complete_only;
@@ -87,10 +54,10 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
     if (!p) return p.error();
     an.protocol = std::move(p).value();
   } else {
-    Query q(db.h, "SELECT text, name FROM protocol");
-    if (!q.ok()) return fail("read the protocols (is this a Lucent session database?)");
+    Result<std::vector<experiment::StoreReader::StoredProtocol>> stored = db.protocols();
+    if (!stored) return stored.error();
     std::vector<std::pair<std::string, std::string>> found;
-    while (q.row()) found.push_back({q.text(0), q.text(1)});
+    for (const auto& sp : *stored) found.push_back({sp.text, sp.name});
     if (found.empty()) return Error::bad_input(path.string() + ": holds no sessions yet");
     if (found.size() > 1) {
       std::string names;
@@ -108,22 +75,18 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
   std::unordered_map<int64_t, size_t> session_person;
   std::vector<std::string> people;
   {
-    Query q(db.h,
-            "SELECT s.id, s.participant_id, s.status, s.number, (SELECT COUNT(*) FROM response r WHERE r.session_id = s.id), "
-            "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id) FROM session s JOIN protocol p ON p.id = s.protocol_id "
-            "WHERE p.hash = ?1 ORDER BY s.participant_id, s.number");
-    if (!q.ok()) return fail("list the sessions (is this a Lucent session database?)");
-    q.bind(1, P.hash);
+    Result<std::vector<experiment::StoreReader::SessionSummary>> sessions = db.sessions(P.hash);
+    if (!sessions) return sessions.error();
     std::map<std::string, size_t> index;
-    while (q.row()) {
-      const std::string who = q.text(1), status = q.text(2);
-      if (status != "finished")
-        an.unfinished_participants.push_back(who + " (session " + std::to_string(q.i64(3)) + ": " + status + ", " +
-                                             std::to_string(q.i64(4)) + " of " + std::to_string(q.i64(5)) + " answered)");
-      if (only_finished && status != "finished") continue;
+    for (const auto& s : *sessions) {
+      const std::string& who = s.participant;
+      if (s.status != "finished")
+        an.unfinished_participants.push_back(who + " (session " + std::to_string(s.number) + ": " + s.status + ", " +
+                                             std::to_string(s.answered) + " of " + std::to_string(s.trials) + " answered)");
+      if (only_finished && s.status != "finished") continue;
       auto [it, fresh] = index.try_emplace(who, people.size());
       if (fresh) people.push_back(who);
-      session_person[q.i64(0)] = it->second;
+      session_person[s.id] = it->second;
     }
   }
   // Conditions -> their place in the protocol's factor orders.
@@ -132,14 +95,15 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
   };
   std::unordered_map<int64_t, Where> conditions;
   {
-    Query q(db.h, "SELECT id, geometry, texture, lighting, area, view FROM condition");
-    if (!q.ok()) return fail("read the conditions");
-    while (q.row()) {
-      const Where w{index_of(P.geometries, q.text(1)), index_of(P.textures, q.text(2)), index_of(P.lightings, q.text(3)),
-                    index_of(P.areas, q.text(4)), index_of(P.views, q.text(5))};
+    Result<std::vector<experiment::StoreReader::StoredCondition>> stored = db.conditions();
+    if (!stored) return stored.error();
+    for (const auto& sc : *stored) {
+      const experiment::Condition& c = sc.condition;
+      const Where w{index_of(P.geometries, c.geometry), index_of(P.textures, c.texture), index_of(P.lightings, c.lighting),
+                    index_of(P.areas, c.area), index_of(P.views, c.view)};
       if (w.g < P.geometries.size() && w.x < P.textures.size() && w.l < P.lightings.size() && w.a < P.areas.size() &&
           w.v < P.views.size())
-        conditions[q.i64(0)] = w;
+        conditions[sc.id] = w;
     }
   }
   // The SQL step: ratings summed per session and condition, over the covering index
@@ -150,21 +114,16 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
   std::vector<double> sum(people.size() * ncell, 0.0);
   std::vector<int> count(people.size() * ncell, 0);
   {
-    Query q(db.h,
-            "SELECT session_id, condition_id, SUM(rating), COUNT(*) FROM response WHERE session_id IN "
-            "(SELECT s.id FROM session s JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ?1 AND "
-            "(?2 = 0 OR s.status = 'finished')) GROUP BY session_id, condition_id");
-    if (!q.ok()) return fail("sum the ratings");
-    q.bind(1, P.hash);
-    q.bind(2, only_finished);
-    while (q.row()) {
-      auto person = session_person.find(q.i64(0));
-      auto where = conditions.find(q.i64(1));
+    Result<std::vector<experiment::StoreReader::CellSum>> sums = db.cell_sums(P.hash, only_finished != 0);
+    if (!sums) return sums.error();
+    for (const auto& cs : *sums) {
+      auto person = session_person.find(cs.session_id);
+      auto where = conditions.find(cs.condition_id);
       if (person == session_person.end() || where == conditions.end()) continue;
       const size_t k = person->second * ncell + cell_of(where->second);
-      sum[k] += q.num(2);
-      count[k] += int(q.i64(3));
-      an.responses += size_t(q.i64(3));
+      sum[k] += cs.sum;
+      count[k] += int(cs.count);
+      an.responses += size_t(cs.count);
     }
   }
   // Each participant's repeated ratings of a cell averaged first (a rerun's too).

@@ -187,6 +187,8 @@ class Stmt {
     sqlite3_clear_bindings(s_);
   }
   int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
+  double num(int c) const { return sqlite3_column_double(s_, c); }
+  bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
   std::string text(int c) const {
     const unsigned char* t = sqlite3_column_text(s_, c);
     return t ? reinterpret_cast<const char*>(t) : "";
@@ -510,6 +512,112 @@ Result<int64_t> Store::count_responses(int64_t session_id) const {
   if (session_id) q.bind(1, session_id);
   if (q.step() != SQLITE_ROW) return impl_->fail("count responses");
   return q.i64(0);
+}
+
+struct StoreReader::Impl {
+  sqlite3* db = nullptr;
+  std::string path;
+  ~Impl() {
+    if (db) sqlite3_close_v2(db);
+  }
+  Error fail(const std::string& what) const {
+    return Error::runtime(path + ": " + what + ": " + sqlite3_errmsg(db) + " (is this a Lucent session database?)");
+  }
+};
+
+StoreReader::StoreReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+StoreReader::~StoreReader() = default;
+
+Result<std::unique_ptr<StoreReader>> StoreReader::open(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Error::bad_input(path.string() + ": no such database");
+  auto impl = std::make_unique<Impl>();
+  impl->path = path.string();
+  if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+    return Error::bad_input(path.string() + ": cannot open the database");
+  return std::unique_ptr<StoreReader>(new StoreReader(std::move(impl)));
+}
+
+Result<std::vector<StoreReader::StoredProtocol>> StoreReader::protocols() const {
+  Stmt q(impl_->db, "SELECT text, name FROM protocol");
+  if (!q.ok()) return impl_->fail("read the protocols");
+  std::vector<StoredProtocol> out;
+  while (q.step() == SQLITE_ROW) out.push_back({q.text(0), q.text(1)});
+  return out;
+}
+
+Result<std::vector<StoreReader::SessionSummary>> StoreReader::sessions(const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT s.id, s.participant_id, s.status, s.number, (SELECT COUNT(*) FROM response r WHERE r.session_id = s.id), "
+         "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id) FROM session s JOIN protocol p ON p.id = s.protocol_id "
+         "WHERE p.hash = ?1 ORDER BY s.participant_id, s.number");
+  if (!q.ok()) return impl_->fail("list the sessions");
+  q.bind(1, protocol_hash);
+  std::vector<SessionSummary> out;
+  while (q.step() == SQLITE_ROW) {
+    SessionSummary s;
+    s.id = q.i64(0);
+    s.participant = q.text(1);
+    s.status = q.text(2);
+    s.number = q.i64(3);
+    s.answered = q.i64(4);
+    s.trials = q.i64(5);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+Result<std::vector<StoreReader::StoredCondition>> StoreReader::conditions() const {
+  Stmt q(impl_->db, "SELECT id, geometry, texture, lighting, area, view FROM condition");
+  if (!q.ok()) return impl_->fail("read the conditions");
+  std::vector<StoredCondition> out;
+  while (q.step() == SQLITE_ROW) out.push_back({q.i64(0), {q.text(1), q.text(2), q.text(3), q.text(4), q.text(5)}});
+  return out;
+}
+
+Result<std::vector<StoreReader::CellSum>> StoreReader::cell_sums(const std::string& protocol_hash, bool finished_only) const {
+  Stmt q(impl_->db,
+         "SELECT session_id, condition_id, SUM(rating), COUNT(*) FROM response WHERE session_id IN "
+         "(SELECT s.id FROM session s JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ?1 AND "
+         "(?2 = 0 OR s.status = 'finished')) GROUP BY session_id, condition_id");
+  if (!q.ok()) return impl_->fail("sum the ratings");
+  q.bind(1, protocol_hash).bind(2, finished_only ? 1 : 0);
+  std::vector<CellSum> out;
+  while (q.step() == SQLITE_ROW) {
+    CellSum c;
+    c.session_id = q.i64(0);
+    c.condition_id = q.i64(1);
+    c.sum = q.num(2);
+    c.count = q.i64(3);
+    out.push_back(c);
+  }
+  return out;
+}
+
+const std::vector<std::string>& StoreReader::response_columns() {
+  static const std::vector<std::string> cols = {"participant_id", "session", "session_kind", "session_status", "trial",
+                                                "block", "repetition", "geometry", "texture", "lighting", "area", "view",
+                                                "rating", "rt_ms", "shown_at", "answered_at"};
+  return cols;
+}
+
+Result<std::vector<std::vector<std::string>>> StoreReader::response_rows(const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT s.participant_id, s.number, s.kind, s.status, t.trial_index, t.block, t.repetition, t.geometry, t.texture, "
+         "t.lighting, t.area, t.view, r.rating, r.rt_ms, r.shown_at, r.answered_at FROM response r "
+         "JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ? "
+         "ORDER BY s.participant_id, s.number, t.trial_index");
+  if (!q.ok()) return impl_->fail("read the responses");
+  q.bind(1, protocol_hash);
+  std::vector<std::vector<std::string>> out;
+  const size_t n = response_columns().size();
+  while (q.step() == SQLITE_ROW) {
+    std::vector<std::string> row;
+    for (size_t i = 0; i < n; ++i) row.push_back(q.is_null(int(i)) ? "NA" : q.text(int(i)));
+    out.push_back(std::move(row));
+  }
+  return out;
 }
 
 }  // namespace lucent::experiment

@@ -103,6 +103,48 @@ class Store {
   std::string path_;
 };
 
+// Read-only queries of a session database, for the analysis: nothing here writes, and SQLite
+// stays in store.cpp. Errors name the database and what was being read.
+class StoreReader {
+ public:
+  ~StoreReader();
+  StoreReader(const StoreReader&) = delete;
+  StoreReader& operator=(const StoreReader&) = delete;
+  static Result<std::unique_ptr<StoreReader>> open(const std::filesystem::path& path);
+
+  struct StoredProtocol {
+    std::string text, name;
+  };
+  Result<std::vector<StoredProtocol>> protocols() const;
+  struct SessionSummary {
+    int64_t id = 0, number = 0, answered = 0, trials = 0;
+    std::string participant, status;
+  };
+  // The protocol's sessions, by participant and number.
+  Result<std::vector<SessionSummary>> sessions(const std::string& protocol_hash) const;
+  struct StoredCondition {
+    int64_t id = 0;
+    Condition condition;
+  };
+  Result<std::vector<StoredCondition>> conditions() const;
+  struct CellSum {
+    int64_t session_id = 0, condition_id = 0, count = 0;
+    double sum = 0;
+  };
+  // Ratings summed per session and condition over the covering index (no join, no text keys).
+  Result<std::vector<CellSum>> cell_sums(const std::string& protocol_hash, bool finished_only) const;
+  // Every response of the protocol with its trial and session, as text ("NA" for NULL), in
+  // participant, session and trial order; the columns are kResponseColumns.
+  static const std::vector<std::string>& response_columns();
+  Result<std::vector<std::vector<std::string>>> response_rows(const std::string& protocol_hash) const;
+
+  struct Impl;
+
+ private:
+  explicit StoreReader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
 // Now, as ISO 8601 UTC with milliseconds.
 std::string utc_now();
 
