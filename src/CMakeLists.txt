@@ -23,7 +23,7 @@ add_library(lucent_render STATIC
   render/camera.cpp render/effect_choice.cpp render/egl_context.cpp render/environment.cpp render/gl_util.cpp
   render/glfw_context.cpp render/lambert_renderer.cpp render/medium.cpp render/shading.cpp render/shading_glsl.cpp
   render/stimulus_file.cpp render/stimulus_renderer.cpp)
-target_link_libraries(lucent_render PUBLIC lucent_core lucent_io lucent_raytrace
+target_link_libraries(lucent_render PUBLIC lucent_core lucent_io lucent_raytrace lucent_bake
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_render INTERFACE lucent_sanitizers)
 

@@ -10,6 +10,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/default_scene.h"
+#include "bake/ao_integrator.h"
 #include "raytrace/thickness.h"
 #include "render/gl_context.h"
 #include "test_support.h"
@@ -36,11 +37,17 @@ class Shader : public ::testing::Test {
     auto rs = raytrace::RayScene::build(*scene_mesh_);
     ASSERT_TRUE(rs.ok());
     thickness_ = new std::vector<float>(raytrace::vertex_thickness(**rs, *scene_mesh_, {.samples = 16}));
+    bake::AoOptions ao;
+    ao.samples = 32;
+    auto occ = bake::ambient_occlusion(**rs, scene_mesh_->positions, scene_mesh_->normals, ao);
+    ASSERT_TRUE(occ.ok());
+    occlusion_ = new std::vector<float>(std::move(occ).value());
   }
   static void TearDownTestSuite() {
     delete renderer_;
     delete scene_mesh_;
     delete thickness_;
+    delete occlusion_;
     delete ctx_;
   }
 
@@ -57,6 +64,7 @@ class Shader : public ::testing::Test {
     s.camera = frame_bounds(compute_bounds(*scene_mesh_), 4.0f / 3.0f);
     s.background = {0.05f, 0.05f, 0.05f};
     s.thickness = thickness_;
+    s.occlusion = occlusion_;
     s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f};  // per unit: the fins pass light, the body hardly
     return s;
   }
@@ -88,11 +96,13 @@ class Shader : public ::testing::Test {
   static StimulusRenderer* renderer_;
   static Mesh* scene_mesh_;
   static std::vector<float>* thickness_;
+  static std::vector<float>* occlusion_;
 };
 GlContext* Shader::ctx_ = nullptr;
 StimulusRenderer* Shader::renderer_ = nullptr;
 Mesh* Shader::scene_mesh_ = nullptr;
 std::vector<float>* Shader::thickness_ = nullptr;
+std::vector<float>* Shader::occlusion_ = nullptr;
 
 TEST_F(Shader, GpuMatchesTwinInBothModesAndAllPresets) {
   for (Mode mode : {Mode::Opaque, Mode::Reversed, Mode::Translucent})
@@ -318,6 +328,49 @@ TEST_F(Shader, TranslucentThinPartsLightUpWhenBackLitAndThickPartsDoNot) {
   const auto [thin_o, thick_o] = face_means(Mode::Opaque);
   EXPECT_LT(thin_o, 0.01);
   EXPECT_LT(thick_o, 0.01);
+}
+
+TEST_F(Shader, OcclusionDarkensTheCrevicesUnderTheDiffusedBoothAndNothingOnASphere) {
+  // Under the environment the ambient and diffuse terms are multiplied by the AO of Eq. 1: on the
+  // default scene's crevices the render darkens (its mean by at least 3 %, no pixel brightens), and
+  // on a sphere, which occludes nothing of itself (AO 1 everywhere), it is the same image.
+  auto mean_and = [&](StimulusScene s, bool occlusion, Image* out_img) {
+    s.lighting.occlusion = occlusion;
+    s.material.rho_s = 0.0f;
+    Result<RenderOutput> out = renderer_->render(s, {80, 60});
+    EXPECT_TRUE(out.ok());
+    EXPECT_EQ(out->effects.has(Effects::Occlusion), occlusion);
+    if (out_img) *out_img = out->color;
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < 60; ++y)
+      for (int x = 0; x < 80; ++x)
+        if (out->color.at(x, y, 3) > 0) sum += out->color.at(x, y, 1), ++n;
+    return sum / std::max(n, 1);
+  };
+  StimulusScene s = scene(Mode::Opaque, LightingPreset::Diffused);
+  Image with, without;
+  const double m_with = mean_and(s, true, &with), m_without = mean_and(s, false, &without);
+  EXPECT_LT(m_with, 0.97 * m_without);
+  for (size_t i = 0; i < with.pixels.size(); ++i) EXPECT_LE(with.pixels[i], without.pixels[i] + 1e-4f);
+  const Mesh sphere = test::icosphere(1.0f, 3);
+  auto rs = raytrace::RayScene::build(sphere);
+  ASSERT_TRUE(rs.ok());
+  bake::AoOptions ao;
+  ao.samples = 64;
+  auto occ = bake::ambient_occlusion(**rs, sphere.positions, sphere.normals, ao);
+  ASSERT_TRUE(occ.ok());
+  for (float v : *occ) EXPECT_NEAR(v, 1.0f, 1e-6f);
+  StimulusScene ss = s;
+  ss.mesh = &sphere;
+  ss.thickness = nullptr;
+  ss.occlusion = &*occ;
+  ss.camera = frame_bounds(compute_bounds(sphere), 4.0f / 3.0f);
+  Image a, b;
+  mean_and(ss, true, &a);
+  mean_and(ss, false, &b);
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  for (size_t i = 0; i < a.pixels.size(); ++i) EXPECT_NEAR(a.pixels[i], b.pixels[i], 1e-5f);
 }
 
 TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {

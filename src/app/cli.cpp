@@ -236,7 +236,7 @@ const std::vector<Command>& commands() {
                               {"format", "png|exr", "file type when writing to a folder", "png"},
                               {"lambert", "", "plain Lambert preview of the geometry instead", ""},
                               {"effects", "all|auto", "auto: leave out each optional effect (specular, texture, ambient, "
-                               "shadows) whose omission changes a 160 x 120 probe by less than --tolerance; reports "
+                               "shadows, occlusion) whose omission changes a 160 x 120 probe by less than --tolerance; reports "
                                "what it kept and the time saved", "all"},
                               {"tolerance", "E", "relative RMSE an omitted effect may cost (--effects auto)", "0.01"}}),
        0, 1000, run_render},

@@ -61,9 +61,14 @@ std::vector<float> vertex_thickness(const RayScene& scene, const Mesh& mesh, con
   }
   std::vector<float> out(mesh.positions.size(), 0.0f);
   parallel_for(mesh.positions.size(), o.threads, [&](size_t i) { out[i] = thickness_at(scene, mesh.positions[i], normals[i], i, o); });
+  return smooth_over_edges(mesh, std::move(out), o.smoothing);
+}
+
+std::vector<float> smooth_over_edges(const Mesh& mesh, std::vector<float> out, int passes) {
+  if (out.size() != mesh.positions.size()) return out;
   std::vector<double> sum(out.size());
   std::vector<int> count(out.size());
-  for (int pass = 0; pass < o.smoothing; ++pass) {
+  for (int pass = 0; pass < passes; ++pass) {
     std::fill(sum.begin(), sum.end(), 0.0);
     std::fill(count.begin(), count.end(), 0);
     for (size_t i = 0; i + 2 < mesh.indices.size(); i += 3)

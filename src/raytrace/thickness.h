@@ -22,6 +22,9 @@ struct ThicknessOptions {
   int threads = 0;             // 0: all cores
 };
 
+// `passes` of x <- (x + mean of the one-ring neighbours) / 2 over a per-vertex value.
+std::vector<float> smooth_over_edges(const Mesh& mesh, std::vector<float> values, int passes);
+
 // One point (mesh units). `index` picks the point's own stream of directions.
 float thickness_at(const RayScene& scene, const glm::vec3& p, const glm::vec3& n, uint64_t index,
                    const ThicknessOptions& o);

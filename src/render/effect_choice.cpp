@@ -63,7 +63,7 @@ Result<EffectChoice> choose_effects(StimulusRenderer& renderer, const LoadedStim
     Effects::Bit bit;
     const char* name;
   } optional[] = {{Effects::Specular, "specular"}, {Effects::Texture, "texture"}, {Effects::Ambient, "ambient"},
-                  {Effects::Shadows, "shadows"}};
+                  {Effects::Shadows, "shadows"}, {Effects::Occlusion, "occlusion"}};
   for (const auto& o : optional) {
     if (!ch.full.has(o.bit)) continue;
     // The translucent mode's back form needs the light's depth map: shadows are part of it.

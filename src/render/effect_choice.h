@@ -1,5 +1,5 @@
 // Only the effects a stimulus calls for, decided by measurement (`lucent render --effects auto`):
-// each optional effect of the shader (specular, texture, ambient, shadows) is left out in turn on a
+// each optional effect of the shader (specular, texture, ambient, shadows, occlusion) is left out in turn on a
 // small probe render, and it stays out when the image changes by less than the tolerance against
 // the all-effects render. The mode (opaque, reversed, translucent) and the lighting are the
 // stimulus's own and are never dropped.

@@ -14,8 +14,11 @@
 //                          light: visibility of its direct from behind through the vertex
 //                          light, the translucent back      thickness
 //                          form's path through the object
+//   7    Occlusion         ambient and environment diffuse  unoccluded
+//                          times the AO of Eq. 1 at each
+//                          vertex (the diffused booth)
 //
-// Every one of the 128 combinations is valid (tests compile them all). An eighth, internal bit
+// Every one of the 256 combinations is valid (tests compile them all). A ninth, internal bit
 // adds the G-buffer outputs that tests compare with the C++ twin.
 #pragma once
 
@@ -33,10 +36,11 @@ struct Effects {
     Ambient = 1u << 4,
     Translucent = 1u << 5,
     Shadows = 1u << 6,
-    GBuffer = 1u << 7,  // internal: tests and the CPU twin read these outputs
+    Occlusion = 1u << 7,
+    GBuffer = 1u << 8,  // internal: tests and the CPU twin read these outputs
   };
-  static constexpr uint32_t kUserBits = 0x7f;
-  static constexpr uint32_t kVariantCount = 128;
+  static constexpr uint32_t kUserBits = 0xff;
+  static constexpr uint32_t kVariantCount = 256;
 
   uint32_t bits = 0;
 
@@ -54,6 +58,7 @@ struct Effects {
     if (has(Ambient)) s += "#define LUCENT_AMBIENT 1\n";
     if (has(Translucent)) s += "#define LUCENT_TRANSLUCENT 1\n";
     if (has(Shadows)) s += "#define LUCENT_SHADOWS 1\n";
+    if (has(Occlusion)) s += "#define LUCENT_OCCLUSION 1\n";
     if (has(GBuffer)) s += "#define LUCENT_GBUFFER 1\n";
     return s;
   }
@@ -65,6 +70,7 @@ struct Effects {
     s += has(Environment) ? "+environment" : "+directional";
     if (has(Ambient)) s += "+ambient";
     if (has(Shadows)) s += "+shadows";
+    if (has(Occlusion)) s += "+occlusion";
     if (has(GBuffer)) s += "+gbuffer";
     return s;
   }

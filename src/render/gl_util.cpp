@@ -150,10 +150,11 @@ void GlTexture::bind(int unit) const {
   glBindTexture(target_, id_);
 }
 
-GpuMesh::GpuMesh(const Mesh& mesh, const std::vector<float>* thickness) : index_count_(int32_t(mesh.indices.size())) {
+GpuMesh::GpuMesh(const Mesh& mesh, const std::vector<float>* thickness, const std::vector<float>* occlusion)
+    : index_count_(int32_t(mesh.indices.size())) {
   glGenVertexArrays(1, &vao_);
   glBindVertexArray(vao_);
-  glGenBuffers(5, buffers_);
+  glGenBuffers(6, buffers_);
   auto attrib = [&](int slot, GLuint buf, const void* data, size_t bytes, int comps) {
     glBindBuffer(GL_ARRAY_BUFFER, buf);
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_STATIC_DRAW);
@@ -179,6 +180,12 @@ GpuMesh::GpuMesh(const Mesh& mesh, const std::vector<float>* thickness) : index_
     glDisableVertexAttribArray(3);
     glVertexAttrib1f(3, 0.0f);
   }
+  if (occlusion && occlusion->size() == mesh.positions.size()) {
+    attrib(4, buffers_[5], occlusion->data(), occlusion->size() * sizeof(float), 1);
+  } else {
+    glDisableVertexAttribArray(4);
+    glVertexAttrib1f(4, 1.0f);
+  }
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers_[3]);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(),
                GL_STATIC_DRAW);
@@ -186,7 +193,7 @@ GpuMesh::GpuMesh(const Mesh& mesh, const std::vector<float>* thickness) : index_
 }
 
 GpuMesh::~GpuMesh() {
-  glDeleteBuffers(5, buffers_);
+  glDeleteBuffers(6, buffers_);
   glDeleteVertexArrays(1, &vao_);
 }
 

@@ -44,15 +44,17 @@ class ShaderProgram {
 // Attribute locations: 0 position, 1 normal, 2 UV0 (zeros when the mesh has none).
 class GpuMesh {
  public:
-  // `thickness`, when given, is a float per vertex (attribute 3; 0 without it).
-  explicit GpuMesh(const Mesh& mesh, const std::vector<float>* thickness = nullptr);
+  // `thickness` and `occlusion`, when given, are a float per vertex (attributes 3 and 4; 0 and 1
+  // without them).
+  explicit GpuMesh(const Mesh& mesh, const std::vector<float>* thickness = nullptr,
+                   const std::vector<float>* occlusion = nullptr);
   ~GpuMesh();
   GpuMesh(const GpuMesh&) = delete;
   GpuMesh& operator=(const GpuMesh&) = delete;
   void draw() const;
 
  private:
-  uint32_t vao_ = 0, buffers_[5] = {0, 0, 0, 0, 0};
+  uint32_t vao_ = 0, buffers_[6] = {0, 0, 0, 0, 0, 0};
   int32_t index_count_ = 0;
 };
 

@@ -135,6 +135,9 @@ Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_
   for (const LightingPresetInfo& info : lighting_presets())
     if (info.preset == lighting.preset) environment = info.environment;
   e = e.with(Effects::Environment, environment);
+  // Under the environment the opaque object occludes its own light (AO, Eq. 1 of the printing
+  // paper); a translucent one's crevices are lit from inside, and the reversed mode is the paper's.
+  e = e.with(Effects::Occlusion, environment && lighting.occlusion && m.mode == ward::Mode::Opaque);
   // A directional booth casts shadows on the opaque and translucent object (the translucent mode
   // needs the light's path in any case); the reversed mode is the paper's Eq. 7, which has none.
   e = e.with(Effects::Shadows, !environment && ((lighting.shadows && m.mode == ward::Mode::Opaque) ||
@@ -188,6 +191,11 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     const glm::vec3 tau = glm::exp(-ctx.medium.sigma_tr * d);
     const float p = env ? 1.0f : phase_lobe(ctx.medium.g, glm::dot(-ctx.light_dir, sample.to_eye));
     t.transmit = ctx.back_weight * p * tau;
+  }
+  if (fx.has(Effects::Occlusion)) {
+    const float ao = std::isfinite(sample.occlusion) ? std::clamp(sample.occlusion, 0.0f, 1.0f) : 1.0f;
+    t.ambient *= ao;
+    if (fx.has(Effects::Environment) && ctx.environment) t.diffuse *= ao;
   }
   return ward::combine(t, mat, fx.has(Effects::Ambient), true, fx.has(Effects::Specular));
 }

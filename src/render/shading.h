@@ -40,6 +40,7 @@ struct Lighting {
   LightingPreset preset = LightingPreset::Diffused;
   glm::vec3 direction{0.3f, 1.0f, 0.4f};              // Directional: towards the light, world space
   bool shadows = true;                                // directional light: the object shadows itself
+  bool occlusion = true;                              // environment: ambient occlusion of the object itself
   std::shared_ptr<const Environment> environment;     // Diffused; the procedural one when empty
 };
 

@@ -8,16 +8,19 @@ layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
 layout(location = 3) in float a_thickness;
+layout(location = 4) in float a_occlusion;
 uniform mat4 u_view_proj;
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 out float v_thickness;
+out float v_occlusion;
 void main() {
   v_world = a_position;
   v_normal = a_normal;
   v_uv = a_uv;
   v_thickness = a_thickness;
+  v_occlusion = a_occlusion;
   gl_Position = u_view_proj * vec4(a_position, 1.0);
 }
 )";
@@ -30,6 +33,7 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 in float v_thickness;
+in float v_occlusion;
 uniform vec3 u_eye;
 uniform float u_rho_d, u_rho_s, u_alpha, u_absorption, u_incident, u_ambient;
 uniform vec3 u_base_color;
@@ -195,6 +199,13 @@ void main() {
 #endif
 #endif
   }
+  float ao = (isnan(v_occlusion) || isinf(v_occlusion)) ? 1.0 : clamp(v_occlusion, 0.0, 1.0);
+#ifdef LUCENT_OCCLUSION
+  amb *= ao;
+#ifdef LUCENT_ENVIRONMENT
+  diff *= ao;
+#endif
+#endif
   vec3 outc = vec3(0.0);
 #ifdef LUCENT_AMBIENT
   outc += amb;
@@ -240,7 +251,7 @@ void main() {
   o_color = vec4(outc, 1.0);
 #ifdef LUCENT_GBUFFER
   o_normal = vec4(n, light_depth);
-  o_world = vec4(v_world, 1.0);
+  o_world = vec4(v_world, 1.0 + ao);  // alpha > 0 marks the object; 1 + its occlusion
   o_albedo = vec4(albedo_tex, v_thickness);
 #endif
 }

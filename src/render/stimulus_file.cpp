@@ -9,6 +9,7 @@
 #include "io/detail/toml_fields.h"
 #include "io/image_io.h"
 #include "io/mesh_import.h"
+#include "bake/ao_integrator.h"
 #include "raytrace/thickness.h"
 
 namespace lucent {
@@ -31,7 +32,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
            {"", {"stimulus", "material", "lighting", "camera", "image", "medium"}},
            {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
            {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
-           {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows"}},
+           {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows", "occlusion"}},
            {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
            {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target"}},
            {"image", {"width", "height", "exposure", "background"}}}) {
@@ -84,6 +85,8 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   s.lamp_radius_deg = float(lamp);
   LUCENT_TRY(shadows, r.boolean("lighting.shadows", s.shadows));
   s.shadows = shadows;
+  LUCENT_TRY(occlusion, r.boolean("lighting.occlusion", s.occlusion));
+  s.occlusion = occlusion;
 
   if (r.node("medium")) {
     Medium md;
@@ -163,7 +166,8 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
        "\nabsorption = " + num(m.absorption) + "\nincident = " + num(m.incident) + "\nambient = " + num(m.ambient) +
        "\nbase_color = " + vec(m.base_color) + "\n";
   t += "\n[lighting]\npreset = " + quoted(preset_name(s.lighting)) + "\ndirection = " + vec(s.light_direction) +
-       "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\nshadows = " + (s.shadows ? "true" : "false") + "\n";
+       "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\nshadows = " + (s.shadows ? "true" : "false") +
+       "\nocclusion = " + (s.occlusion ? "true" : "false") + "\n";
   if (s.environment) t += "environment = " + quoted(std::filesystem::absolute(*s.environment).string()) + "\n";
   t += "\n[camera]\nazimuth_deg = " + num(s.azimuth_deg) + "\nelevation_deg = " + num(s.elevation_deg) +
        "\nfov_deg = " + num(s.fov_deg) + "\nmargin = " + num(s.margin) + "\ntarget = " + vec(s.target) + "\n";
@@ -186,6 +190,7 @@ StimulusScene LoadedStimulus::scene() const {
   sc.lighting.direction = spec.light_direction;
   sc.lighting.environment = environment;
   sc.lighting.shadows = spec.shadows;
+  sc.lighting.occlusion = spec.occlusion;
   const float aspect = float(spec.width) / float(spec.height);
   const Bounds b = compute_bounds(*mesh);
   // The stimulus fills the frame: the mesh's own bounding sphere, not its box's, fits the view.
@@ -210,6 +215,23 @@ StimulusScene LoadedStimulus::scene() const {
         thickness_ = std::make_shared<const std::vector<float>>(raytrace::vertex_thickness(**rs, *mesh));
     }
     sc.thickness = thickness_.get();
+  }
+  // Under the environment: the AO of Eq. 1 at each vertex, measured once per mesh (128 directions,
+  // one pass of neighbour averaging against the sampling noise).
+  if (effects_for(sc.material, sc.lighting, false).has(Effects::Occlusion)) {
+    if (occlusion_of_ != mesh.get() || !occlusion_ || occlusion_->size() != mesh->positions.size()) {
+      occlusion_of_ = mesh.get();
+      occlusion_.reset();
+      if (Result<std::unique_ptr<raytrace::RayScene>> rs = raytrace::RayScene::build(*mesh)) {
+        Mesh normals_of = *mesh;
+        if (!normals_of.has_normals()) compute_smooth_normals(normals_of);
+        bake::AoOptions ao;
+        ao.samples = 128;
+        if (Result<std::vector<float>> v = bake::ambient_occlusion(**rs, normals_of.positions, normals_of.normals, ao))
+          occlusion_ = std::make_shared<const std::vector<float>>(raytrace::smooth_over_edges(*mesh, std::move(v).value(), 1));
+      }
+    }
+    sc.occlusion = occlusion_.get();
   }
   // A local view looks at a point of the bounding box instead of its centre (same distance).
   const glm::vec3 shift = b.lo + spec.target * b.extent() - b.centre();

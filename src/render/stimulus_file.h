@@ -35,6 +35,7 @@ struct StimulusSpec {
   std::optional<Medium> medium;
   float lamp_radius_deg = 1.0f;
   bool shadows = true;  // a directional booth's shadows on the opaque object (the translucent mode always has them)
+  bool occlusion = true;  // the diffused booth: ambient occlusion of the object itself
 };
 
 Result<StimulusSpec> load_stimulus(const std::filesystem::path& path);
@@ -66,6 +67,8 @@ struct LoadedStimulus {
   mutable size_t radius_vertices_ = 0;
   mutable const Mesh* thickness_of_ = nullptr;
   mutable std::shared_ptr<const std::vector<float>> thickness_;
+  mutable const Mesh* occlusion_of_ = nullptr;
+  mutable std::shared_ptr<const std::vector<float>> occlusion_;
   mutable float radius_ = 1.0f;
 };
 

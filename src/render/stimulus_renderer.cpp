@@ -56,11 +56,14 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   }
   // Re-upload only what changed: the viewer draws the same mesh every frame.
   const std::vector<float>* thickness = fx.has(Effects::Translucent) ? scene.thickness : nullptr;
-  if (!mesh_ || mesh_key_ != scene.mesh || mesh_key_size_ != scene.mesh->indices.size() || thickness_key_ != thickness) {
-    mesh_ = std::make_unique<GpuMesh>(*scene.mesh, thickness);
+  const std::vector<float>* occlusion = fx.has(Effects::Occlusion) ? scene.occlusion : nullptr;
+  if (!mesh_ || mesh_key_ != scene.mesh || mesh_key_size_ != scene.mesh->indices.size() || thickness_key_ != thickness ||
+      occlusion_key_ != occlusion) {
+    mesh_ = std::make_unique<GpuMesh>(*scene.mesh, thickness, occlusion);
     mesh_key_ = scene.mesh;
     mesh_key_size_ = scene.mesh->indices.size();
     thickness_key_ = thickness;
+    occlusion_key_ = occlusion;
   }
   if (shadows) {
     GLint fbo = 0, viewport[4] = {0, 0, 0, 0};
@@ -218,6 +221,7 @@ Image shade_gbuffer(const RenderOutput& g, const StimulusScene& scene) {
       s.albedo = {g.albedo.at(x, y, 0), g.albedo.at(x, y, 1), g.albedo.at(x, y, 2)};
       s.thickness = g.albedo.at(x, y, 3);
       s.light_depth = g.normal.at(x, y, 3);
+      s.occlusion = g.world.at(x, y, 3) - 1.0f;
       const glm::vec3 c = shade(s, scene.material, ctx);
       out.at(x, y, 0) = c.r;
       out.at(x, y, 1) = c.g;

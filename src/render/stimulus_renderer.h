@@ -37,6 +37,8 @@ struct StimulusScene {
   // the medium's attenuation and phase. Without thickness, nothing attenuates.
   const std::vector<float>* thickness = nullptr;
   Translucency translucency;
+  // Under the environment: the AO of Eq. 1 at each vertex (1: open). Without it, nothing occludes.
+  const std::vector<float>* occlusion = nullptr;
   // The variant is derived from the scene (effects_for); tests and benchmarks may force one.
   std::optional<Effects> effects_override;
 };
@@ -76,6 +78,7 @@ class StimulusRenderer {
   std::unique_ptr<GpuMesh> mesh_;
   const Mesh* mesh_key_ = nullptr;
   const std::vector<float>* thickness_key_ = nullptr;
+  const std::vector<float>* occlusion_key_ = nullptr;
   size_t mesh_key_size_ = 0;
   std::unique_ptr<GlTexture> texture_, env_texture_;
   const Image* texture_key_ = nullptr;

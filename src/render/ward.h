@@ -99,6 +99,7 @@ struct Sample {
   // With shadows: how far the directional light travels through the object to reach the point
   // (mesh units; 0: the first surface it meets, lit), from the depth map.
   float light_depth = 0.0f;
+  float occlusion = 1.0f;  // AO of Eq. 1 at the point (1: open), with occlusion
 };
 
 struct Terms {
