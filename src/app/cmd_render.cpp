@@ -15,16 +15,24 @@
 namespace lucent::cli {
 
 std::vector<Option> stimulus_options() {
-  return {{"width", "W", "image width in pixels", "800, or the stimulus file's"},
-          {"height", "H", "image height in pixels", "600, or the stimulus file's"},
-          {"mode", "MODE", "reversed (Eq. 7), opaque (Eq. 6) or translucent (thickness, phase, oblique light)", "reversed"},
-          {"lighting", "PRESET", lighting_preset_list(), "diffused"},
+  // The defaults are StimulusSpec's and ward::Material's own, printed from them.
+  const StimulusSpec d;
+  auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
+  return {{"width", "W", "image width in pixels", std::to_string(d.width) + ", or the stimulus file's"},
+          {"height", "H", "image height in pixels", std::to_string(d.height) + ", or the stimulus file's"},
+          {"mode", "MODE", "reversed (Eq. 7), opaque (Eq. 6) or translucent (thickness, phase, oblique light)",
+           ward::mode_name(d.material.mode)},
+          {"lighting", "PRESET", lighting_preset_list(), preset_name(d.lighting)},
           {"environment", "FILE", "HDR map (.hdr, .exr) for diffused lighting", "procedural"},
           {"texture", "PNG", "print texture as albedo (the mesh needs UVs)", ""},
-          {"rho-d", "X", "diffuse reflectance rho_d, 0..1", "0.7"},
-          {"rho-s", "X", "specular reflectance rho_s, 0..1", "0.06"},
-          {"alpha", "X", "roughness alpha, 1e-4..1", "0.12"},
-          {"exposure", "EV", "display exposure in stops (PNG only)", "0"}};
+          {"rho-d", "X", "diffuse reflectance rho_d, 0..1", num(d.material.rho_d)},
+          {"rho-s", "X", "specular reflectance rho_s, 0..1", num(d.material.rho_s)},
+          {"alpha", "X", "roughness alpha, 1e-4..1", num(d.material.alpha)},
+          {"exposure", "EV", "display exposure in stops (PNG only)", num(d.exposure)}};
 }
 
 Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
