@@ -69,6 +69,8 @@ class StimulusWorkspace final : public Workspace {
     spec.light_direction = light_direction_;
     spec.azimuth_deg = azimuth_;
     spec.elevation_deg = elevation_;
+    // The translucent mode sees the medium the reference will trace.
+    spec.medium = LUCENT_VALUE(medium_preset(medium_presets()[size_t(medium_pick_)].name));
     const int vh = std::max(1, f.height - int(kPanelHeight));
     spec.width = f.width;
     spec.height = vh;
