@@ -64,7 +64,6 @@ int bench_render(const Args& args) {
 
   nlohmann::json rows = nlohmann::json::array();
   StimulusRenderer renderer;
-  std::vector<std::shared_ptr<std::vector<float>>> thickness_keep;
   for (StimulusSpec spec : *specs_r) {
     // Speed is about the shader: the default is the paper's 1920 x 1080.
     if (!args.value("width")) spec.width = 1920;
@@ -75,17 +74,13 @@ int bench_render(const Args& args) {
     Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
     if (Status s = fb.check(); !s) return report(s.error());
 
+    // One stimulus per variant: a scene points into its stimulus (thickness, occlusion).
+    std::vector<LoadedStimulus> moded(kVariants, *stim);
     std::vector<StimulusScene> scenes;
-    for (const Variant& v : variants) {
-      LoadedStimulus moded = *stim;
-      moded.spec.material.mode = v.mode;
-      moded.spec.lighting = spec.lighting;
-      StimulusScene sc = moded.scene();
-      sc.lighting.shadows = v.shadows;
-      // The thickness lives in `moded`'s cache: keep it alive with the scene.
-      if (sc.thickness) thickness_keep.push_back(std::make_shared<std::vector<float>>(*sc.thickness));
-      if (sc.thickness) sc.thickness = thickness_keep.back().get();
-      scenes.push_back(sc);
+    for (int v = 0; v < kVariants; ++v) {
+      moded[size_t(v)].spec.material.mode = variants[v].mode;
+      moded[size_t(v)].spec.shadows = variants[v].shadows;
+      scenes.push_back(moded[size_t(v)].scene());
     }
     std::vector<double> ms[kVariants];
     for (long f = -2; f < *frames; ++f) {  // two warm-up rounds compile and upload

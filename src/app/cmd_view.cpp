@@ -105,8 +105,7 @@ int run_view(const Args& args) {
       }
     }
     if (!io.WantCaptureMouse && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
-      az += io.MouseDelta.x * 0.4f;
-      el = std::clamp(el + io.MouseDelta.y * 0.4f, -85.0f, 85.0f);
+      orbit_drag(io.MouseDelta.x, io.MouseDelta.y, az, el);
     }
 
     ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);

@@ -34,4 +34,10 @@ inline bool apply_viewer_key(int key, ward::Material& m, float& azimuth, float& 
   }
 }
 
+// A mouse drag of (dx, dy) pixels orbits the camera: 0.4 degrees a pixel, elevation within +-85.
+inline void orbit_drag(float dx, float dy, float& azimuth, float& elevation) {
+  azimuth += dx * 0.4f;
+  elevation = std::clamp(elevation + dy * 0.4f, -85.0f, 85.0f);
+}
+
 }  // namespace lucent::cli

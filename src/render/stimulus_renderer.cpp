@@ -64,12 +64,15 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     mesh_key_size_ = scene.mesh->indices.size();
     thickness_key_ = thickness;
     occlusion_key_ = occlusion;
+    // The depth map's sphere, measured once per mesh rather than every frame.
+    mesh_centre_ = compute_bounds(*scene.mesh).centre();
+    mesh_radius_ = bounding_radius(*scene.mesh, mesh_centre_);
   }
   if (shadows) {
     GLint fbo = 0, viewport[4] = {0, 0, 0, 0};
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
     glGetIntegerv(GL_VIEWPORT, viewport);
-    lv = scene_light_view(scene);
+    lv = light_view(light_direction(scene.lighting, scene.camera), mesh_centre_, mesh_radius_, kShadowMapSize);
     shadow_map_->bind_for_drawing();
     depth_program_->use();
     depth_program_->set("u_view_proj", lv.view_proj);

@@ -79,6 +79,8 @@ class StimulusRenderer {
   const Mesh* mesh_key_ = nullptr;
   const std::vector<float>* thickness_key_ = nullptr;
   const std::vector<float>* occlusion_key_ = nullptr;
+  glm::vec3 mesh_centre_{0.0f};
+  float mesh_radius_ = 1.0f;
   size_t mesh_key_size_ = 0;
   std::unique_ptr<GlTexture> texture_, env_texture_;
   const Image* texture_key_ = nullptr;

@@ -40,8 +40,7 @@ class ExportWorkspace final : public Workspace {
   }
 
   void drag(float dx, float dy) override {
-    az_ += dx * 0.4f;
-    el_ = std::clamp(el_ + dy * 0.4f, -85.0f, 85.0f);
+    orbit_drag(dx, dy, az_, el_);
   }
 
   float panel_height(const Frame&) const override { return kPanelHeight; }

@@ -40,8 +40,7 @@ class StimulusWorkspace final : public Workspace {
   }
 
   void drag(float dx, float dy) override {
-    azimuth_ += dx * 0.4f;
-    elevation_ = std::clamp(elevation_ + dy * 0.4f, -85.0f, 85.0f);
+    orbit_drag(dx, dy, azimuth_, elevation_);
   }
 
   float panel_height(const Frame&) const override { return kPanelHeight; }
