@@ -59,7 +59,7 @@ add_dependencies(test_session_cli lucent)
 
 # The session window under Xvfb, driven by xdotool.
 add_executable(test_session_gui test_session_gui.cpp)
-target_link_libraries(test_session_gui PRIVATE lucent_core SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main lucent_warnings
+target_link_libraries(test_session_gui PRIVATE lucent_core lucent_io SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main lucent_warnings
   lucent_sanitizers)
 target_compile_definitions(test_session_gui PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_DATA_DIR}" LUCENT_BINARY="$<TARGET_FILE:lucent>")
 add_dependencies(test_session_gui lucent)

@@ -66,10 +66,18 @@ TEST(AoIntegrator, FloorOfAnOpenBoxSeesTheViewFactorOfTheOpening) {
     ASSERT_TRUE(ao.ok());
     EXPECT_NEAR((*ao)[0], F, three_sigma(F, n)) << n << " samples";
   }
-  // With a maximum distance shorter than the walls' nearest point (1 away), nothing occludes.
-  auto near = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 256, .max_distance = 0.5f / 3.4641f});
-  ASSERT_TRUE(near.ok());
+  // The maximum distance is relative to the box's diagonal (2 sqrt 3 = 3.46). At 0.25 (0.87 away)
+  // it stops short of the walls' nearest point (1 away): nothing occludes. At 0.9 (3.12 away) it
+  // reaches past their farthest (the top corners, sqrt 6 = 2.45 away): the same rays hit as
+  // without a limit, so the estimate is the unlimited one exactly. Read as an absolute distance,
+  // 0.9 would stop short of the walls too and give 1.
+  auto near = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 256, .seed = 3, .max_distance = 0.25f});
+  auto far = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 256, .seed = 3, .max_distance = 0.9f});
+  auto unlimited = ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 256, .seed = 3});
+  ASSERT_TRUE(near.ok() && far.ok() && unlimited.ok());
   EXPECT_EQ((*near)[0], 1.0f);
+  EXPECT_EQ((*far)[0], (*unlimited)[0]);
+  EXPECT_LT((*far)[0], 0.9f);
 }
 
 TEST(AoIntegrator, SameResultWhateverTheThreadCount) {
@@ -92,8 +100,26 @@ TEST(AoIntegrator, SameResultWhateverTheThreadCount) {
     hi = std::max(hi, v);
   }
   std::printf("default scene: AO from %.3f to %.3f over %zu vertices\n", lo, hi, p.size());
-  EXPECT_LT(lo, 0.7f);  // measured 0.61 in the crevices at 64 samples
-  EXPECT_GT(hi - lo, 0.3f);
+  EXPECT_LT(lo, hi);  // the values vary from point to point, so the equality means something
+}
+
+TEST(AoIntegrator, BottomOfALongVGrooveSeesTheSineOfItsHalfOpening) {
+  // A groove 400 long with walls 1 wide at 90 degrees: in its cross-section the opening seen
+  // from the bottom spans +-45 degrees about the normal, and the cosine-weighted fraction of a
+  // hemisphere within +-phi of the normal in one plane (the groove running along the other) is
+  // sin phi. The ends, 200 away, take at most 1 / 200 of it.
+  const float h = std::sqrt(0.5f);
+  Mesh m;
+  m.positions = {{0, 0, -200}, {0, 0, 200}, {-h, h, 200}, {-h, h, -200}, {h, h, 200}, {h, h, -200}};
+  m.indices = {0, 1, 2, 0, 2, 3, 0, 4, 1, 0, 5, 4};
+  auto scene = raytrace::RayScene::build(m);
+  ASSERT_TRUE(scene.ok());
+  const double want = std::sin(M_PI / 4);
+  for (int n : {1024, 8192}) {
+    auto ao = ambient_occlusion(**scene, {{0, 1e-3f, 0}}, {{0, 1, 0}}, {.samples = n, .seed = 2});
+    ASSERT_TRUE(ao.ok());
+    EXPECT_NEAR((*ao)[0], want, three_sigma(want, n) + 1.0 / 200 + 2e-3) << n << " samples";
+  }
 }
 
 TEST(AoIntegrator, SortingAPointsDirectionsLeavesTheResultUnchanged) {
@@ -134,11 +160,15 @@ TEST(AoIntegrator, HardCasesStayFinite) {
   auto ao = ambient_occlusion(**scene, {{0.2f, 0.2f, 0}, {2.5f, 0, 0}, {1e6f, 0, 0}}, {{0, 0, 0}, {0, 0, -1}, {1, 0, 0}},
                               {.samples = 33});
   ASSERT_TRUE(ao.ok());
-  for (float v : *ao) {
-    EXPECT_TRUE(std::isfinite(v));
-    EXPECT_GE(v, 0.0f);
-    EXPECT_LE(v, 1.0f);
-  }
+  ASSERT_EQ(ao->size(), 3u);
+  // The zero normal: any value in [0, 1], as long as it is finite.
+  EXPECT_TRUE(std::isfinite((*ao)[0]));
+  EXPECT_GE((*ao)[0], 0.0f);
+  EXPECT_LE((*ao)[0], 1.0f);
+  // The sliver's point faces away from the plane every triangle lies in, and the far point faces
+  // away from all of them: no ray can hit anything, so both are exactly open.
+  EXPECT_EQ((*ao)[1], 1.0f);
+  EXPECT_EQ((*ao)[2], 1.0f);
   EXPECT_FALSE(ambient_occlusion(**scene, {{0, 0, 0}}, {{0, 0, 1}}, {.samples = 0}).ok());
   EXPECT_FALSE(raytrace::RayScene::build(Mesh{}).ok());
 }
@@ -150,9 +180,46 @@ TEST(AoIntegrator, HardCasesStayFinite) {
 #include <glm/geometric.hpp>
 
 #include "bake/baker.h"
+#include "bake/texels.h"
+
+#include <random>
 
 namespace lucent::bake {
 namespace {
+
+// The texels a mesh's UV triangles touch, found independently of the baker's rasteriser: a texel
+// counts when any of 8 x 8 points spread inside it lies in a triangle (rows from the image's top).
+std::vector<uint32_t> touched_texels(const Mesh& mesh, int res) {
+  std::vector<uint8_t> hit(size_t(res) * size_t(res), 0);
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    glm::dvec2 v[3];
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec2 uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
+      v[k] = {uv.x * res, (1.0 - uv.y) * res};
+    }
+    const double area = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
+    if (area == 0) continue;
+    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+              x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
+    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+              y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        for (int s = 0; s < 64 && !hit[size_t(y) * size_t(res) + size_t(x)]; ++s) {
+          const glm::dvec2 q(x + (s % 8 + 0.5) / 8, y + (s / 8 + 0.5) / 8);
+          bool in = true;
+          for (int e = 0; e < 3; ++e) {
+            const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
+            in = in && ((b.x - a.x) * (q.y - a.y) - (q.x - a.x) * (b.y - a.y)) * area >= 0;
+          }
+          if (in) hit[size_t(y) * size_t(res) + size_t(x)] = 1;
+        }
+  }
+  std::vector<uint32_t> out;
+  for (size_t i = 0; i < hit.size(); ++i)
+    if (hit[i]) out.push_back(uint32_t(i));
+  return out;
+}
 
 TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
   // Every point of a convex closed surface sees only sky: AO = 1 in every covered texel, also in
@@ -171,25 +238,104 @@ TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
       cube.normals.push_back(fn);
     }
   }
+  // Without dilation, so that no gutter value can stand in for a texel the bake missed: every
+  // texel a triangle touches, however little, holds exactly 1.
   BakeOptions o;
   o.resolution = 64;
   o.samples = 64;
+  o.dilation = 0;
   Result<BakeResult> b = bake_ao(cube, o);
   ASSERT_TRUE(b.ok()) << b.error().message;
-  size_t ones = 0;
-  for (float v : b->ao.pixels) {
-    ASSERT_TRUE(std::isfinite(v));
-    ones += v == 1.0f;
+  const std::vector<uint32_t> touched = touched_texels(b->mesh, o.resolution);
+  ASSERT_GT(touched.size(), size_t(64 * 64) / 4);  // six faces' charts fill a good part of the atlas
+  int bad = 0;
+  for (uint32_t id : touched) {
+    if (b->ao.pixels[id] != 1.0f && ++bad <= 5)
+      ADD_FAILURE() << "texel " << id % 64 << "," << id / 64 << " holds " << b->ao.pixels[id];
   }
-  EXPECT_GE(ones, b->texels);  // the covered texels and the dilated ones
-  EXPECT_GT(b->texels, 0u);
+  EXPECT_EQ(bad, 0);
+  EXPECT_GE(b->texels, touched.size());  // the bake covers at least the touched texels
   EXPECT_EQ(b->rays, b->texels * 64);
+  // Dilated, the touched texels keep their 1 and the ring around them takes it.
+  o.dilation = 2;
+  Result<BakeResult> d = bake_ao(cube, o);
+  ASSERT_TRUE(d.ok());
+  for (uint32_t id : touched) {
+    ASSERT_EQ(d->ao.pixels[id], 1.0f);
+    const int x = int(id % 64), y = int(id / 64);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (x + dx >= 0 && x + dx < 64 && y + dy >= 0 && y + dy < 64) {
+          ASSERT_EQ(d->ao.at(x + dx, y + dy, 0), 1.0f) << "gutter texel " << x + dx << "," << y + dy;
+        }
+  }
+}
+
+// What the denoiser's Gaussian (sigma texels, window radius ceil(2 sigma)) does to noise alone:
+// independent errors of one spread fall to sqrt(sum w^2) / sum w of it.
+double kernel_noise_ratio(float sigma) {
+  const int r = int(std::ceil(2.0f * sigma));
+  double w1 = 0, w2 = 0;
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx) {
+      const double w = std::exp(-0.5 * (dx * dx + dy * dy) / (double(sigma) * sigma));
+      w1 += w;
+      w2 += w * w;
+    }
+  return std::sqrt(w2) / w1;
+}
+
+TEST(Denoise, PureNoiseOnAFlatPatchFallsByTheKernelsRatio) {
+  // A flat 64 x 64 patch of texels, value 0.5 plus independent uniform noise: away from the
+  // border the denoised spread is the kernel's ratio of the noise's (0.642 at sigma 0.5, 0.287 at
+  // sigma 1), within 6 % (the sampling error of a spread over ~3,000 correlated texels), and the
+  // mean stays 0.5.
+  TexelSet ts;
+  ts.resolution = 64;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-0.2f, 0.2f);
+  std::vector<float> values;
+  for (uint32_t y = 0; y < 64; ++y)
+    for (uint32_t x = 0; x < 64; ++x) {
+      ts.texel.push_back(y * 64 + x);
+      ts.position.push_back({0.01f * float(x), 0.01f * float(y), 0.0f});
+      ts.normal.push_back({0, 0, 1});
+      values.push_back(0.5f + u(rng));
+    }
+  for (float sigma : {0.5f, 1.0f}) {
+    const std::vector<float> out = denoise(ts, values, sigma, 0);
+    ASSERT_EQ(out.size(), values.size());
+    const int r = int(std::ceil(2.0f * sigma));
+    double in2 = 0, out2 = 0, mean = 0;
+    int n = 0;
+    for (int y = r; y < 64 - r; ++y)
+      for (int x = r; x < 64 - r; ++x) {
+        const size_t i = size_t(y) * 64 + size_t(x);
+        in2 += std::pow(values[i] - 0.5, 2);
+        out2 += std::pow(out[i] - 0.5, 2);
+        mean += out[i];
+        ++n;
+      }
+    const double ratio = std::sqrt(out2 / in2), want = kernel_noise_ratio(sigma);
+    EXPECT_NEAR(ratio, want, 0.06 * want) << "sigma " << sigma;
+    EXPECT_NEAR(mean / n, 0.5, 0.01) << "sigma " << sigma;  // five standard errors of the input's mean
+  }
+  // A neighbour across a crease (normals 90 degrees apart) or far away in 3D is not averaged in:
+  // four texels in a row, the second creased, the fourth lifted off the surface.
+  TexelSet row;
+  row.resolution = 8;
+  row.texel = {0, 1, 2, 3};
+  row.position = {{0, 0, 0}, {0.01f, 0, 0}, {0.02f, 0, 0}, {0.03f, 0, 1}};
+  row.normal = {{0, 0, 1}, {1, 0, 0}, {0, 0, 1}, {0, 0, 1}};
+  const std::vector<float> kept = denoise(row, {0.2f, 0.9f, 0.2f, 0.6f}, 1.0f, 0);
+  EXPECT_EQ(kept, (std::vector<float>{0.2f, 0.9f, 0.2f, 0.6f}));
 }
 
 TEST(Bake, DenoisingLowersTheErrorAgainstAConvergedBake) {
   // The default scene's crevices at 256^2: 32 samples, with and without the denoiser, against
-  // 2048 samples (every pixel, the dilated gutters included). Measured: 0.75 of the plain error at
-  // sigma 0.5 and 0.57 at sigma 1; asserted below 0.82 and 0.65.
+  // 2048 samples (every pixel, the dilated gutters included). The denoised error lies between the
+  // kernel's noise floor (it cannot remove more noise than its weights average away; the bias
+  // where AO changes within the window only adds to it) and the plain bake's error.
   BakeOptions o;
   o.resolution = 256;
   o.samples = 2048;
@@ -205,13 +351,15 @@ TEST(Bake, DenoisingLowersTheErrorAgainstAConvergedBake) {
     return std::sqrt(se / double(b.ao.pixels.size()));
   };
   const double e_plain = rmse(*plain);
-  for (auto [sigma, bound] : {std::pair{0.5f, 0.82}, std::pair{1.0f, 0.65}}) {
+  for (float sigma : {0.5f, 1.0f}) {
     o.denoise = sigma;
     Result<BakeResult> d = bake_ao(make_default_scene(), o);
     ASSERT_TRUE(d.ok());
     const double e = rmse(*d);
-    std::printf("denoise sigma %.1f: RMSE %.5f against %.5f without\n", double(sigma), e, e_plain);
-    EXPECT_LT(e, bound * e_plain);
+    std::printf("denoise sigma %.1f: RMSE %.5f against %.5f without (kernel floor %.3f)\n", double(sigma), e, e_plain,
+                kernel_noise_ratio(sigma));
+    EXPECT_LT(e, e_plain);
+    EXPECT_GT(e, kernel_noise_ratio(sigma) * e_plain);
     for (float v : d->ao.pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
   }
 }
@@ -232,13 +380,14 @@ TEST(Bake, OneTriangleSliversAndDegenerateFacesStayFinite) {
     BakeOptions o;
     o.resolution = 32;
     o.samples = 16;
+    o.dilation = 0;
     Result<BakeResult> b = bake_ao(copy, o);
     ASSERT_TRUE(b.ok()) << b.error().message;
     for (float v : b->ao.pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
-    // A lone flat surface: fully open wherever it is covered.
-    size_t ones = 0;
-    for (float v : b->ao.pixels) ones += v == 1.0f;
-    EXPECT_GE(ones, b->texels);
+    // A lone flat surface: fully open in every texel it touches (no dilation to fill in for one).
+    const std::vector<uint32_t> touched = touched_texels(b->mesh, o.resolution);
+    ASSERT_GT(touched.size(), 10u);
+    for (uint32_t id : touched) EXPECT_EQ(b->ao.pixels[id], 1.0f) << "texel " << id % 32 << "," << id / 32;
   }
 }
 

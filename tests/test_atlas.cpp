@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include <glm/geometric.hpp>
+
 #include "bake/atlas.h"
 #include "bake/texels.h"
 #include "core/default_scene.h"
@@ -30,13 +32,13 @@ TEST(Atlas, CubeGetsSixChartsWithoutOverlapOrFlip) {
 }
 
 TEST(Atlas, ChartsKeepTheirGutter) {
+  // Every texel a chart's triangles touch (partly covered ones too) lies more than the gutter
+  // from every texel of another chart: 4 empty texels between them, in all eight directions.
+  constexpr int kRes = 128, kGutter = 4;
   Mesh cube = test::make_cube();
-  ASSERT_TRUE(make_atlas(cube, {.resolution = 128, .gutter = 4}).ok());
-  // Rasterise each face pair's texels (partly covered ones too); texels of different charts are
-  // at least the gutter apart: grow each chart by gutter / 2 - 1 and no texel is claimed twice.
-  const TexelSet all = rasterize_texels(cube, 128);
-  std::vector<int> chart(128 * 128, -1);
-  for (size_t f = 0; f < 6; ++f) {
+  ASSERT_TRUE(make_atlas(cube, {.resolution = kRes, .gutter = kGutter}).ok());
+  std::vector<std::vector<uint32_t>> texels(6);
+  for (size_t f = 0; f < 6; ++f) {  // the six faces are the six charts (two triangles each)
     Mesh face;
     for (int k = 0; k < 6; ++k) {
       const uint32_t v = cube.indices[6 * f + size_t(k)];
@@ -45,36 +47,70 @@ TEST(Atlas, ChartsKeepTheirGutter) {
       face.uvs.push_back(cube.uvs[v]);
       face.indices.push_back(uint32_t(k));
     }
-    for (uint32_t t : rasterize_texels(face, 128).texel) {
-      const int x = int(t % 128), y = int(t / 128);
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= 128 || yy >= 128) continue;
-          int& c = chart[size_t(yy * 128 + xx)];
-          EXPECT_TRUE(c < 0 || c == int(f)) << "charts " << c << " and " << f << " meet at " << xx << "," << yy;
-          c = int(f);
-        }
-    }
+    texels[f] = rasterize_texels(face, kRes).texel;
+    ASSERT_FALSE(texels[f].empty());
   }
+  int nearest = kRes;  // the smallest Chebyshev distance between texels of two charts
+  for (size_t a = 0; a < 6; ++a)
+    for (size_t b = a + 1; b < 6; ++b)
+      for (uint32_t ta : texels[a])
+        for (uint32_t tb : texels[b]) {
+          const int d = std::max(std::abs(int(ta % kRes) - int(tb % kRes)), std::abs(int(ta / kRes) - int(tb / kRes)));
+          nearest = std::min(nearest, d);
+        }
+  EXPECT_GE(nearest, kGutter + 1);
+  EXPECT_LE(nearest, 4 * kGutter);  // and the packer does not waste the square on wide gaps
+  const TexelSet all = rasterize_texels(cube, kRes);
   EXPECT_GT(all.texel.size(), all.fully_covered);  // partly covered texels were added
 }
 
 TEST(Atlas, DefaultSceneHasValidUvs) {
   Mesh m = make_default_scene({.subdivisions = 5});
-  Result<AtlasReport> r = make_atlas(m, {.resolution = 1024});
+  const Mesh before = m;
+  constexpr int kRes = 1024;
+  Result<AtlasReport> r = make_atlas(m, {.resolution = kRes, .max_angle_deg = 50});
   ASSERT_TRUE(r.ok()) << r.error().message;
   std::printf("default scene: %d charts, utilisation %.1f %%, stretch mean %.2f max %.2f\n", r->charts,
               100 * r->utilization, r->mean_stretch, r->max_stretch);
-  Status ok = check_uvs(m, 1024);  // the star-shaped scene cannot fold
+  Status ok = check_uvs(m, kRes);  // the star-shaped scene cannot fold
   EXPECT_TRUE(ok.ok()) << ok.error().message;
-  EXPECT_GE(r->mean_stretch, 1.0);
+  // The stretch from the UVs themselves: a triangle's flattened area is its UV area over the
+  // packing scale squared. Each chart's faces lie within 50 degrees of its seed's normal and are
+  // projected onto their area-weighted mean normal a, so sum(flattened) = |sum(A_i n_i)| >=
+  // sum(A_i n_i . seed) >= cos 50 sum(A_i): the total 3D area over the total flattened area is at
+  // most 1 / cos 50 = 1.556. And the reported mean is the area-weighted mean of A_i / flat_i.
+  ASSERT_GT(r->texels_per_unit, 0.0);
+  ASSERT_EQ(m.triangle_count(), before.triangle_count());
+  const double s2 = r->texels_per_unit * r->texels_per_unit;
+  double area3 = 0, flat = 0, weighted = 0;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    const uint32_t* i = &m.indices[3 * t];
+    const double a3 = 0.5 * glm::length(glm::cross(glm::dvec3(m.positions[i[1]] - m.positions[i[0]]),
+                                                   glm::dvec3(m.positions[i[2]] - m.positions[i[0]])));
+    const glm::dvec2 e1 = glm::dvec2(m.uvs[i[1]] - m.uvs[i[0]]) * double(kRes),
+                     e2 = glm::dvec2(m.uvs[i[2]] - m.uvs[i[0]]) * double(kRes);
+    const double f = 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x) / s2;
+    area3 += a3;
+    flat += f;
+    if (f > 0) weighted += a3 * a3 / f;
+  }
+  EXPECT_LE(area3 / flat, 1.0 / std::cos(50.0 * M_PI / 180.0));
+  EXPECT_GE(area3 / flat, 1.0);  // a projection never enlarges
+  EXPECT_NEAR(weighted / area3, r->mean_stretch, 0.01 * r->mean_stretch);  // UVs are floats
+  // A narrower cone flattens less.
+  Mesh narrow = before;
+  Result<AtlasReport> rn = make_atlas(narrow, {.resolution = kRes, .max_angle_deg = 20});
+  ASSERT_TRUE(rn.ok());
+  EXPECT_LT(rn->mean_stretch, r->mean_stretch);
+  EXPECT_LE(rn->mean_stretch, 1.0 / std::cos(2 * 20.0 * M_PI / 180.0));
 }
 
 TEST(Atlas, CheckFindsOverlapsAndFlips) {
   Mesh q;
   q.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   q.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  q.indices = {0, 1, 2, 0, 2, 3};
+  ASSERT_TRUE(check_uvs(q, 64).ok());  // the valid quad the three cases break one way each
   q.indices = {0, 1, 2, 0, 2, 3, 0, 1, 2};  // the first triangle twice
   Status s = check_uvs(q, 64);
   ASSERT_FALSE(s.ok());
@@ -83,8 +119,11 @@ TEST(Atlas, CheckFindsOverlapsAndFlips) {
   s = check_uvs(q, 64);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("flipped"), std::string::npos) << s.error().message;
+  q.indices = {0, 1, 2, 0, 2, 3};  // wound alike again, with one UV outside the square
   q.uvs[2] = {1.5f, 1};
-  EXPECT_FALSE(check_uvs(q, 64).ok());
+  s = check_uvs(q, 64);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("vertex 2 lies outside [0, 1]"), std::string::npos) << s.error().message;
 }
 
 TEST(Texels, AFullQuadCoversEveryTexelWithInterpolatedPoints) {

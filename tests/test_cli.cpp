@@ -12,6 +12,7 @@
 #include "io/image_io.h"
 #include "io/mesh_import.h"
 #include "render/stimulus_file.h"
+#include "core/colour.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -122,18 +123,35 @@ TEST(Cli, RendersAStimulusSetInOneCall) {
 }
 
 TEST(Cli, RenderWritesLinearExr) {
+  // The same render to EXR and PNG: the PNG is the display transform of the EXR (clamp, then
+  // sRGB-encode, 8 bits), pixel by pixel; an sRGB-encoded or clamped EXR fails one of the two.
   TempDir dir;
-  CliRun r = lucent("render --out '" + (dir / "s.exr").string() + "' --width 40 --height 30 --lighting back");
+  const std::string opts = " --width 40 --height 30 --lighting back";
+  CliRun r = lucent("render --out '" + (dir / "s.exr").string() + "'" + opts);
   ASSERT_EQ(r.code, 0) << r.output;
-  Result<Image> img = read_image(dir / "s.exr");
-  ASSERT_TRUE(img.ok());
+  ASSERT_EQ(lucent("render --out '" + (dir / "s.png").string() + "'" + opts).code, 0);
+  Result<Image> img = read_image(dir / "s.exr"), png = read_image(dir / "s.png");
+  ASSERT_TRUE(img.ok() && png.ok());
   ASSERT_EQ(img->channels, 4);
+  ASSERT_EQ(png->width, 40);
   float peak = 0.0f;
-  for (float v : img->pixels) {
-    ASSERT_TRUE(std::isfinite(v));
-    peak = std::max(peak, v);
-  }
-  EXPECT_GT(peak, 0.9f);  // reversed and back-lit: 1 - I_front plus ambient, linear (not clamped by sRGB)
+  int midtones = 0, bad = 0;
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const float v = img->at(x, y, c);
+        ASSERT_TRUE(std::isfinite(v));
+        peak = std::max(peak, v);
+        const float want = srgb_encode(std::clamp(v, 0.0f, 1.0f));
+        if (std::abs(png->at(x, y, std::min(c, png->channels - 1)) - want) > 0.6f / 255 && ++bad <= 5)
+          ADD_FAILURE() << x << "," << y << " channel " << c << ": EXR " << v << ", PNG " << png->at(x, y, c);
+        midtones += v > 0.05f && v < 0.5f;  // where linear and sRGB differ by 0.1 to 0.25
+      }
+  EXPECT_EQ(bad, 0);
+  EXPECT_GT(midtones, 100);
+  // Reversed and back-lit: where I_front is 0 the diffuse term is L_i = 1 and the ambient and
+  // specular terms add to it, so a linear EXR exceeds 1 where a display image cannot.
+  EXPECT_GT(peak, 1.0f);
 }
 
 TEST(Cli, RenderRefusesBadStimulusOptions) {
@@ -168,17 +186,56 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   const auto j = nlohmann::json::parse(test::read_file(dir / "bake.json"));
   EXPECT_EQ(j["options"]["samples"], 32);
   EXPECT_EQ(j["rays"].get<size_t>(), j["texels"].get<size_t>() * 32);
-  EXPECT_GT(j["atlas"]["utilization"].get<double>(), 0.1);  // 0.18 at 128 texels: the 4-texel gutters dominate
+  // The utilisation is the share of texel centres inside a UV triangle: counted here from the
+  // mesh.glb's UVs (the texels on the image's rows, v = 1 at the top).
+  {
+    const Mesh& m = glb->mesh;
+    std::vector<uint8_t> in(128 * 128, 0);
+    for (size_t t = 0; t < m.triangle_count(); ++t) {
+      glm::dvec2 v[3];
+      for (int k = 0; k < 3; ++k) v[k] = {m.uvs[m.indices[3 * t + size_t(k)]].x * 128.0, (1.0 - m.uvs[m.indices[3 * t + size_t(k)]].y) * 128.0};
+      const double area = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
+      if (area == 0) continue;
+      for (int y = std::max(0, int(std::min({v[0].y, v[1].y, v[2].y}))); y < std::min(128.0, std::max({v[0].y, v[1].y, v[2].y}) + 1); ++y)
+        for (int x = std::max(0, int(std::min({v[0].x, v[1].x, v[2].x}))); x < std::min(128.0, std::max({v[0].x, v[1].x, v[2].x}) + 1); ++x) {
+          const glm::dvec2 q(x + 0.5, y + 0.5);
+          bool inside = true;
+          for (int e = 0; e < 3; ++e) {
+            const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
+            inside = inside && ((b.x - a.x) * (q.y - a.y) - (q.x - a.x) * (b.y - a.y)) * area >= 0;
+          }
+          if (inside) in[size_t(y) * 128 + size_t(x)] = 1;
+        }
+    }
+    const double counted = double(std::count(in.begin(), in.end(), 1)) / (128.0 * 128.0);
+    EXPECT_NEAR(j["atlas"]["utilization"].get<double>(), counted, 8.0 / (128 * 128));  // centres on an edge: float UVs
+    EXPECT_GT(counted, 0.05);
+  }
   EXPECT_EQ(lucent("bake --out '" + dir.path().string() + "' --res 4").code, 2);
-  // The denoiser is on by default and recorded with its time; --denoise 0 turns it off; a negative
+  // The denoiser is on by default and recorded; --denoise 0 turns it off: the same bake without it
+  // differs, and is rougher (the mean step between covered neighbours is larger); a negative
   // sigma is refused.
   EXPECT_NEAR(j["options"]["denoise"].get<double>(), 0.7, 1e-6);
-  EXPECT_GT(j["seconds"]["denoise"].get<double>(), 0.0);
-  r = lucent("bake --out '" + dir.path().string() + "' --res 128 --samples 32 --denoise 0");
+  r = lucent("bake --out '" + (dir / "raw").string() + "' --res 128 --samples 32 --denoise 0");
   ASSERT_EQ(r.code, 0) << r.output;
-  const auto jd = nlohmann::json::parse(test::read_file(dir / "bake.json"));
+  const auto jd = nlohmann::json::parse(test::read_file(dir / "raw" / "bake.json"));
   EXPECT_EQ(jd["options"]["denoise"].get<double>(), 0.0);
-  EXPECT_EQ(jd["seconds"]["denoise"].get<double>(), 0.0);
+  Result<Image> raw = read_image(dir / "raw" / "ao.exr");
+  ASSERT_TRUE(raw.ok());
+  ASSERT_EQ(raw->pixels.size(), exr->pixels.size());
+  EXPECT_NE(raw->pixels, exr->pixels);
+  auto roughness = [](const Image& a) {  // the mean |step| between horizontal neighbours inside the charts
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x + 1 < a.width; ++x)
+        if (a.at(x, y, 0) > 0 && a.at(x + 1, y, 0) > 0) {
+          sum += std::abs(a.at(x, y, 0) - a.at(x + 1, y, 0));
+          ++n;
+        }
+    return sum / std::max(n, 1);
+  };
+  EXPECT_LT(roughness(*exr), roughness(*raw));
   r = lucent("bake --out '" + dir.path().string() + "' --denoise -1");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "denoise")) << r.output;
@@ -353,7 +410,7 @@ TEST(Cli, TexturesRefuseBadParametersBeforeWritingAnything) {
 TEST(Cli, ExportWritesOneFolderPerTextureAndRefusesBadInput) {
   TempDir dir;
   const std::string bake = (dir / "bake").string(), out = (dir / "prints").string();
-  ASSERT_EQ(lucent("bake --out '" + bake + "' --res 64 --samples 4").code, 0);
+  ASSERT_EQ(lucent("bake --out '" + bake + "' --res 128 --samples 4").code, 0);
   const std::string tex = bake + "/ao.png";
   CliRun r = lucent("export '" + bake + "' --texture '" + tex + "' --out '" + out + "' --size-mm 60 --format obj,3mf");
   ASSERT_EQ(r.code, 0) << r.output;

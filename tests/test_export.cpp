@@ -9,8 +9,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
@@ -70,6 +72,25 @@ Expected expected_of(const ExportInput& in, const ExportOptions& o) {
   return e;
 }
 
+// Closed and consistently wound: every directed edge used once and its reverse once.
+bool closed_and_oriented(const std::vector<uint32_t>& idx) {
+  std::map<std::pair<uint32_t, uint32_t>, int> used;
+  for (size_t t = 0; t + 2 < idx.size(); t += 3)
+    for (int k = 0; k < 3; ++k) ++used[{idx[t + size_t(k)], idx[t + size_t(k + 1) % 3]}];
+  for (const auto& [e, n] : used) {
+    auto back = used.find({e.second, e.first});
+    if (n != 1 || back == used.end() || back->second != 1) return false;
+  }
+  return !used.empty();
+}
+
+double volume_of(const std::vector<glm::vec3>& p, const std::vector<uint32_t>& idx) {
+  double v = 0;
+  for (size_t t = 0; t + 2 < idx.size(); t += 3)
+    v += glm::dot(glm::dvec3(p[idx[t]]), glm::cross(glm::dvec3(p[idx[t + 1]]), glm::dvec3(p[idx[t + 2]]))) / 6.0;
+  return v;
+}
+
 void expect_bounds_mm(const std::vector<glm::vec3>& pts, glm::vec3 size) {
   Mesh m;
   m.positions = pts;
@@ -84,7 +105,7 @@ TEST(Export, EveryFormatReadsBackWithItsCountsUvsSizeAndTexture) {
   TempDir dir;
   // The default scene with its baked atlas: a real UV layout, seams and all.
   bake::BakeOptions bo;
-  bo.resolution = 64;
+  bo.resolution = 128;
   bo.samples = 4;
   Result<bake::BakeResult> b = bake::bake_ao(make_default_scene(), bo);
   ASSERT_TRUE(b.ok());
@@ -172,6 +193,13 @@ TEST(Export, EveryFormatReadsBackWithItsCountsUvsSizeAndTexture) {
       EXPECT_NEAR(c->corner_uvs[i].y, e.placed.uvs[e.solid.corner_source[i]].y, 1e-6f);
     }
     expect_bounds_mm(c->positions, size);
+    // Independently of the exporter's weld: the solid read back is closed, wound one way, and
+    // holds the input's volume times the print scale cubed (80 mm over the longest side).
+    EXPECT_TRUE(closed_and_oriented(c->indices));
+    const double scale = 80.0 / std::max({src.x, src.y, src.z});
+    const double want = volume_of(in.mesh.positions, in.mesh.indices) * scale * scale * scale;
+    EXPECT_GT(want, 0.0);
+    EXPECT_NEAR(volume_of(c->positions, c->indices), want, 1e-4 * want);
     ASSERT_FALSE(c->png.empty());
     test::write_file(dir / "from3mf.png", std::string(c->png.begin(), c->png.end()));
     Result<Image> p3 = read_image(dir / "from3mf.png");
@@ -204,8 +232,22 @@ TEST(Export, EveryFormatReadsBackWithItsCountsUvsSizeAndTexture) {
   const auto pj = nlohmann::json::parse(test::read_file(f / "preflight.json"));
   EXPECT_TRUE(pj["printable"].get<bool>());
   EXPECT_NEAR(pj["size_mm"][0].get<double>(), size.x, 1e-3);
-  // 64 x 32 texels over the scene's area at 80 mm: a positive, finite density.
-  EXPECT_GT(r->texels_per_mm, 0.0);
+  // The texture's density by hand: the UV area's texels (64 x 32 over the atlas's share of the
+  // square) over the surface's area in square millimetres at the print scale, square-rooted.
+  {
+    const double scale = 80.0 / std::max({src.x, src.y, src.z});
+    double uv_area = 0, mm2 = 0;
+    for (size_t t = 0; t < in.mesh.triangle_count(); ++t) {
+      const uint32_t* i = &in.mesh.indices[3 * t];
+      const glm::dvec3 p0(in.mesh.positions[i[0]]), p1(in.mesh.positions[i[1]]), p2(in.mesh.positions[i[2]]);
+      mm2 += 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0)) * scale * scale;
+      const glm::dvec2 u(in.mesh.uvs[i[0]]), v(in.mesh.uvs[i[1]]), w(in.mesh.uvs[i[2]]);
+      uv_area += 0.5 * std::abs((v.x - u.x) * (w.y - u.y) - (w.x - u.x) * (v.y - u.y));
+    }
+    const double density = std::sqrt(uv_area * 64 * 32 / mm2);
+    EXPECT_NEAR(r->texels_per_mm, density, 1e-6 * density);
+    EXPECT_NEAR(pj["texels_per_mm"].get<double>(), density, 1e-6 * density);
+  }
   EXPECT_TRUE(std::filesystem::exists(f / "README.txt"));
 }
 
@@ -285,26 +327,26 @@ TEST(Export, PreflightFindsHolesThinWallsAndInwardWindingWithPlaces) {
 TEST(Export, BadInputGetsClearErrorsAndLeavesNothingHalfWritten) {
   TempDir dir;
   bake::BakeOptions bo;
-  bo.resolution = 64;
+  bo.resolution = 128;
   bo.samples = 4;
   Result<bake::BakeResult> b = bake::bake_ao(make_default_scene(), bo);
   ASSERT_TRUE(b.ok());
   ASSERT_TRUE(bake::write_bake(*b, bo, dir / "bake", "default scene").ok());
-  ASSERT_TRUE(write_image(dir / "t64.png", test_texture(64, 64)).ok());
+  ASSERT_TRUE(write_image(dir / "t128.png", test_texture(128, 128)).ok());
   ASSERT_TRUE(write_image(dir / "t32.png", test_texture(32, 32)).ok());
   test::write_file(dir / "garbage.png", "not a png");
   // The bake folder's geometry name comes from bake.json.
-  Result<ExportInput> ok = load_export_input(dir / "bake", dir / "t64.png");
+  Result<ExportInput> ok = load_export_input(dir / "bake", dir / "t128.png");
   ASSERT_TRUE(ok.ok()) << ok.error().message;
   EXPECT_EQ(ok->geometry_name, "default_scene");
   Result<ExportInput> wrong = load_export_input(dir / "bake", dir / "t32.png");
   ASSERT_FALSE(wrong.ok());
-  EXPECT_NE(wrong.error().message.find("the bake's atlas is 64 x 64"), std::string::npos) << wrong.error().message;
+  EXPECT_NE(wrong.error().message.find("the bake's atlas is 128 x 128"), std::string::npos) << wrong.error().message;
   Result<ExportInput> bad = load_export_input(dir / "bake", dir / "garbage.png");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("garbage.png"), std::string::npos);
   test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-  Result<ExportInput> nouv = load_export_input(dir / "tri.obj", dir / "t64.png");
+  Result<ExportInput> nouv = load_export_input(dir / "tri.obj", dir / "t128.png");
   ASSERT_FALSE(nouv.ok());
   EXPECT_NE(nouv.error().message.find("no UVs"), std::string::npos);
   EXPECT_NE(nouv.error().message.find("lucent bake"), std::string::npos);
@@ -318,8 +360,8 @@ TEST(Export, BadInputGetsClearErrorsAndLeavesNothingHalfWritten) {
   o.overwrite = true;
   o.formats = {Format::Glb};
   ASSERT_TRUE(export_package(*ok, o, dir / "out").ok());
-  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "default_scene_t64" / "default_scene_t64.obj"));  // replaced whole
-  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "default_scene_t64" / "default_scene_t64.glb"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "default_scene_t128" / "default_scene_t128.obj"));  // replaced whole
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "default_scene_t128" / "default_scene_t128.glb"));
   // A failure in the middle (a file name the file system refuses): no package, no partial folder.
   o.overwrite = false;
   o.formats = {Format::Obj};

@@ -37,16 +37,20 @@ TEST(Mesh, FlipNegatesVolumeAndNormals) {
 }
 
 TEST(Mesh, SmoothNormalsAreAreaWeightedAndUnit) {
-  Mesh cube = make_cube();
-  compute_smooth_normals(cube);
-  // Corner (1,1,1) touches three faces, but one, two or none of each face's two triangles
-  // depending on the diagonal: its normal points into the positive octant, not exactly along
-  // (1,1,1). Lengths are exact.
-  for (const glm::vec3& n : cube.normals) EXPECT_NEAR(glm::length(n), 1.0f, 1e-6f);
-  const glm::vec3 n = cube.normals[6];
-  EXPECT_GT(n.x, 0.3f);
-  EXPECT_GT(n.y, 0.3f);
-  EXPECT_GT(n.z, 0.3f);
+  // Vertex 0 is shared by a triangle of area 2 facing +z and one of area 1/2 facing +y, both with
+  // a right angle there, so angle weighting and a plain mean give (0, 1, 1) / sqrt 2 and area
+  // weighting (0, 1/2, 2) / sqrt(17/4) = (0, 0.2425, 0.9701).
+  Mesh m;
+  m.positions = {{0, 0, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {1, 0, 0}};
+  m.indices = {0, 1, 2, 0, 3, 4};
+  compute_smooth_normals(m);
+  const glm::vec3 want = glm::vec3(0.0f, 0.5f, 2.0f) / std::sqrt(4.25f);
+  EXPECT_NEAR(glm::distance(m.normals[0], want), 0.0f, 1e-6f)
+      << m.normals[0].x << " " << m.normals[0].y << " " << m.normals[0].z;
+  // A vertex of one triangle only takes that triangle's normal; every normal is unit.
+  EXPECT_NEAR(glm::distance(m.normals[1], glm::vec3(0, 0, 1)), 0.0f, 1e-6f);
+  EXPECT_NEAR(glm::distance(m.normals[3], glm::vec3(0, 1, 0)), 0.0f, 1e-6f);
+  for (const glm::vec3& n : m.normals) EXPECT_NEAR(glm::length(n), 1.0f, 1e-6f);
 }
 
 TEST(Sanitize, DropsDegenerateTrianglesAndUnusedVertices) {
@@ -108,15 +112,17 @@ TEST(Sanitize, RefusesNoTrianglesAndAllDegenerate) {
   EXPECT_NE(r.error().message.find("degenerate"), std::string::npos);
 }
 
-TEST(Sanitize, ZeroLengthNormalsBecomeFaceNormals) {
+TEST(Sanitize, AZeroLengthNormalBecomesTheAreaWeightedMeanOfItsFacesNormals) {
+  // The cube's corner (0,0,0) is shared by both triangles of its three faces at x, y and z = 0,
+  // all of area 1/2: the replacement is -(1, 1, 1) / sqrt 3. The other normals stay as given.
   Mesh m = make_cube();
-  compute_smooth_normals(m);
-  const glm::vec3 expected = m.normals[0];
+  m.normals.assign(m.positions.size(), glm::vec3(0, 0, 1));
   m.normals[0] = glm::vec3(0);
   Result<SanitizeReport> r = sanitize_mesh(m, "z.obj");
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->zero_normals_replaced, 1u);
-  EXPECT_NEAR(glm::distance(m.normals[0], expected), 0.0f, 1e-6f);
+  EXPECT_NEAR(glm::distance(m.normals[0], glm::vec3(-1.0f) / std::sqrt(3.0f)), 0.0f, 1e-6f);
+  for (size_t i = 1; i < m.normals.size(); ++i) EXPECT_EQ(m.normals[i], glm::vec3(0, 0, 1)) << i;
 }
 
 TEST(Sanitize, DegenerateThresholdScalesWithMesh) {
@@ -258,8 +264,12 @@ TEST(DefaultScene, HasThinFinsAndDeepCrevices) {
   }
   EXPECT_GT(rmax - rmin, 0.45f);
   ASSERT_GT(ring, 50);
-  EXPECT_LT(double(outer) / ring, 0.2);  // analytically 13 %: six fins of 0.137 rad each
-  EXPECT_GT(outer, 0);
+  // On the equator r = 0.6 + 0.5 max(0, cos 6 phi)^6 (the bumps' factor sin 4y vanishes there and
+  // stays under 0.08 in the ring), so r > 0.9 where cos 6 phi > 0.6^(1/6): a fraction
+  // acos(0.6^(1/6)) / pi = 12.9 % of the circle. The ring's vertices sample it at ~800 points;
+  // +-2 points for where they fall at the fins' edges.
+  const double want = std::acos(std::pow(0.6, 1.0 / 6.0)) / M_PI;
+  EXPECT_NEAR(double(outer) / ring, want, 0.02) << outer << " of " << ring;
 }
 
 // --- SHA-256 -------------------------------------------------------------------------------------

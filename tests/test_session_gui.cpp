@@ -7,11 +7,15 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <csignal>
 #include <thread>
 
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
+#include "io/image_io.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -110,6 +114,58 @@ Stored stored(const std::filesystem::path& db, const std::string& participant) {
 
 void keys(const std::string& k) { ASSERT_EQ(sh("xdotool key --delay 150 " + k), 0) << k; }
 
+// The conditions of a participant's trials, "texture_lighting", in trial order.
+std::vector<std::string> trial_conditions(const std::filesystem::path& db, const std::string& participant) {
+  std::vector<std::string> out;
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT t.texture, t.lighting FROM trial t JOIN session s ON s.id = t.session_id "
+                     "WHERE s.participant_id = ? ORDER BY t.trial_index",
+                     -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, participant.c_str(), -1, SQLITE_TRANSIENT);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    out.push_back(std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, 0))) + "_" +
+                  reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return out;
+}
+
+// Mean absolute difference over the window's middle (a 200 x 160 box, clear of the participant's
+// panel above and the experimenter's strip below) of two images of the window's size.
+double middle_difference(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height || a.width < 400) return 1e9;
+  double sum = 0;
+  int n = 0;
+  for (int y = a.height / 2 - 80; y < a.height / 2 + 80; ++y)
+    for (int x = a.width / 2 - 100; x < a.width / 2 + 100; ++x)
+      for (int c = 0; c < 3; ++c, ++n) sum += std::abs(a.at(x, y, c) - b.at(x, y, c));
+  return sum / n;
+}
+
+// Each trial's screenshot against each condition's expected picture: the trial's own condition is
+// within `tolerance` and closer than every other condition's.
+void expect_each_trial_shows_its_condition(const std::filesystem::path& shots, const std::vector<std::string>& trials,
+                                           const std::map<std::string, Image>& expected, double tolerance) {
+  ASSERT_EQ(trials.size(), 4u);
+  for (size_t i = 0; i < trials.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "trial-%03zu.png", i);
+    Result<Image> shot = read_image(shots / name);
+    ASSERT_TRUE(shot.ok()) << shot.error().message;
+    const double own = middle_difference(*shot, expected.at(trials[i]));
+    std::printf("%s (%s): mean difference %.4f from its condition's picture\n", name, trials[i].c_str(), own);
+    EXPECT_LT(own, tolerance) << name << " against " << trials[i];
+    for (const auto& [condition, image] : expected) {
+      if (condition != trials[i]) {
+        EXPECT_LT(own, middle_difference(*shot, image)) << name << " looks like " << condition;
+      }
+    }
+  }
+}
+
 TEST(SessionGui, TypedRatingsAreStoredBreaksAndPausesWork) {
   if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
   test::TempDir dir;
@@ -190,12 +246,14 @@ TEST(SessionGui, ClosingDuringASessionAsksAndKeepsTheAnswers) {
 TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
   if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
   test::TempDir dir;
-  // Each geometry/texture names a stimulus file: here the shipped examples (the default scene).
+  // Each geometry/texture names a stimulus file: here the shipped examples (the default scene,
+  // opaque and reversed), lit by each trial's booth.
   const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/";
-  test::write_file(dir / "p.toml", std::string(kFourTrials) + "[stimuli.screen]\nbunny.none = \"" + ex +
-                                       "default-opaque-diffused.toml\"\nbunny.texture1 = \"" + ex +
-                                       "default-reversed-back.toml\"\n");
-  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen");
+  const std::map<std::string, std::string> file = {{"none", ex + "default-opaque-diffused.toml"},
+                                                   {"texture1", ex + "default-reversed-back.toml"}};
+  test::write_file(dir / "p.toml", std::string(kFourTrials) + "[stimuli.screen]\nbunny.none = \"" + file.at("none") +
+                                       "\"\nbunny.texture1 = \"" + file.at("texture1") + "\"\n");
+  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
   std::this_thread::sleep_for(500ms);
   keys("Return Return Return 4 5 Return 6");  // every trial draws its stimulus file, loaded at start
@@ -206,6 +264,21 @@ TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
   const Stored s = stored(dir / "s.db", "s1");
   EXPECT_EQ(s.ratings, (std::vector<int>{4, 5, 6, 2}));
   EXPECT_EQ(s.status, "finished");
+  // What each trial showed is the offscreen render of its stimulus under its booth, at the
+  // window's size (the window is 1024 x 720): 8-bit rounding and the two GL paths' blending
+  // of the object's edge stay under 2 % on average.
+  std::map<std::string, Image> expected;
+  for (const char* texture : {"none", "texture1"})
+    for (const char* lighting : {"top", "back"}) {
+      const std::string key = std::string(texture) + "_" + lighting;
+      const std::filesystem::path out = dir / (key + ".png");
+      ASSERT_EQ(test::run_command(std::string("'") + LUCENT_BINARY + "' render '" + file.at(texture) + "' --lighting " +
+                                  lighting + " --width 1024 --height 720 --out '" + out.string() + "'").code, 0);
+      Result<Image> img = read_image(out);
+      ASSERT_TRUE(img.ok());
+      expected[key] = std::move(img).value();
+    }
+  expect_each_trial_shows_its_condition(dir / "shots", trial_conditions(dir / "s.db", "s1"), expected, 0.02);
 
   // A protocol without stimulus files refuses on-screen mode before the first trial.
   test::write_file(dir / "none.toml", kFourTrials);
@@ -218,18 +291,32 @@ TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
 TEST(SessionGui, OnScreenTrialsShowTheRendersOfABuiltStimulusSet) {
   if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
   test::TempDir dir;
-  // A stimulus set's layout (GEOMETRY/renders/TEXTURE_LIGHTING_AREA.png), filled with one render.
+  // A stimulus set's layout (GEOMETRY/renders/TEXTURE_LIGHTING_AREA.png), each condition's render
+  // a colour of its own, so that a screenshot tells which one is on screen.
   const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
   std::filesystem::create_directories(renders);
-  ASSERT_EQ(test::run_command(std::string("'") + LUCENT_BINARY + "' render --out '" + (dir / "one.png").string() +
-                              "' --width 96 --height 72").code, 0);
-  for (const char* f : {"none_top_whole.png", "none_back_whole.png", "texture1_top_whole.png", "texture1_back_whole.png"})
-    std::filesystem::copy_file(dir / "one.png", renders / f);
+  const std::map<std::string, glm::vec3> colour = {{"none_top", {0.8f, 0.1f, 0.1f}},
+                                                   {"none_back", {0.1f, 0.7f, 0.2f}},
+                                                   {"texture1_top", {0.15f, 0.2f, 0.9f}},
+                                                   {"texture1_back", {0.9f, 0.8f, 0.1f}}};
+  std::map<std::string, Image> expected;
+  for (const auto& [key, c] : colour) {
+    Image img(96, 72, 3);
+    for (int y = 0; y < 72; ++y)
+      for (int x = 0; x < 96; ++x)
+        for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[k];
+    ASSERT_TRUE(write_image(renders / (key + "_whole.png"), img).ok());
+    Image window(1024, 720, 3);  // what the window's middle shows: the render, scaled to fit
+    for (int y = 0; y < 720; ++y)
+      for (int x = 0; x < 1024; ++x)
+        for (int k = 0; k < 3; ++k) window.at(x, y, k) = std::round(c[k] * 255.0f) / 255.0f;
+    expected[key] = std::move(window);
+  }
   std::string protocol = kFourTrials;
   const std::string line = "textures = [\"none\", \"texture1\"]";
   protocol.replace(protocol.find(line), line.size(), line + "\nset = \"set\"");
   test::write_file(dir / "p.toml", protocol);
-  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen");
+  const pid_t pid = start(dir / "p.toml", "s1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
   ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
   std::this_thread::sleep_for(500ms);
   keys("Return Return Return 1 2 Return 3");
@@ -240,6 +327,7 @@ TEST(SessionGui, OnScreenTrialsShowTheRendersOfABuiltStimulusSet) {
   const Stored s = stored(dir / "s.db", "s1");
   EXPECT_EQ(s.ratings, (std::vector<int>{1, 2, 3, 0}));
   EXPECT_EQ(s.status, "finished");
+  expect_each_trial_shows_its_condition(dir / "shots", trial_conditions(dir / "s.db", "s1"), expected, 1.5 / 255);
   // A set that lacks a render some trial needs is refused before the first trial, naming it.
   std::filesystem::remove(renders / "texture1_back_whole.png");
   test::ProcessRun r = test::run_command(std::string("'") + LUCENT_BINARY + "' session '" + (dir / "p.toml").string() +

@@ -113,6 +113,19 @@ TEST_F(Shader, GpuMatchesTwinInBothModesAndAllPresets) {
     }
 }
 
+TEST_F(Shader, GpuMatchesTwinWithALampAboveOneAndAbsorption) {
+  // L_i != 1 and a != 0 reach the GLSL's every use of them (diffuse, specular, Eq. 3's reversed
+  // term, the translucent back form), so a shader that drops either differs from the twin.
+  for (Mode mode : {Mode::Opaque, Mode::Reversed, Mode::Translucent})
+    for (LightingPreset p : {LightingPreset::Diffused, LightingPreset::Back, LightingPreset::Directional}) {
+      SCOPED_TRACE(std::string(ward::mode_name(mode)) + " " + preset_name(p));
+      StimulusScene s = scene(mode, p);
+      s.material.incident = 1.6f;
+      s.material.absorption = 0.15f;
+      EXPECT_GT(compare(s), 96 * 72 / 10);
+    }
+}
+
 TEST_F(Shader, GpuMatchesTwinWithATexture) {
   // A checker texture through the default scene's absent UVs gives a constant lookup; use a
   // quad with UVs instead so that the texture varies over the image.
@@ -449,10 +462,11 @@ TEST(ShaderTwin, Equation3And7) {
   ward::Sample s{{0, 0, 1}, {0, 0, 1}, glm::vec3(1.0f)};
   // Eq. 7: 1 - diffuse, with diffuse = rho_d * cos = 0.5.
   EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
-  // Eq. 3: L_i - a L_i - I_front with L_i = 2, a = 0.25: 2 - 0.5 - 0.5 * 2 = 0.5.
+  // Eq. 3: L_i - a L_i - I_front with L_i = 2, a = 0.1: 2 - 0.2 - 0.5 * 2 = 0.8. The values
+  // separate the terms: ignoring L_i gives 0.4, ignoring a gives 1.0, ignoring both Eq. 7's 0.5.
   m.incident = 2.0f;
-  m.absorption = 0.25f;
-  EXPECT_NEAR(shade(s, m, ctx).r, 0.5f, 1e-6f);
+  m.absorption = 0.1f;
+  EXPECT_NEAR(shade(s, m, ctx).r, 0.8f, 1e-6f);
   // Eq. 6: ambient + diffuse + specular.
   ctx.effects = Effects{Effects::Ambient};
   m.ambient = 0.1f;

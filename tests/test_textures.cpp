@@ -295,7 +295,7 @@ TEST(SelectionRender, IrradianceOfAPlaneMatchesTheClosedForm) {
 TEST(SelectionRender, PathTracingWithoutBouncesAgreesWithTheFactorisedRender) {
   Mesh m = make_default_scene();
   bake::BakeOptions bo;
-  bo.resolution = 64;
+  bo.resolution = 128;
   bo.samples = 8;
   Result<bake::BakeResult> b = bake::bake_ao(m, bo);
   ASSERT_TRUE(b.ok());

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "app/gl_image.h"
 #include "app/key_queue.h"
 #include "app/workspaces/workspace.h"
 #include "core/atomic_file.h"
@@ -50,13 +51,7 @@ FrameStats frame_stats(std::vector<double> ms) {
 
 // What the window shows, read before the swap, as a PNG in OUT/screenshots.
 void save_screenshot(const std::filesystem::path& out, int fw, int fh, int shot, const char* workspace) {
-  std::vector<unsigned char> px(size_t(fw) * size_t(fh) * 3);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, fw, fh, GL_RGB, GL_UNSIGNED_BYTE, px.data());
-  Image img(fw, fh, 3);
-  for (int y = 0; y < fh; ++y)
-    for (int x = 0; x < fw; ++x)
-      for (int c = 0; c < 3; ++c) img.at(x, fh - 1 - y, c) = float(px[(size_t(y) * size_t(fw) + size_t(x)) * 3 + size_t(c)]) / 255.0f;
+  const Image img = read_framebuffer(fw, fh);
   char name[96];
   std::snprintf(name, sizeof name, "app-%02d-%s.png", shot, workspace);
   std::string n(name);

@@ -189,6 +189,12 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
   // With --status FILE the app is the experimenter's view: the status goes to FILE, the app's
   // pause and stop arrive as signals, and --participant-only leaves the strip out of this window.
   const std::optional<std::string> status_file = args.value("status");
+  // With --screenshot-dir DIR, the first frame of each trial as trial-NNN.png (NNN its index):
+  // a record of what the participant was shown.
+  const std::optional<std::string> shot_dir = args.value("screenshot-dir");
+  if (shot_dir)
+    if (Status s = ensure_directory(*shot_dir); !s) return report(s.error());
+  int shot_trial = -1;
   const bool strip = !args.flag("participant-only");
   // What the status says changes only with the answers, the stage or the trial coming next.
   std::tuple<int, Stage, const Trial*> last_status{-1, Stage::Welcome, nullptr};
@@ -337,6 +343,13 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
     }
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    if (const Trial* t = runner.current(); shot_dir && t && t->index != shot_trial && error.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "trial-%03d.png", t->index);
+      if (Status s = write_image(std::filesystem::path(*shot_dir) / name, read_framebuffer(fw, fh)); !s)
+        std::cerr << "lucent session: " << s.error().message << "\n";
+      shot_trial = t->index;
+    }
     window.swap_buffers();
   }
   ImGui_ImplOpenGL3_Shutdown();

@@ -44,4 +44,17 @@ inline GLuint upload_image(const Image& img, GLuint texture) {
   return texture;
 }
 
+// The current framebuffer's pixels (read before the swap: what the next swap shows), top row first.
+inline Image read_framebuffer(int width, int height) {
+  std::vector<unsigned char> px(size_t(width) * size_t(height) * 3);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, px.data());
+  Image img(width, height, 3);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      for (int c = 0; c < 3; ++c)
+        img.at(x, height - 1 - y, c) = float(px[(size_t(y) * size_t(width) + size_t(x)) * 3 + size_t(c)]) / 255.0f;
+  return img;
+}
+
 }  // namespace lucent::cli

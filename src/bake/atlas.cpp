@@ -96,17 +96,22 @@ struct Footprint {
   std::vector<Span> spans, reserved;  // reserved: relative to (-gutter, -gutter)
 };
 
+// A chart's texel coordinates at scale s: from its low corner, one texel in, so that the texels
+// that touch its low edges (the bake rasterises them too) are part of its footprint.
+glm::dvec2 chart_texel(const Chart& c, const glm::dvec2& corner, double s) { return (corner - c.lo) * s + glm::dvec2(1.0); }
+
 Footprint make_footprint(const Chart& c, double s, int g) {
   Footprint f;
-  f.w = int(std::ceil((c.hi.x - c.lo.x) * s)) + 1;
-  f.h = int(std::ceil((c.hi.y - c.lo.y) * s)) + 1;
+  f.w = int(std::ceil((c.hi.x - c.lo.x) * s)) + 2;
+  f.h = int(std::ceil((c.hi.y - c.lo.y) * s)) + 2;
   std::vector<uint8_t> m(size_t(f.w) * size_t(f.h), 0);
   for (size_t i = 0; i + 2 < c.corner.size(); i += 3) {
     glm::dvec2 v[3];
-    for (int k = 0; k < 3; ++k) v[k] = (c.corner[i + size_t(k)] - c.lo) * s;
-    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+    for (int k = 0; k < 3; ++k) v[k] = chart_texel(c, c.corner[i + size_t(k)], s);
+    // From the texel before the lowest corner's: a corner on a texel border touches both.
+    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x}))) - 1),
               x1 = std::min(f.w - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
-    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y}))) - 1),
               y1 = std::min(f.h - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x)
@@ -240,7 +245,12 @@ Status check_uvs(const Mesh& mesh, int res) {
       return Error::bad_input("UV of vertex " + std::to_string(i) + " lies outside [0, 1]");
   }
   size_t pos = 0, neg = 0;
-  for (size_t t = 0; t < mesh.triangle_count(); ++t) (uv_area2(mesh, t) >= 0 ? pos : neg) += 1;
+  // A triangle of zero UV area (a sliver flattened to a line) has no winding to be flipped.
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const double a = uv_area2(mesh, t);
+    if (a > 0) ++pos;
+    else if (a < 0) ++neg;
+  }
   if (pos && neg) return Error::bad_input(std::to_string(std::min(pos, neg)) + " triangles are flipped in UV space");
   // Overlaps: a texel centre inside two triangles (one pass, a counter per texel).
   std::vector<uint8_t> hits(size_t(res) * size_t(res), 0);
@@ -505,7 +515,7 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
         if (fresh) {
           out.positions.push_back(mesh.positions[v]);
           out.normals.push_back(mesh.normals[v]);
-          const glm::dvec2 q = (c.corner[3 * i + size_t(k)] - c.lo) * s + c.offset;
+          const glm::dvec2 q = chart_texel(c, c.corner[3 * i + size_t(k)], s) + c.offset;
           out.uvs.push_back(glm::vec2(float(q.x / res), float(1.0 - q.y / res)));
         }
         out.indices[3 * c.faces[i] + size_t(k)] = it->second;
@@ -528,6 +538,7 @@ Result<AtlasReport> make_atlas(Mesh& mesh, const AtlasOptions& o) {
       wsum += a3;
     }
   rep.mean_stretch = wsum > 0 ? sum / wsum : 1;
+  rep.texels_per_unit = s;
   rep.utilization = double(rasterize_texels(mesh, o.resolution).fully_covered) / (res * res);
   return rep;
 }

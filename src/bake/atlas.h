@@ -29,7 +29,8 @@ struct AtlasReport {
   bool kept_own_uvs = false;
   int charts = 0;
   double utilization = 0;   // share of the square's texels covered by triangles
-  double mean_stretch = 1, max_stretch = 1;  // per triangle, 3D area / UV area normalised to the mesh
+  double mean_stretch = 1, max_stretch = 1;  // per triangle, 3D area / flattened area (area-weighted mean)
+  double texels_per_unit = 0;  // the packing scale: texels at `resolution` per mesh unit (0: own UVs kept)
 };
 
 // Checks the mesh's UVs at `resolution`: every UV in [0, 1], one winding sign, no texel covered
