@@ -3,7 +3,11 @@
 
 #include <sqlite3.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <optional>
 #include <map>
 #include <set>
 
@@ -318,19 +322,56 @@ TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
   EXPECT_EQ(rec.error().exit_code(), 1);
 }
 
+// Store::open of `db` by a user the file's mode keeps from writing it: this process when it is
+// not root, else a child that drops to "nobody" (uid 65534; root writes through any mode). The
+// open's error message, or "" when it opened; nullopt when no such user could be had.
+std::optional<std::string> open_without_write_permission(const std::filesystem::path& db) {
+  std::filesystem::permissions(db, std::filesystem::perms::owner_read | std::filesystem::perms::group_read |
+                                       std::filesystem::perms::others_read);
+  if (::geteuid() != 0) {
+    auto st = Store::open(db);
+    return st.ok() ? std::string() : st.error().message;
+  }
+  int fd[2];
+  if (::pipe(fd) != 0) return std::nullopt;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fd[0]);
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) _exit(3);
+    auto st = Store::open(db);
+    const std::string m = st.ok() ? std::string() : st.error().message;
+    const ssize_t w = ::write(fd[1], m.data(), m.size());
+    _exit(w == ssize_t(m.size()) ? 0 : 4);
+  }
+  ::close(fd[1]);
+  std::string msg;
+  char buf[512];
+  for (ssize_t n; (n = ::read(fd[0], buf, sizeof buf)) > 0;) msg.append(buf, size_t(n));
+  ::close(fd[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return std::nullopt;
+  return msg;
+}
+
 TEST(Store, AReadOnlyDatabaseIsRefusedAtOpen) {
   TempDir dir;
-  { ASSERT_TRUE(Store::open(dir / "ro.db").ok()); }
-  if (std::system(("chattr +i '" + (dir / "ro.db").string() + "' 2>/dev/null").c_str()) != 0)
-    GTEST_SKIP() << "chattr +i is not available here (it makes a file read-only even for root)";
-  auto st = Store::open(dir / "ro.db");
-  std::system(("chattr -i '" + (dir / "ro.db").string() + "'").c_str());
-  ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.error().message.find("read-only"), std::string::npos) << st.error().message;
-  EXPECT_NE(st.error().message.find("ro.db"), std::string::npos);
+  // A folder that does not exist: refused, named.
   auto missing = Store::open(dir / "no/such/folder/x.db");
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.error().message.find("does not exist"), std::string::npos);
+  EXPECT_NE(missing.error().message.find("does not exist"), std::string::npos) << missing.error().message;
+  EXPECT_NE(missing.error().message.find("x.db"), std::string::npos) << missing.error().message;
+  // A database file its user may read but not write: refused at open, before any session.
+  std::filesystem::permissions(dir.path(), std::filesystem::perms::all);  // others may enter and look
+  { ASSERT_TRUE(Store::open(dir / "ro.db").ok()); }
+  const std::optional<std::string> msg = open_without_write_permission(dir / "ro.db");
+  std::filesystem::permissions(dir / "ro.db", std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  if (!msg) {
+    if (test::data_required()) FAIL() << "could not open the database as a user without write permission";
+    GTEST_SKIP() << "no unprivileged user to open the database as";
+  }
+  EXPECT_NE(msg->find("read-only"), std::string::npos) << *msg;
+  EXPECT_NE(msg->find("ro.db"), std::string::npos) << *msg;
 }
 
 TEST(SessionRunner, StagesBreaksPauseAbortAndResume) {

@@ -9,6 +9,7 @@
 #include "render/gl_context.h"
 #include "render/lambert_renderer.h"
 #include "render/stimulus_file.h"
+#include "render/stimulus_renderer.h"
 #include "test_support.h"
 
 namespace lucent {
@@ -126,6 +127,7 @@ TEST_F(GlRender, DefaultSceneIsFramedAndFinite) {
   ASSERT_TRUE(img.ok()) << img.error().message;
   int object = 0;
   bool border_is_background = true;
+  for (float v : img->pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f) << v;  // a display image
   for (int y = 0; y < size.height; ++y)
     for (int x = 0; x < size.width; ++x) {
       const bool bg = std::abs(img->at(x, y, 0) - p.background.r) < 0.5f / 255.0f &&
@@ -137,6 +139,31 @@ TEST_F(GlRender, DefaultSceneIsFramedAndFinite) {
   EXPECT_GT(object, size.width * size.height / 10);  // and fills a good part of it
   // The centre sees the object, lit above the ambient floor.
   EXPECT_GT(img->at(80, 60, 0), srgb_encode(p.albedo.r * p.ambient));
+  // The stimulus renderer's linear float output of the same scene, in every mode under every
+  // booth: each channel finite and within [0, kMaxRadiance], the background where it was put.
+  StimulusSpec spec;
+  Result<LoadedStimulus> stim = load_stimulus_files(spec);
+  ASSERT_TRUE(stim.ok()) << stim.error().message;
+  StimulusRenderer renderer;
+  for (ward::Mode mode : {ward::Mode::Opaque, ward::Mode::Reversed, ward::Mode::Translucent})
+    for (LightingPreset preset : {LightingPreset::Diffused, LightingPreset::Top, LightingPreset::Front,
+                                  LightingPreset::Back, LightingPreset::Directional}) {
+      stim->spec.material.mode = mode;
+      stim->spec.lighting = preset;
+      Result<RenderOutput> out = renderer.render(stim->scene(), size);
+      ASSERT_TRUE(out.ok()) << out.error().message;
+      int covered = 0;
+      for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+          for (int c = 0; c < 4; ++c) {
+            const float v = out->color.at(x, y, c);
+            ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= ward::kMaxRadiance)
+                << ward::mode_name(mode) << " " << preset_name(preset) << " pixel " << x << "," << y << ": " << v;
+          }
+          covered += out->color.at(x, y, 3) > 0.0f;
+        }
+      EXPECT_GT(covered, size.width * size.height / 10) << "the object is in the frame";
+    }
 }
 
 TEST_F(GlRender, ASphereFramedWithMargin11SpansItsShareOfTheHeight) {

@@ -136,7 +136,7 @@ TEST(AssimpImport, AsciiAndBinaryStl) {
   EXPECT_EQ(b->mesh.triangle_count(), 2u);
 
   write_file(dir / "short.stl", bin.substr(0, 120));
-  expect_refused(dir / "short.stl", "short.stl");
+  expect_refused(dir / "short.stl", "truncated: the binary STL header declares 2 triangles (184 bytes) but the file has 120");
 }
 
 TEST(AssimpImport, RefusesObjIndexOutOfRange) {
@@ -160,9 +160,9 @@ TEST(AssimpImport, RefusesEmptyFilesAndFilesWithoutTriangles) {
   write_file(dir / "empty.obj", "");
   expect_refused(dir / "empty.obj", "empty");
   write_file(dir / "points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
-  expect_refused(dir / "points.obj", "points.obj");
+  expect_refused(dir / "points.obj", "no faces: the file defines 3 vertices and no face");
   write_file(dir / "empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nelement face 0\nend_header\n");
-  expect_refused(dir / "empty.ply", "empty.ply");
+  expect_refused(dir / "empty.ply", "the header declares 0 vertices and 0 faces, so there is no surface");
 }
 
 TEST(MeshImport, RefusesMissingFilesFoldersAndUnknownFormats) {

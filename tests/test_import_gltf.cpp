@@ -147,7 +147,7 @@ TEST(GltfImport, RefusesMissingBufferFile) {
   b.scene({b.node({{"mesh", b.mesh({{"POSITION", b.positions(kQuad)}}, b.indices_u16({0, 1, 2}))}})});
   b.write_gltf(dir / "lost.gltf");
   std::filesystem::remove(dir / "lost.bin");
-  expect_refused(dir / "lost.gltf", "lost.bin");
+  expect_refused(dir / "lost.gltf", "File not found : lost.bin");  // the buffer it refers to
 }
 
 TEST(GltfImport, RefusesIndexOutOfRange) {
@@ -177,7 +177,15 @@ TEST(GltfImport, RefusesTruncatedGlb) {
   b.write_glb(dir / "whole.glb");
   const std::string bytes = test::read_file(dir / "whole.glb");
   test::write_file(dir / "cut.glb", bytes.substr(0, bytes.size() - 20));
-  expect_refused(dir / "cut.glb", "cut.glb");
+  expect_refused(dir / "cut.glb", "truncated: the GLB header declares " + std::to_string(bytes.size()) +
+                                      " bytes but the file has " + std::to_string(bytes.size() - 20));
+  // Not a GLB at all, and another version of the format.
+  test::write_file(dir / "text.glb", "{\"asset\": {\"version\": \"2.0\"}}");
+  expect_refused(dir / "text.glb", "does not start with the magic 'glTF'");
+  std::string v1 = bytes;
+  v1[4] = 1;
+  test::write_file(dir / "v1.glb", v1);
+  expect_refused(dir / "v1.glb", "GLB version 1");
 }
 
 TEST(GltfImport, RefusesNaNPositions) {
@@ -204,7 +212,7 @@ TEST(GltfImport, RefusesEmptyAndGarbageFiles) {
   test::write_file(dir / "empty.glb", "");
   expect_refused(dir / "empty.glb", "empty");
   test::write_file(dir / "junk.gltf", "{ this is not json");
-  expect_refused(dir / "junk.gltf", "junk.gltf");
+  expect_refused(dir / "junk.gltf", "parse error at line 1, column 4");
 }
 
 }  // namespace

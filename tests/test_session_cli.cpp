@@ -121,7 +121,8 @@ TEST(SessionHeadless, AnswersComeFromTheCsvByCondition) {
   while (sqlite3_step(s) == SQLITE_ROW) {
     auto col = [&](int i) { return std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, i))); };
     const experiment::Condition c{col(0), col(1), col(2), col(3), col(4)};
-    EXPECT_EQ(sqlite3_column_int(s, 5), expected[c.describe()]) << c.describe();
+    ASSERT_EQ(expected.count(c.describe()), 1u) << "a stored condition the file never named: " << c.describe();
+    EXPECT_EQ(sqlite3_column_int(s, 5), expected.at(c.describe())) << c.describe();
     EXPECT_DOUBLE_EQ(sqlite3_column_double(s, 6), 1500.0);
     EXPECT_EQ(col(7), "headless");
     ++n;

@@ -4,6 +4,7 @@
 #include <assimp/scene.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <string>
 
@@ -78,6 +79,31 @@ Declared scan_ply(const std::filesystem::path& path) {
   return d;
 }
 
+// A binary STL is an 80-byte header, a triangle count and 50 bytes per triangle; one that does not
+// start with "solid" (ASCII) and is shorter than its count says is truncated.
+Declared scan_stl(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  Declared d;
+  const std::streamoff size = in.tellg();
+  if (size < 0) return d;
+  in.seekg(0);
+  char head[84] = {};
+  in.read(head, std::min<std::streamoff>(size, 84));
+  if (std::string(head, std::min<size_t>(5, size_t(size))) == "solid") return d;  // ASCII (or a binary Assimp sorts out)
+  if (size < 84) {
+    d.problem = "only " + std::to_string(size) + " bytes: shorter than a binary STL's 84-byte header, and not ASCII (no 'solid')";
+    return d;
+  }
+  uint32_t n = 0;
+  std::memcpy(&n, head + 80, 4);
+  const uint64_t want = 84 + 50 * uint64_t(n);
+  d.triangles = n;
+  if (uint64_t(size) < want)
+    d.problem = "truncated: the binary STL header declares " + std::to_string(n) + " triangles (" + std::to_string(want) +
+                " bytes) but the file has " + std::to_string(size);
+  return d;
+}
+
 }  // namespace
 
 Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
@@ -90,10 +116,17 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   try {
     if (ext == ".obj") declared = scan_obj(path);
     if (ext == ".ply") declared = scan_ply(path);
+    if (ext == ".stl") declared = scan_stl(path);
   } catch (const std::exception&) {
     return Error::bad_input(name + ": malformed header (vertex count is not a number)");
   }
   if (!declared.problem.empty()) return Error::bad_input(name + ": " + declared.problem);
+  if (ext == ".obj" && declared.triangles == size_t(0))
+    return Error::bad_input(name + ": no faces: the file defines " + std::to_string(*declared.vertices) +
+                            " vertices and no face ('f') line with three corners or more, so there is no surface");
+  if (ext == ".ply" && declared.faces == size_t(0))
+    return Error::bad_input(name + ": no faces: the header declares " + std::to_string(declared.vertices.value_or(0)) +
+                            " vertices and 0 faces, so there is no surface");
   out.report.format = ext == ".obj" ? "OBJ" : ext == ".ply" ? "PLY" : "STL";
   out.report.vertices_in_file = declared.vertices;
   out.report.triangles_in_file = declared.triangles;

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <fstream>
 
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -299,6 +300,24 @@ bool skip_images(tinygltf::Image*, const int, std::string*, std::string*, int, i
   return true;
 }
 
+// A GLB's 12-byte header: the magic "glTF", version 2 and the whole file's length. Checked before
+// tinygltf, whose message for any of these is "Invalid glTF binary".
+std::string glb_header_problem(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in.tellg();
+  if (size < 0) return "";
+  if (size < 12) return "only " + std::to_string(size) + " bytes: shorter than a GLB's 12-byte header";
+  in.seekg(0);
+  unsigned char h[12];
+  in.read(reinterpret_cast<char*>(h), 12);
+  if (std::memcmp(h, "glTF", 4) != 0) return "not a GLB: the file does not start with the magic 'glTF'";
+  const auto u32 = [&](int at) { return uint32_t(h[at]) | uint32_t(h[at + 1]) << 8 | uint32_t(h[at + 2]) << 16 | uint32_t(h[at + 3]) << 24; };
+  if (u32(4) != 2) return "GLB version " + std::to_string(u32(4)) + " (Lucent reads glTF 2.0)";
+  if (uint64_t(size) < u32(8))
+    return "truncated: the GLB header declares " + std::to_string(u32(8)) + " bytes but the file has " + std::to_string(size);
+  return "";
+}
+
 }  // namespace
 
 Result<ImportedMesh> read_gltf(const std::filesystem::path& path) {
@@ -308,6 +327,8 @@ Result<ImportedMesh> read_gltf(const std::filesystem::path& path) {
   tinygltf::Model model;
   std::string err, warn;
   const bool binary = path.extension() == ".glb" || path.extension() == ".GLB";
+  if (binary)
+    if (const std::string problem = glb_header_problem(path); !problem.empty()) return Error::bad_input(name + ": " + problem);
   const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, name)
                          : loader.LoadASCIIFromFile(&model, &err, &warn, name);
   if (!ok) {
