@@ -20,7 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libglfw3-dev libimgui-dev libsqlite3-dev libopenimageio-dev libtinygltf-dev nlohmann-json3-dev
   libstb-dev libembree-dev libglm-dev libfftw3-dev libtomlplusplus-dev libassimp-dev
-  libmeshoptimizer-dev lib3mf-dev libplplot-dev plplot-driver-cairo libnlopt-dev libssl-dev
+  lib3mf-dev libplplot-dev plplot-driver-cairo libnlopt-dev libssl-dev
   libegl-dev libgl-dev libopengl-dev libgl1-mesa-dri libegl-mesa0
   fonts-dejavu-core xvfb xauth xdotool
 )

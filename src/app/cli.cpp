@@ -7,6 +7,7 @@
 
 #include "app/scene_input.h"
 #include "bake/baker.h"
+#include "core/check.h"
 #include "core/version.h"
 
 namespace lucent::cli {
@@ -21,8 +22,45 @@ std::string Args::value_or(const std::string& name, const std::string& fallback)
   return value(name).value_or(fallback);
 }
 
+namespace {
+Result<long> parse_integer(const std::string& name, const std::optional<std::string>& v, long fallback, long lo, long hi);
+Result<double> parse_number(const std::string& name, const std::optional<std::string>& v, double fallback, double lo, double hi);
+}  // namespace
+
+const std::string& Args::default_of(const std::string& name) const {
+  LUCENT_CHECK(options_ != nullptr);
+  for (const Option& o : *options_)
+    if (o.name == name) {
+      LUCENT_CHECK(!o.default_value.empty());
+      return o.default_value;
+    }
+  ::lucent::detail::check_failed(__FILE__, __LINE__, "--" + name + " is not in the command's option table");
+}
+
+std::string Args::text(const std::string& name) const { return value(name).value_or(default_of(name)); }
+
+Result<long> Args::integer(const std::string& name, long lo, long hi) const {
+  const Result<long> d = parse_integer(name, default_of(name), 0, lo, hi);
+  LUCENT_CHECK(d.ok());  // the documented default is a whole number in range
+  return parse_integer(name, value(name), *d, lo, hi);
+}
+
+Result<double> Args::number(const std::string& name, double lo, double hi) const {
+  const Result<double> d = parse_number(name, default_of(name), 0, lo, hi);
+  LUCENT_CHECK(d.ok());
+  return parse_number(name, value(name), *d, lo, hi);
+}
+
 Result<long> Args::integer(const std::string& name, long fallback, long lo, long hi) const {
-  auto v = value(name);
+  return parse_integer(name, value(name), fallback, lo, hi);
+}
+
+Result<double> Args::number(const std::string& name, double fallback, double lo, double hi) const {
+  return parse_number(name, value(name), fallback, lo, hi);
+}
+
+namespace {
+Result<long> parse_integer(const std::string& name, const std::optional<std::string>& v, long fallback, long lo, long hi) {
   if (!v) return fallback;
   char* end = nullptr;
   errno = 0;
@@ -35,8 +73,7 @@ Result<long> Args::integer(const std::string& name, long fallback, long lo, long
   return x;
 }
 
-Result<double> Args::number(const std::string& name, double fallback, double lo, double hi) const {
-  auto v = value(name);
+Result<double> parse_number(const std::string& name, const std::optional<std::string>& v, double fallback, double lo, double hi) {
   if (!v) return fallback;
   char* end = nullptr;
   const double x = std::strtod(v->c_str(), &end);
@@ -47,12 +84,18 @@ Result<double> Args::number(const std::string& name, double fallback, double lo,
   return x;
 }
 
+}  // namespace
+
 int report(const Error& error) {
   std::cerr << "lucent: " << (error.kind == Error::Kind::BadInput ? "error: " : "failed: ") << error.message << "\n";
   return error.exit_code();
 }
 
 namespace {
+
+// The bake that the application, `lucent textures` (when it bakes first) and `lucent bench app`
+// make by default: quicker than `lucent bake`'s, enough for choosing textures.
+const std::string kQuickBakeRes = "1024", kQuickBakeSamples = "128";
 
 std::vector<Option> with_stimulus_options(std::vector<Option> first) {
   for (Option& o : stimulus_options()) first.push_back(std::move(o));
@@ -116,8 +159,8 @@ const std::vector<Command>& commands() {
         {"mesh", "FILE", "mesh to bake (empty: the default scene)", ""},
         {"set", "FILE", "stimulus set to build (U in Bake & textures)", "stimuli/default.toml"},
         {"export-mm", "MM", "longest side of the exported print", "100"},
-        {"bake-res", "N", "AO resolution", "1024"},
-        {"bake-samples", "N", "AO samples", "128"},
+        {"bake-res", "N", "AO resolution", kQuickBakeRes},
+        {"bake-samples", "N", "AO samples", kQuickBakeSamples},
         {"protocol", "FILE", "session protocol", "protocols/printed-texture-study.toml"},
         {"db", "DB", "session database", "DIR/sessions.db"},
         {"participant", "ID", "participant of the next session", "p01"},
@@ -187,11 +230,11 @@ const std::vector<Command>& commands() {
         {"bounces", "N", "interreflections (0: direct light, factorised)", "0"},
         {"exposure", "E", "display exposure (0: auto from the untextured render)", "0"},
         {"contrast", "michelson|rms", "the contrast that picks texture 1", "michelson"},
-        {"bands", "LIST", "sub-band centres, cycles per image width", "20,40,...,180"},
+        {"bands", "LIST", "sub-band centres, cycles per image width", "20,40,60,80,100,120,140,160,180"},
         {"band-width", "F", "sub-band full width at half maximum, cycles per image width", "20"},
         {"mask-blur", "PX", "object-mask blur sigma in pixels (0: none)", "4"},
-        {"bake-res", "N", "AO resolution when baking first", "1024"},
-        {"bake-samples", "N", "AO samples when baking first", "128"},
+        {"bake-res", "N", "AO resolution when baking first", kQuickBakeRes},
+        {"bake-samples", "N", "AO samples when baking first", kQuickBakeSamples},
         {"seed", "S", "sample seed", "1"},
         {"threads", "N", "threads (0: all cores)", "0"},
         {"overwrite", "", "replace DIR if it exists", ""}},
@@ -289,7 +332,8 @@ const std::vector<Command>& commands() {
        "--reference-spp render and whether texture 1 and 2 change, the seconds of the irradiance pass\n"
        "and per candidate; then the factorised render against full path tracing with 1-3 bounces at\n"
        "--bounce-width (row 0: the factorised render reseeded, the noise floor). --environment FILE.hdr.\n"
-       "translucency: per mesh x --lighting x --media, a --reference-spp path-traced reference, then\n"
+       "translucency: per mesh x --lighting LIST (default " + std::string(BenchDefaults::translucency_lightings) +
+           ") x --media, a --reference-spp path-traced reference, then\n"
        "each shader variant (opaque Eq. 6, reversed Eq. 3/7, translucent, and translucent without its\n"
        "attenuation or phase lobe; with and without specular; ms per frame) and\n"
        "the path tracer at 1, 4, 16 .. --max-spp spp (seconds): relative RMSE after the best exposure\n"
@@ -300,18 +344,22 @@ const std::vector<Command>& commands() {
        "app: opens `lucent app` (needs a display: xvfb-run), bakes MESH (or the default scene) with\n"
        "--bake-res/--bake-samples on its job thread from frame 10, quits when the bake ends, and prints\n"
        "the frame times during the bake and otherwise (median, p95, p99, worst) against the 33 ms budget.",
-       with_stimulus_options({{"frames", "N", "timed frames per variant (render)", "15"},
+       with_stimulus_options({{"frames", "N", "timed frames per variant (render; " + std::to_string(BenchDefaults::render_frames) +
+                                   "), per stimulus (translucency; " + std::to_string(BenchDefaults::translucency_frames) + ")", ""},
                               {"json", "FILE", "also write the table as JSON", ""},
                               {"res", "N", "texture resolution (ao)", "1024"},
                               {"reference-samples", "N", "samples of the reference (ao)", "8192"},
                               {"max-samples", "N", "largest sample count (ao)", "4096"},
                               {"adaptive", "G", "adaptive tolerance in gray levels (ao)", "0.5"},
                               {"denoise", "S", "sigma in texels of the denoised column (ao)", "0.7"},
-                              {"reference-spp", "N", "irradiance spp of the reference (textures; 512), spp of the reference (translucency; 256)", ""},
+                              {"reference-spp", "N", "irradiance spp of the reference (textures; " +
+                                   std::to_string(BenchDefaults::textures_reference_spp) + "), spp of the reference (translucency; " +
+                                   std::to_string(BenchDefaults::translucency_reference_spp) + ")", ""},
                               {"bounce-width", "N", "render size of the bounce comparison (textures)", "192"},
-                              {"bake-res", "N", "AO resolution of the bake (app)", "1024"},
-                              {"bake-samples", "N", "AO samples of the bake (app)", "128"},
-                              {"out", "DIR", "working folder (app), output folder (translucency)", "results/bench-app"},
+                              {"bake-res", "N", "AO resolution of the bake (app)", kQuickBakeRes},
+                              {"bake-samples", "N", "AO samples of the bake (app)", kQuickBakeSamples},
+                              {"out", "DIR", std::string("working folder (app; ") + BenchDefaults::app_out + "), output folder (translucency; " +
+                                   BenchDefaults::translucency_out + ")", ""},
                               {"media", "LIST", "medium presets (translucency)", "marble,skin1"},
                               {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"},
                               {"no-effects", "", "no rows without each effect (translucency)", ""}}),
@@ -372,12 +420,22 @@ const std::vector<Command>& commands() {
   return list;
 }
 
+const Command& command(const std::string& name) {
+  for (const Command& c : commands())
+    if (c.name == name) return c;
+  ::lucent::detail::check_failed(__FILE__, __LINE__, "no command '" + name + "'");
+}
+
 int main(int argc, char** argv) {
   std::vector<std::string> argv_s(argv + 1, argv + argc);
   if (argv_s.empty()) {
     // The application where there is a display; the overview of the commands otherwise.
     const char* display = std::getenv("DISPLAY");
-    if (display && *display) return run_app(Args{});
+    if (display && *display) {
+      Args app;
+      app.options_ = &command("app").options;
+      return run_app(app);
+    }
     print_overview(std::cerr);
     std::cerr << "(with a display, `lucent` alone opens the application: lucent app --help)\n";
     return kBadUsage;
@@ -401,6 +459,7 @@ int main(int argc, char** argv) {
   }
 
   Args args;
+  args.options_ = &cmd->options;
   for (size_t i = 1; i < argv_s.size(); ++i) {
     const std::string& a = argv_s[i];
     if (a == "--help" || a == "-h") {

@@ -31,9 +31,16 @@ class Args {
   // Integer and number options, checked against a range; bad values are usage errors.
   Result<long> integer(const std::string& name, long fallback, long lo, long hi) const;
   Result<double> number(const std::string& name, double fallback, double lo, double hi) const;
+  // The same with the default the help prints: the command's option table holds it once. An option
+  // the table gives no default (or one that does not parse) is a bug, not bad input.
+  std::string text(const std::string& name) const;
+  const std::string& default_of(const std::string& name) const;
+  Result<long> integer(const std::string& name, long lo, long hi) const;
+  Result<double> number(const std::string& name, double lo, double hi) const;
 
   std::map<std::string, std::string> values_;
   std::map<std::string, bool> flags_;
+  const std::vector<Option>* options_ = nullptr;  // the command's table (set by main)
 };
 
 struct Command {
@@ -47,6 +54,16 @@ struct Command {
 };
 
 const std::vector<Command>& commands();
+const Command& command(const std::string& name);  // one of commands(); a name not there is a bug
+
+// `lucent bench`'s defaults where its benchmarks differ (its help prints these).
+struct BenchDefaults {
+  static constexpr int render_frames = 15, translucency_frames = 10;
+  static constexpr int textures_reference_spp = 512, translucency_reference_spp = 256;
+  static constexpr const char* app_out = "results/bench-app";
+  static constexpr const char* translucency_out = "results/bench-translucency";
+  static constexpr const char* translucency_lightings = "front,back,top,diffused";
+};
 int main(int argc, char** argv);
 
 // Prints an Error and returns its exit code.

@@ -64,12 +64,12 @@ void save_screenshot(const std::filesystem::path& out, int fw, int fh, int shot,
 }  // namespace
 
 int run_app(const Args& args) {
-  const std::filesystem::path out = args.value_or("out", "results/app");
-  Result<long> bake_res = args.integer("bake-res", 1024, 16, 16384), bake_samples = args.integer("bake-samples", 128, 1, 1 << 20),
-               max_frames = args.integer("frames", 0, 0, 100000000);
+  const std::filesystem::path out = args.text("out");
+  Result<long> bake_res = args.integer("bake-res", 16, 16384), bake_samples = args.integer("bake-samples", 1, 1 << 20),
+               max_frames = args.integer("frames", 0, 100000000);
   for (auto* r : {&bake_res, &bake_samples, &max_frames})
     if (!*r) return report(r->error());
-  Result<double> export_mm = args.number("export-mm", 100, 1, 10000);
+  Result<double> export_mm = args.number("export-mm", 1, 10000);
   if (!export_mm) return report(export_mm.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
   Result<std::unique_ptr<GlWindow>> win = create_window(1280, 800, "Lucent");

@@ -37,7 +37,7 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 int bench_render(const Args& args) {
-  Result<long> frames = args.integer("frames", 15, 1, 10000);
+  Result<long> frames = args.integer("frames", BenchDefaults::render_frames, 1, 10000);
   if (!frames) return report(frames.error());
   Result<std::vector<StimulusSpec>> specs_r = stimuli_from_args(args);
   if (!specs_r) return report(specs_r.error());
@@ -127,8 +127,8 @@ int bench_render(const Args& args) {
 // seconds and rays/s of the whole bake per sample count, and Embree's raw occlusion throughput on
 // the same mesh and threads in the same run.
 int bench_ao(const Args& args) {
-  Result<long> res = args.integer("res", 1024, 16, 8192), ref = args.integer("reference-samples", 8192, 64, 1 << 20),
-               top = args.integer("max-samples", 4096, 16, 1 << 20);
+  Result<long> res = args.integer("res", 16, 8192), ref = args.integer("reference-samples", 64, 1 << 20),
+               top = args.integer("max-samples", 16, 1 << 20);
   for (auto* r : {&res, &ref, &top})
     if (!*r) return report(r->error());
   std::vector<std::string> files = args.positional;
@@ -154,7 +154,7 @@ int bench_ao(const Args& args) {
     Result<std::vector<float>> reference = bake::ambient_occlusion(**scene, sp, sn, {.samples = int(*ref), .seed = 777});
     if (!reference) return report(reference.error());
     const std::string name = f.empty() ? "default scene" : std::filesystem::path(f).filename().string();
-    Result<double> sigma_arg = args.number("denoise", 0.7, 0.0, 8.0);
+    Result<double> sigma_arg = args.number("denoise", 0.0, 8.0);
     if (!sigma_arg) return report(sigma_arg.error());
     const float sigma = float(*sigma_arg);
     std::printf("\n%s: %zu texels, %d charts (%.0f %% used)\n%8s %10s %10s %12s %10s %10s %12s\n", name.c_str(), ts.texel.size(),
@@ -243,7 +243,7 @@ int bench_ao(const Args& args) {
     }
     // Adaptive sampling: each texel stops at the first doubling (from 128) that moves it by half a
     // gray level or less; the cap is the column's sample count.
-    Result<double> tol_arg = args.number("adaptive", 0.5, 0.0, 255.0);
+    Result<double> tol_arg = args.number("adaptive", 0.0, 255.0);
     if (!tol_arg) return report(tol_arg.error());
     const float tol = float(*tol_arg / 255.0);
     std::printf("adaptive (tolerance %.2f/255):\n%8s %10s %10s %10s %12s\n", double(tol) * 255, "cap", "mean spp", "RMSE",
@@ -282,10 +282,11 @@ int bench_ao(const Args& args) {
 // changes; the factorised direct-light render against full renders with 1-3 bounces; the time
 // per candidate after the irradiance pass.
 int bench_textures(const Args& args) {
-  Result<long> ref = args.integer("reference-spp", 512, 16, 1 << 16), bw = args.integer("bounce-width", 192, 32, 2048);
+  Result<long> ref = args.integer("reference-spp", BenchDefaults::textures_reference_spp, 16, 1 << 16), bw = args.integer("bounce-width", 32, 2048);
   if (!ref) return report(ref.error());
   if (!bw) return report(bw.error());
-  Args setup_args;
+  Args setup_args;  // lucent textures' defaults, with this run's environment
+  setup_args.options_ = &command("textures").options;
   if (auto env = args.value("environment")) setup_args.values_["env"] = *env;
   Result<TextureSetup> setup = texture_setup_from_args(setup_args);
   if (!setup) return report(setup.error());
@@ -406,7 +407,8 @@ int run_bench(const Args& args) {
     if (!rest.positional.empty()) rest.values_["mesh"] = rest.positional.front();
     rest.positional.clear();
     rest.flags_["bench"] = true;
-    if (!rest.value("out")) rest.values_["out"] = "results/bench-app";
+    if (!rest.value("out")) rest.values_["out"] = BenchDefaults::app_out;
+    rest.options_ = &command("app").options;  // the application reads its own defaults
     return run_app(rest);
   }
   std::cerr << "lucent bench: unknown benchmark '" << what << "'; valid: render, ao, textures, translucency, app\n";

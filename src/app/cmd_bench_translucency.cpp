@@ -63,19 +63,19 @@ int bench_translucency(const Args& args) {
   stim_args.values_.erase("lighting");
   Result<std::vector<StimulusSpec>> specs = stimuli_from_args(stim_args);
   if (!specs) return report(specs.error());
-  Result<long> ref_spp = args.integer("reference-spp", 256, 4, 1 << 20);
+  Result<long> ref_spp = args.integer("reference-spp", BenchDefaults::translucency_reference_spp, 4, 1 << 20);
   if (!ref_spp) return report(ref_spp.error());
-  Result<long> max_spp = args.integer("max-spp", 64, 1, 1 << 20);
+  Result<long> max_spp = args.integer("max-spp", 1, 1 << 20);
   if (!max_spp) return report(max_spp.error());
-  Result<long> frames = args.integer("frames", 10, 1, 10000);
+  Result<long> frames = args.integer("frames", BenchDefaults::translucency_frames, 1, 10000);
   if (!frames) return report(frames.error());
-  const std::vector<std::string> lightings = split_list(args.value_or("lighting", "front,back,top,diffused"));
-  const std::vector<std::string> media = split_list(args.value_or("media", "marble,skin1"));
+  const std::vector<std::string> lightings = split_list(args.value_or("lighting", BenchDefaults::translucency_lightings));
+  const std::vector<std::string> media = split_list(args.text("media"));
   for (const std::string& l : lightings)
     if (Result<LightingPreset> p = parse_preset(l); !p) return report(Error::bad_input("--lighting: " + p.error().message));
   for (const std::string& m : media)
     if (Result<Medium> p = medium_preset(m); !p) return report(Error::bad_input("--media: " + p.error().message));
-  const std::filesystem::path out = args.value_or("out", "results/bench-translucency");
+  const std::filesystem::path out = args.value_or("out", BenchDefaults::translucency_out);
   if (Status s = ensure_directory(out); !s) return report(s.error());
 
   Result<std::unique_ptr<GlContext>> ctx = create_offscreen_context();

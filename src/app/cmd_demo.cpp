@@ -41,10 +41,10 @@ Image contact_sheet(const std::vector<Image>& images, int columns) {
 }  // namespace
 
 int run_demo(const Args& args) {
-  const std::filesystem::path out = args.value_or("out", "results/demo");
-  Result<long> w = args.integer("width", 640, 16, 8192);
+  const std::filesystem::path out = args.text("out");
+  Result<long> w = args.integer("width", 16, 8192);
   if (!w) return report(w.error());
-  Result<long> h = args.integer("height", 480, 16, 8192);
+  Result<long> h = args.integer("height", 16, 8192);
   if (!h) return report(h.error());
   if (Status s = ensure_directory(out); !s) return report(s.error());
   const int stages = 7;
@@ -75,7 +75,8 @@ int run_demo(const Args& args) {
   // Print textures: Eq. 2 over the paper's 28-candidate grid, texture 1 and texture 2.
   t0 = std::chrono::steady_clock::now();
   {
-    Args targs;  // the paper's defaults; the built-in procedural environment
+    Args targs;  // the paper's defaults (lucent textures' own); the built-in procedural environment
+    targs.options_ = &command("textures").options;
     Result<TextureSetup> setup = texture_setup_from_args(targs);
     if (!setup) return report(setup.error());
     Result<textures::SelectionInput> input = textures::load_selection_input(out / "bake", std::nullopt);
@@ -154,7 +155,7 @@ int run_demo(const Args& args) {
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();
-  const std::filesystem::path protocol_file = args.value_or("protocol", "protocols/printed-texture-study.toml");
+  const std::filesystem::path protocol_file = args.text("protocol");
   Result<experiment::Protocol> protocol = experiment::load_protocol(protocol_file);
   if (!protocol) return report(protocol.error());
   const std::filesystem::path db = out / "sessions.db";
@@ -186,7 +187,7 @@ int run_demo(const Args& args) {
   // The same stages as a stimulus set (stimuli/default.toml): hashed, rebuilt only where changed.
   t0 = std::chrono::steady_clock::now();
   {
-    const std::filesystem::path set_file = args.value_or("set", "stimuli/default.toml");
+    const std::filesystem::path set_file = args.text("set");
     Result<study::SetSpec> set = study::load_set(set_file, std::nullopt);
     if (!set) return report(set.error());
     std::printf("  [7/%d] set       %s -> %s/set:\n", stages, set_file.c_str(), out.c_str());

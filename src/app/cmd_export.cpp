@@ -14,15 +14,15 @@ int run_export(const Args& args) {
   auto textures = args.value("texture");
   if (!textures) return report(Error::bad_input("--texture PNG is required (a comma-separated list gives one sample each)"));
   print::ExportOptions o;
-  Result<std::vector<print::Format>> formats = print::parse_formats(args.value_or("format", "all"));
+  Result<std::vector<print::Format>> formats = print::parse_formats(args.text("format"));
   if (!formats) return report(formats.error());
   o.formats = *formats;
-  Result<double> size = args.number("size-mm", 100, 1e-3, 1e5), wall = args.number("min-wall-mm", 0.5, 0, 1e3);
+  Result<double> size = args.number("size-mm", 1e-3, 1e5), wall = args.number("min-wall-mm", 0, 1e3);
   if (!size) return report(size.error());
   if (!wall) return report(wall.error());
   o.size_mm = *size;
   o.preflight.min_wall_mm = *wall;
-  const std::string up = args.value_or("up", "y");
+  const std::string up = args.text("up");
   if (up != "y" && up != "z") return report(Error::bad_input("--up must be y or z"));
   o.up = up[0];
   o.force = args.flag("force");

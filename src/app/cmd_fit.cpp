@@ -25,11 +25,11 @@ nlohmann::json material_json(const ward::Material& m) {
 }  // namespace
 
 int run_fit(const Args& args) {
-  Result<long> spp = args.integer("spp", 128, 1, 1 << 20);
+  Result<long> spp = args.integer("spp", 1, 1 << 20);
   if (!spp) return report(spp.error());
-  Result<long> evals = args.integer("max-evaluations", 400, 1, 100000);
+  Result<long> evals = args.integer("max-evaluations", 1, 100000);
   if (!evals) return report(evals.error());
-  const std::string mode = args.value_or("fit-mode", "both");
+  const std::string mode = args.text("fit-mode");
   if (mode != "both" && mode != "reversed" && mode != "opaque")
     return report(Error::bad_input("--fit-mode: '" + mode + "' is not both, reversed or opaque"));
   Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);

@@ -43,11 +43,11 @@ int run_reference(const Args& args) {
   const std::filesystem::path out_path(*out);
   if (out_path.extension() != ".exr" && out_path.extension() != ".png")
     return report(Error::bad_input("--out: " + *out + " must end in .exr (linear) or .png (display)"));
-  Result<long> spp = args.integer("spp", 64, 1, 1 << 20);
+  Result<long> spp = args.integer("spp", 1, 1 << 20);
   if (!spp) return report(spp.error());
-  Result<long> seed = args.integer("seed", 1, 0, 1L << 40);
+  Result<long> seed = args.integer("seed", 0, 1L << 40);
   if (!seed) return report(seed.error());
-  Result<long> threads = args.integer("threads", 0, 0, 1024);
+  Result<long> threads = args.integer("threads", 0, 1024);
   if (!threads) return report(threads.error());
   Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);
   if (!specs) return report(specs.error());
@@ -66,10 +66,10 @@ int run_reference(const Args& args) {
   ref->options.seed = uint64_t(*seed);
   ref->options.threads = int(*threads);
   const std::string source = spec.mesh ? spec.mesh->string() : "the default scene";
-  const std::string effects = args.value_or("effects", "all");
-  Result<double> tolerance = args.number("tolerance", 0.01, 0.0, 10.0);
+  const std::string effects = args.text("effects");
+  Result<double> tolerance = args.number("tolerance", 0.0, 10.0);
   if (!tolerance) return report(tolerance.error());
-  Result<long> pilot_spp = args.integer("pilot-spp", 64, 2, 1 << 16);
+  Result<long> pilot_spp = args.integer("pilot-spp", 2, 1 << 16);
   if (!pilot_spp) return report(pilot_spp.error());
   if (effects != "auto" && effects != "report") {
     Result<pathtrace::Physics> ph = pathtrace::parse_physics(effects);

@@ -127,12 +127,12 @@ int run_render(const Args& args) {
     return kOk;
   }
   StimulusRenderer renderer;  // one program cache for the whole set
-  const std::string ext = many ? args.value_or("format", "png") : "";
+  const std::string ext = many ? args.text("format") : "";
   if (many && ext != "png" && ext != "exr") return report(Error::bad_input("--format: '" + ext + "' is not png or exr"));
-  const std::string effects_mode = args.value_or("effects", "all");
+  const std::string effects_mode = args.text("effects");
   if (effects_mode != "all" && effects_mode != "auto")
     return report(Error::bad_input("--effects: '" + effects_mode + "' is not all or auto"));
-  Result<double> tolerance = args.number("tolerance", 0.01, 0.0, 10.0);
+  Result<double> tolerance = args.number("tolerance", 0.0, 10.0);
   if (!tolerance) return report(tolerance.error());
   for (const StimulusSpec& spec : *specs) {
     Result<LoadedStimulus> stim = load_stimulus_files(spec);

@@ -135,7 +135,7 @@ std::string session_status_json(const SessionRunner& runner, const Screen& sc, c
 }
 
 int run_gui(const Args& args, Opened& o, const std::string& participant) {
-  const std::string mode = args.value_or("present", "physical");
+  const std::string mode = args.text("present");
   if (mode != "physical" && mode != "screen") return report(Error::bad_input("--present: '" + mode + "' is not physical or screen"));
   const Presentation present = mode == "screen" ? Presentation::Screen : Presentation::Physical;
   // On-screen trials need a stimulus file per geometry and texture; check them all now.

@@ -14,7 +14,7 @@ int run_tables(const Args& args) {
   if (auto p = args.value("protocol")) opts.protocol = *p;
   opts.complete_only = args.flag("complete-only");
   std::vector<std::string> formats;
-  std::stringstream ss(args.value_or("format", "all"));
+  std::stringstream ss(args.text("format"));
   for (std::string f; std::getline(ss, f, ',');) {
     if (f != "csv" && f != "md" && f != "latex" && f != "html" && f != "plots" && f != "psychds" && f != "all")
       return report(Error::bad_input("--format: '" + f + "' is not csv, md, latex, html, plots, psychds or all"));
@@ -23,7 +23,7 @@ int run_tables(const Args& args) {
   if (std::find(formats.begin(), formats.end(), "all") != formats.end()) formats.push_back("psychds");
   Result<analysis::Analysis> a = analysis::analyze(*db, opts);
   if (!a) return report(a.error());
-  const std::filesystem::path out = args.value_or("out", "results/tables");
+  const std::filesystem::path out = args.text("out");
   Result<std::vector<std::filesystem::path>> files = analysis::write_report(*a, formats, out, *db);
   if (!files) return report(files.error());
   std::cout << a->protocol.name << ": " << a->participants << " participants, " << a->responses << " responses\n";

@@ -19,8 +19,8 @@
 
 namespace lucent::cli {
 
-Result<std::vector<double>> number_list(const Args& args, const std::string& name, const std::string& fallback) {
-  const std::string text = args.value_or(name, fallback);
+Result<std::vector<double>> number_list(const Args& args, const std::string& name) {
+  const std::string text = args.text(name);
   std::vector<double> out;
   std::stringstream ss(text);
   for (std::string item; std::getline(ss, item, ',');) {
@@ -28,7 +28,7 @@ Result<std::vector<double>> number_list(const Args& args, const std::string& nam
     const double v = std::strtod(item.c_str(), &end);
     if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(v))
       return Error::bad_input("--" + name + ": '" + item + "' is not a number (expected a comma-separated list such as " +
-                              fallback + ")");
+                              args.default_of(name) + ")");
     out.push_back(v);
   }
   if (out.empty()) return Error::bad_input("--" + name + " is empty");
@@ -37,11 +37,11 @@ Result<std::vector<double>> number_list(const Args& args, const std::string& nam
 
 Result<TextureSetup> texture_setup_from_args(const Args& args) {
   TextureSetup t;
-  Result<std::vector<double>> th = number_list(args, "thresholds", "1,64,128,192");
+  Result<std::vector<double>> th = number_list(args, "thresholds");
   if (!th) return th.error();
-  Result<std::vector<double>> ga = number_list(args, "gammas", "0.5,0.7,1.0,1.5,2.0,2.5,3.0");
+  Result<std::vector<double>> ga = number_list(args, "gammas");
   if (!ga) return ga.error();
-  Result<std::vector<double>> bands = number_list(args, "bands", "20,40,60,80,100,120,140,160,180");
+  Result<std::vector<double>> bands = number_list(args, "bands");
   if (!bands) return bands.error();
   t.info.thresholds = *th;
   t.info.gammas = *ga;
@@ -49,13 +49,13 @@ Result<TextureSetup> texture_setup_from_args(const Args& args) {
   for (const textures::Eq2Params& p : t.options.grid)
     if (Status s = textures::check_eq2(p); !s) return s.error();
   t.options.bank.centres = *bands;
-  Result<long> width = args.integer("width", 512, 16, 8192), spp = args.integer("spp", 64, 1, 65536),
-               bounces = args.integer("bounces", 0, 0, 16), seed = args.integer("seed", 1, 0, 1L << 62),
-               threads = args.integer("threads", 0, 0, 1024);
+  Result<long> width = args.integer("width", 16, 8192), spp = args.integer("spp", 1, 65536),
+               bounces = args.integer("bounces", 0, 16), seed = args.integer("seed", 0, 1L << 62),
+               threads = args.integer("threads", 0, 1024);
   for (auto* r : {&width, &spp, &bounces, &seed, &threads})
     if (!*r) return r->error();
-  Result<double> fwhm = args.number("band-width", 20, 1e-3, 1e6), blur = args.number("mask-blur", 4, 0, 1000),
-                 exposure = args.number("exposure", 0, 0, 1e12);
+  Result<double> fwhm = args.number("band-width", 1e-3, 1e6), blur = args.number("mask-blur", 0, 1000),
+                 exposure = args.number("exposure", 0, 1e12);
   for (auto* r : {&fwhm, &blur, &exposure})
     if (!*r) return r->error();
   t.options.render.width = t.options.render.height = int(*width);
@@ -69,7 +69,7 @@ Result<TextureSetup> texture_setup_from_args(const Args& args) {
   // The filter bank must fit the render (checked before any baking).
   if (Result<textures::SubbandAnalyzer> a = textures::SubbandAnalyzer::make(int(*width), int(*width), t.options.bank); !a)
     return a.error();
-  const std::string contrast = args.value_or("contrast", "michelson");
+  const std::string contrast = args.text("contrast");
   if (contrast == "michelson") t.options.contrast = textures::ContrastMetric::Michelson;
   else if (contrast == "rms") t.options.contrast = textures::ContrastMetric::Rms;
   else return Error::bad_input("--contrast must be michelson or rms, not '" + contrast + "'");
@@ -129,7 +129,7 @@ int run_textures(const Args& args) {
     if (!loaded) return report(loaded.error());
     Mesh mesh = std::move(loaded).value();
     bake::BakeOptions bo;
-    Result<long> res = args.integer("bake-res", 1024, 16, 16384), samples = args.integer("bake-samples", 128, 1, 1 << 20);
+    Result<long> res = args.integer("bake-res", 16, 16384), samples = args.integer("bake-samples", 1, 1 << 20);
     if (!res) return report(res.error());
     if (!samples) return report(samples.error());
     bo.resolution = int(*res);

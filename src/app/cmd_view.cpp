@@ -50,8 +50,8 @@ int run_view(const Args& args) {
   Result<LoadedStimulus> loaded = load_stimulus_files(specs->front());
   if (!loaded) return report(loaded.error());
   LoadedStimulus stim = std::move(loaded).value();
-  const std::filesystem::path shots = args.value_or("screenshot-dir", "results/screenshots");
-  Result<long> max_frames = args.integer("frames", 0, 0, 100000000);
+  const std::filesystem::path shots = args.text("screenshot-dir");
+  Result<long> max_frames = args.integer("frames", 0, 100000000);
   if (!max_frames) return report(max_frames.error());
 
   Result<std::unique_ptr<GlWindow>> win = create_window(stim.spec.width, stim.spec.height, "Lucent - " + stim.spec.name);

@@ -21,7 +21,7 @@ class BakeWorkspace final : public Workspace {
  public:
   BakeWorkspace(Shared& s, const Args& args, int resolution, int samples) : s_(s), res_(resolution), samples_(samples) {
     std::snprintf(mesh_path_, sizeof mesh_path_, "%s", args.value_or("mesh", "").c_str());
-    std::snprintf(set_path_, sizeof set_path_, "%s", args.value_or("set", "stimuli/default.toml").c_str());
+    std::snprintf(set_path_, sizeof set_path_, "%s", args.text("set").c_str());
   }
   const char* name() const override { return "Bake & textures"; }
 
@@ -92,7 +92,8 @@ class BakeWorkspace final : public Workspace {
   // The calls `lucent textures` makes, with the job's progress and cancel.
   void start_textures() {
     s_.job.start("textures", [this, env = std::string(env_path_)]() -> Status {
-      Args targs;
+      Args targs;  // lucent textures' defaults, with the workspace's environment
+      targs.options_ = &command("textures").options;
       if (!env.empty()) targs.values_["env"] = env;
       Result<TextureSetup> setup = texture_setup_from_args(targs);
       if (!setup) return setup.error();

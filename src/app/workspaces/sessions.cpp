@@ -18,8 +18,8 @@ class SessionsWorkspace final : public Workspace {
  public:
   SessionsWorkspace(Shared& s, const Args& args) : s_(s), status_path_(s.out / "session-status.json") {
     std::snprintf(protocol_path_, sizeof protocol_path_, "%s",
-                  args.value_or("protocol", "protocols/printed-texture-study.toml").c_str());
-    std::snprintf(participant_, sizeof participant_, "%s", args.value_or("participant", "p01").c_str());
+                  args.text("protocol").c_str());
+    std::snprintf(participant_, sizeof participant_, "%s", args.text("participant").c_str());
   }
   const char* name() const override { return "Sessions"; }
 
