@@ -1,5 +1,7 @@
 #include "render/lambert_renderer.h"
 
+#include "render/shading_glsl.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -32,7 +34,7 @@ void main() {
 }
 )";
 
-const char* kFragment = R"(#version 330 core
+const std::string kFragment = std::string("#version 330 core\n") + glsl_srgb_encode() + R"(
 in vec3 v_normal;
 in vec3 v_world;
 uniform vec3 u_albedo;
@@ -40,10 +42,6 @@ uniform vec3 u_light_dir;
 uniform float u_light_intensity;
 uniform float u_ambient;
 out vec4 o_color;
-float srgb_encode(float x) {
-  x = clamp(x, 0.0, 1.0);
-  return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;
-}
 void main() {
   vec3 n = v_normal;
   // A vertex without a normal: the face normal from screen-space derivatives.

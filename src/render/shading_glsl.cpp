@@ -27,8 +27,17 @@ void main() {
 }
 
 // Every guard and constant here has its twin in ward.h / shading.cpp; change both or neither.
+const char* glsl_srgb_encode() {
+  return R"(
+float srgb_encode(float x) {
+  x = clamp(x, 0.0, 1.0);
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;
+}
+)";
+}
+
 std::string stimulus_fragment_source(Effects effects) {
-  return "#version 330 core\n" + effects.defines() + R"(
+  return "#version 330 core\n" + effects.defines() + glsl_srgb_encode() + R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
@@ -243,10 +252,7 @@ void main() {
 #endif
   for (int c = 0; c < 3; ++c) outc[c] = (isnan(outc[c]) || isinf(outc[c])) ? 0.0 : clamp(outc[c], 0.0, kMaxRadiance);
   if (u_display != 0) {  // the twin of display_transform(): exposure, clamp, sRGB
-    for (int c = 0; c < 3; ++c) {
-      float x = clamp(outc[c] * u_exposure, 0.0, 1.0);
-      outc[c] = x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;
-    }
+    for (int c = 0; c < 3; ++c) outc[c] = srgb_encode(outc[c] * u_exposure);
   }
   o_color = vec4(outc, 1.0);
 #ifdef LUCENT_GBUFFER

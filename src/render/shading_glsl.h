@@ -13,5 +13,8 @@ std::string stimulus_fragment_source(Effects effects);
 // The depth-only program that draws the shadow map from a directional light.
 std::string depth_vertex_source();
 std::string depth_fragment_source();
+// GLSL's twin of core/colour.h's srgb_encode (clamped to [0, 1] first), for the shaders that
+// write display images.
+const char* glsl_srgb_encode();
 
 }  // namespace lucent
