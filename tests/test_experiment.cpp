@@ -235,7 +235,8 @@ TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
   ASSERT_TRUE((*st)->set_status(id, "finished").ok());
   auto again = (*st)->open_session(p, "p1", "headless", false);
   ASSERT_FALSE(again.ok());
-  EXPECT_NE(again.error().message.find("--rerun"), std::string::npos);
+  EXPECT_NE(again.error().message.find("a rerun runs it again"), std::string::npos) << again.error().message;
+  EXPECT_EQ(again.error().setting, "rerun");
   auto rerun = (*st)->open_session(p, "p1", "headless", true);
   ASSERT_TRUE(rerun.ok());
   EXPECT_EQ(rerun->number, 2);

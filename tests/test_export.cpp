@@ -263,7 +263,7 @@ TEST(Export, PreflightFindsHolesThinWallsAndInwardWindingWithPlaces) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().exit_code(), 2);
     EXPECT_NE(r.error().message.find("thinner than 0.50 mm"), std::string::npos) << r.error().message;
-    EXPECT_NE(r.error().message.find("--force"), std::string::npos);
+    EXPECT_EQ(r.error().setting, "force");
     EXPECT_FALSE(std::filesystem::exists(dir / "plate_tex"));
     o.force = true;
     r = export_package(in, o, dir.path());

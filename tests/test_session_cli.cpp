@@ -83,7 +83,7 @@ TEST(SessionFaults, AFinishedSessionIsNotRunAgainUnlessAsked) {
   ASSERT_EQ(run("", session_args(dir / "s.db")).code, 0);
   test::ProcessRun again = run("", session_args(dir / "s.db"));
   EXPECT_EQ(again.code, 2);
-  EXPECT_NE(again.output.find("give --rerun"), std::string::npos);
+  EXPECT_NE(again.output.find("a rerun runs it again as a new session (--rerun)"), std::string::npos) << again.output;
   test::ProcessRun rerun = run("", session_args(dir / "s.db") + " --rerun");
   EXPECT_EQ(rerun.code, 0) << rerun.output;
   int rows = 0;

@@ -62,7 +62,7 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
     if (found.size() > 1) {
       std::string names;
       for (const auto& f : found) names += (names.empty() ? "" : ", ") + f.second;
-      return Error::bad_input(path.string() + ": holds several protocols (" + names + "); choose one with --protocol");
+      return Error::bad_input(path.string() + ": holds several protocols (" + names + "); choose one").with_setting("protocol");
     }
     Result<experiment::Protocol> p = experiment::parse_protocol(found[0].first, path.string() + " (stored protocol)");
     if (!p) return p.error();

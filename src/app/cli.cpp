@@ -87,7 +87,8 @@ Result<double> parse_number(const std::string& name, const std::optional<std::st
 }  // namespace
 
 int report(const Error& error) {
-  std::cerr << "lucent: " << (error.kind == Error::Kind::BadInput ? "error: " : "failed: ") << error.message << "\n";
+  std::cerr << "lucent: " << (error.kind == Error::Kind::BadInput ? "error: " : "failed: ") << error.message
+            << (error.setting.empty() ? "" : " (--" + error.setting + ")") << "\n";
   return error.exit_code();
 }
 

@@ -219,7 +219,14 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       if (runner.stage() == Stage::Finished || runner.stage() == Stage::Aborted) break;
       confirm_close = true;  // closing during a session asks first
     }
-    for (int key : take_keys()) {
+    const std::vector<int> pressed = take_keys();
+    for (size_t ki = 0; ki < pressed.size(); ++ki) {
+      const int key = pressed[ki];
+      // A key that moves the session on (a rating, Enter) lets the next screen be drawn before the
+      // keys after it are handled: each trial is on screen for at least a frame before it can be
+      // answered, and its screenshot and onset belong to it.
+      const Stage stage_before = runner.stage();
+      const Trial* trial_before = runner.current();
       if (confirm_close) {
         if (key == GLFW_KEY_Y) {
           runner.abort().ok();
@@ -247,6 +254,10 @@ int run_gui(const Args& args, Opened& o, const std::string& participant) {
       }
       error = s ? "" : s.error().message;
       if (!s) std::cerr << "lucent session: " << s.error().message << "\n";
+      if (runner.stage() != stage_before || runner.current() != trial_before) {
+        push_back_keys(std::vector<int>(pressed.begin() + std::ptrdiff_t(ki) + 1, pressed.end()));
+        break;
+      }
     }
     if (status_file) {
       const std::tuple<int, Stage, const Trial*> now{runner.answered(), runner.stage(), runner.upcoming()};

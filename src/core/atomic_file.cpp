@@ -59,7 +59,7 @@ Status ensure_directory(const std::filesystem::path& dir) {
 Result<StagedFolder> StagedFolder::begin(const std::filesystem::path& target, bool overwrite) {
   std::error_code ec;
   if (std::filesystem::exists(target, ec) && !overwrite)
-    return Error::bad_input(target.string() + ": already exists; choose another --out or pass --overwrite to replace it");
+    return Error::bad_input(target.string() + ": already exists; choose another output or allow replacing it").with_setting("overwrite");
   if (std::filesystem::exists(target, ec) && !std::filesystem::is_directory(target, ec))
     return Error::bad_input(target.string() + ": exists and is not a folder");
   const std::filesystem::path parent = target.parent_path().empty() ? "." : target.parent_path();

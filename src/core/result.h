@@ -15,9 +15,16 @@ struct Error {
   enum class Kind { BadInput, Runtime };
   Kind kind = Kind::BadInput;
   std::string message;
+  // The setting that changes the outcome, by name ("overwrite", "rerun"): the command line shows
+  // it as its flag, a window as its control. Messages below app/ name no flags themselves.
+  std::string setting;
 
-  static Error bad_input(std::string m) { return {Kind::BadInput, std::move(m)}; }
-  static Error runtime(std::string m) { return {Kind::Runtime, std::move(m)}; }
+  static Error bad_input(std::string m) { return {Kind::BadInput, std::move(m), {}}; }
+  static Error runtime(std::string m) { return {Kind::Runtime, std::move(m), {}}; }
+  Error with_setting(std::string s) && {
+    setting = std::move(s);
+    return std::move(*this);
+  }
   // The exit code the command line maps this to: 2 for bad input, 1 for a runtime failure.
   int exit_code() const { return kind == Kind::BadInput ? 2 : 1; }
 };

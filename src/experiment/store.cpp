@@ -303,7 +303,7 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
       if (rec.status == "finished" && !rerun)
         return rollback(Error::bad_input("participant '" + participant + "' finished session " +
                                          std::to_string(rec.number) + " of " + p.name + " (started " + q.text(6) +
-                                         "); give --rerun to run it again as a new session"));
+                                         "); a rerun runs it again as a new session").with_setting("rerun"));
     }
   }
   if (rec.id != 0 && rec.status != "finished") {

@@ -36,7 +36,7 @@ namespace {
 std::string orientation(const Topology& t) {
   if (!t.consistently_oriented()) return "inconsistent (" + std::to_string(t.misoriented_edges) + " edges)";
   if (!t.closed()) return t.signed_volume >= 0 ? "consistent; open mesh, likely outward" : "consistent; open mesh, likely inward";
-  return t.signed_volume > 0 ? "outward" : "inward (flip with --flip-inward)";
+  return t.signed_volume > 0 ? "outward" : "inward (flipping every face's winding makes it outward)";
 }
 }  // namespace
 

@@ -218,8 +218,8 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   if (!r.preflight.printable() && !o.force) {
     std::string msg = in.mesh_source + ": not printable as it is:";
     for (const std::string& p : r.preflight.problems()) msg += "\n  " + p;
-    msg += "\n(--force writes the package anyway, with this report in preflight.txt)";
-    return Error::bad_input(msg);
+    msg += "\n(forced, the package is written anyway, with this report in preflight.txt)";
+    return Error::bad_input(msg).with_setting("force");
   }
 
   Result<StagedFolder> staged = StagedFolder::begin(r.folder, o.overwrite);
@@ -288,7 +288,7 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
          << "  closed surface (boundary edges, holes), manifold edges, consistent and outward winding\n"
          << "  (inward meshes are turned), degenerate faces (removed), walls thinner than "
          << fmt("%.2f", o.preflight.min_wall_mm) << " mm (ray-cast from " << r.preflight.wall_samples << " places).\n"
-         << "Result: " << (r.preflight.printable() ? "printable" : "NOT printable (written with --force)") << "\n\n"
+         << "Result: " << (r.preflight.printable() ? "printable" : "NOT printable (written anyway: forced)") << "\n\n"
          << "Printers: Mimaki 3DUJ (Mimaki 3D Print prep): OBJ or WRL with the PNG beside it. Stratasys J-series\n"
          << "(GrabCAD Print): OBJ, WRL or 3MF. HP Multi Jet Fusion colour: 3MF. GLB for viewers and renderers.\n";
   if (Status s = write_text_file(dir / "README.txt", readme.str()); !s) return s.error();

@@ -61,7 +61,7 @@ Result<SelectionInput> load_selection_input(const std::filesystem::path& in, con
   if (!m) return m.error();
   s.mesh = std::move(m->mesh);
   s.mesh_source = mesh_file.string();
-  if (ao_file.empty()) return Error::bad_input(mesh_file.string() + ": no AO texture given (--ao FILE), so it must be baked first");
+  if (ao_file.empty()) return Error::bad_input(mesh_file.string() + ": no AO texture given, so it must be baked first").with_setting("ao");
   if (!s.mesh.has_uvs())
     return Error::bad_input(mesh_file.string() + ": the mesh has no UVs for the AO texture " + ao_file.string() +
                             " (use the bake folder's mesh.glb)");

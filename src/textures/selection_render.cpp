@@ -186,7 +186,7 @@ Result<SelectionFrame> trace_frame(const raytrace::RayScene& rs, const Mesh& mes
   if (!mesh_in.has_uvs()) return Error::bad_input("selection render: the mesh has no UVs (bake it first)");
   if (o.width < 2 || o.height < 2 || o.width > 8192 || o.height > 8192)
     return Error::bad_input("selection render: the size must be 2 to 8192 pixels a side");
-  if (o.spp < 1 || o.spp > (1 << 16)) return Error::bad_input("selection render: --spp must be 1 to 65536");
+  if (o.spp < 1 || o.spp > (1 << 16)) return Error::bad_input("selection render: the samples per pixel must be 1 to 65536").with_setting("spp");
   const auto t0 = std::chrono::steady_clock::now();
   const Mesh* mesh = &mesh_in;
   Mesh with_normals;
