@@ -14,6 +14,9 @@ option(LUCENT_ENABLE_ASAN "Build with AddressSanitizer and UndefinedBehaviorSani
 option(LUCENT_WERROR "Treat warnings in Lucent's own code as errors" ON)
 option(LUCENT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LUCENT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer targets (tests/fuzz/, clang only): Lucent's code gets -fsanitize=fuzzer-no-link with
+# ASan and UBSan; scripts/fuzz.sh TARGET SECONDS builds the `fuzz` preset and runs one.
+option(LUCENT_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 # Flags live in INTERFACE targets so that only Lucent's own code gets them.
 add_library(lucent_warnings INTERFACE)
@@ -25,7 +28,14 @@ target_compile_options(lucent_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
   $<$<BOOL:${LUCENT_WERROR}>:-Werror>)
 
 add_library(lucent_sanitizers INTERFACE)
-if(LUCENT_ENABLE_ASAN)
+if(LUCENT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LUCENT_FUZZ needs clang (the fuzz preset sets it): libFuzzer is part of clang")
+  endif()
+  target_compile_options(lucent_sanitizers INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(lucent_sanitizers INTERFACE -fsanitize=address,undefined)
+elseif(LUCENT_ENABLE_ASAN)
   target_compile_options(lucent_sanitizers INTERFACE -fsanitize=address,undefined
     -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(lucent_sanitizers INTERFACE -fsanitize=address,undefined)
@@ -62,7 +72,9 @@ set(LUCENT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
   "Folder with the shared test meshes and environment maps")
 
 add_subdirectory(src)
-if(LUCENT_BUILD_TESTS)
+if(LUCENT_FUZZ)
+  add_subdirectory(tests/fuzz)  # the fuzz targets alone; the suite runs their inputs in other builds
+elseif(LUCENT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()

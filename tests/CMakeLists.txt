@@ -90,3 +90,6 @@ target_compile_definitions(test_app_e2e PRIVATE LUCENT_TEST_DATA_DIR="${LUCENT_D
 add_dependencies(test_app_e2e lucent)
 add_test(NAME AppE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_app_e2e>)
 set_tests_properties(AppE2E PROPERTIES LABELS needs_display TIMEOUT 600)
+
+# Every fuzz target's seeds and found crashes, through its entry point (tests/fuzz/).
+add_subdirectory(fuzz)

@@ -91,6 +91,74 @@ TEST(SessionFaults, AFinishedSessionIsNotRunAgainUnlessAsked) {
   EXPECT_EQ(rows, 240);
 }
 
+// participant -> (trial_index -> times stored), and each participant's session status.
+struct PerParticipant {
+  std::map<std::string, std::map<int, int>> stored;
+  std::map<std::string, std::string> status;
+};
+PerParticipant per_participant(const std::filesystem::path& db) {
+  PerParticipant out;
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h, "SELECT s.participant_id, r.trial_index FROM response r JOIN session s ON s.id = r.session_id",
+                     -1, &s, nullptr);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    ++out.stored[reinterpret_cast<const char*>(sqlite3_column_text(s, 0))][sqlite3_column_int(s, 1)];
+  sqlite3_finalize(s);
+  sqlite3_prepare_v2(h, "SELECT participant_id, status FROM session", -1, &s, nullptr);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    out.status[reinterpret_cast<const char*>(sqlite3_column_text(s, 0))] = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return out;
+}
+
+TEST(SessionFaults, FourBoothsOnOneDatabaseStoreEveryResponseOnce) {
+  // Four runners write the same SQLite file at once, a participant each (simulated sessions of
+  // 120 trials, each response its own transaction): every response of every one is stored, once.
+  TempDir dir;
+  const std::filesystem::path db = dir / "shared.db";
+  std::string line = "(";
+  for (int b = 1; b <= 4; ++b)
+    line += "('" + std::string(LUCENT_BINARY) + "' session '" + kProtocol + "' --participant booth" + std::to_string(b) +
+            " --db '" + db.string() + "' --simulate " + std::to_string(20 + b) + " > '" + (dir / ("b" + std::to_string(b))).string() +
+            ".log' 2>&1; echo $? > '" + (dir / ("b" + std::to_string(b))).string() + ".rc') & ";
+  line += "wait)";
+  ASSERT_EQ(test::run_command(line).code, 0);
+  const PerParticipant p = per_participant(db);
+  for (int b = 1; b <= 4; ++b) {
+    const std::string who = "booth" + std::to_string(b);
+    SCOPED_TRACE(who + ": " + test::read_file(dir / ("b" + std::to_string(b) + ".log")));
+    EXPECT_EQ(test::read_file(dir / ("b" + std::to_string(b) + ".rc")), "0\n");
+    ASSERT_EQ(p.stored.count(who), 1u);
+    EXPECT_EQ(p.stored.at(who).size(), 120u);
+    for (const auto& [trial, times] : p.stored.at(who)) EXPECT_EQ(times, 1) << "trial " << trial;
+    EXPECT_EQ(p.status.at(who), "finished");
+  }
+}
+
+TEST(SessionFaults, ALockHeldByAKilledRunnerDoesNotBlockTheNextSession) {
+  // A runner killed inside its write transaction (between a response's INSERT and its COMMIT):
+  // the next booth's session on the same file runs whole, and the killed one resumes.
+  TempDir dir;
+  const std::filesystem::path db = dir / "shared.db";
+  auto args = [&](const std::string& who) {
+    return "session '" + kProtocol + "' --participant " + who + " --db '" + db.string() + "' --simulate 5";
+  };
+  test::ProcessRun killed = run("LUCENT_FAULT_KILL_AT=7", args("k1"));
+  ASSERT_TRUE(killed.killed) << killed.output;
+  test::ProcessRun next = run("", args("k2"));
+  EXPECT_EQ(next.code, 0) << next.output;
+  test::ProcessRun resumed = run("", args("k1"));
+  EXPECT_EQ(resumed.code, 0) << resumed.output;
+  const PerParticipant p = per_participant(db);
+  EXPECT_EQ(p.stored.at("k2").size(), 120u);
+  EXPECT_EQ(p.stored.at("k1").size(), 120u);
+  for (const auto& [who, trials] : p.stored)
+    for (const auto& [trial, times] : trials) EXPECT_EQ(times, 1) << who << " trial " << trial;
+}
+
 TEST(SessionHeadless, AnswersComeFromTheCsvByCondition) {
   TempDir dir;
   Result<experiment::Protocol> p = experiment::load_protocol(kProtocol);

@@ -239,18 +239,26 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
   if (sqlite3_create_function_v2(impl->db, "lucent_sha256", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sha256,
                                  nullptr, nullptr, nullptr) != SQLITE_OK)
     return impl->fail("register lucent_sha256");
-  int version = 0;
-  {
+  auto schema_version = [&] {
     Stmt v(impl->db, "PRAGMA user_version");
-    if (v.ok() && v.step() == SQLITE_ROW) version = int(v.i64(0));
-  }
+    return v.ok() && v.step() == SQLITE_ROW ? int(v.i64(0)) : 0;
+  };
+  int version = schema_version();
   if (version > kSchemaVersion)
     return Error::bad_input(path.string() + ": written by a newer Lucent (schema " + std::to_string(version) +
                             ", this one knows up to " + std::to_string(kSchemaVersion) + ")");
-  for (int v = version; v < kSchemaVersion; ++v) {
-    const std::string sql = std::string("BEGIN IMMEDIATE;") + kMigrations[v] + "PRAGMA user_version = " +
-                            std::to_string(v + 1) + "; COMMIT;";
-    if (Status s = impl->exec(sql, "create the schema"); !s) {
+  if (version < kSchemaVersion) {
+    // Another booth may be creating or migrating the same file at this moment: the version is read
+    // again under the write lock, and the migrations it still needs run in that one transaction.
+    if (Status s = impl->exec("BEGIN IMMEDIATE", "lock the schema"); !s) return s.error();
+    for (int v = schema_version(); v < kSchemaVersion; ++v) {
+      const std::string sql = std::string(kMigrations[v]) + "PRAGMA user_version = " + std::to_string(v + 1) + ";";
+      if (Status s = impl->exec(sql, "create the schema"); !s) {
+        impl->exec("ROLLBACK", "rollback").ok();
+        return s.error();
+      }
+    }
+    if (Status s = impl->exec("COMMIT", "create the schema"); !s) {
       impl->exec("ROLLBACK", "rollback").ok();
       return s.error();
     }

@@ -1,0 +1,14 @@
+// The image readers as Lucent uses them: PNG textures, and HDR/EXR maps made into an environment.
+// The first byte picks the format, the rest is the file.
+#include "fuzz_support.h"
+#include "io/image_io.h"
+#include "render/environment.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const char* const kExt[] = {".png", ".hdr", ".exr"};
+  int choice = 0;
+  if (!lucent::fuzz::pick(data, size, 3, choice)) return 0;
+  lucent::Result<lucent::Image> img = lucent::read_image(lucent::fuzz::input_file(data, size, kExt[choice]));
+  if (img.ok() && choice > 0) (void)lucent::make_environment(*img, "fuzz");
+  return 0;
+}
