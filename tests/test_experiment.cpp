@@ -82,6 +82,28 @@ void expect_refused(const std::string& text, const std::string& fragment) {
   EXPECT_NE(p.error().message.find(fragment), std::string::npos) << p.error().message;
 }
 
+TEST(Protocol, AnAbsurdNumberOfTrialsIsRefusedBeforeAnyScheduleExists) {
+  // 300 geometries x 120 textures x 3 conditions x 2 repetitions = 216,000 trials: over the
+  // 100,000 a session may hold; 300 x 55 x 3 x 2 = 99,000 is under it and schedules them all.
+  auto protocol = [](int textures) {
+    std::string text = kTiny;
+    std::string g = "geometries = [", t = "textures = [";
+    for (int i = 0; i < 300; ++i) g += (i ? ", \"g" : "\"g") + std::to_string(i) + "\"";
+    for (int i = 0; i < textures; ++i) t += (i ? ", \"t" : "\"t") + std::to_string(i) + "\"";
+    text.replace(text.find("geometries = [\"bunny\", \"dragon\"]"), 32, g + "]");
+    text.replace(text.find("textures = [\"none\", \"texture1\"]"), 31, t + "]");
+    return text + "repetitions = 2\n";
+  };
+  Result<Protocol> big = parse_protocol(protocol(120), "big.toml");
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.error().message.find("big.toml: 216000 trials per participant"), std::string::npos) << big.error().message;
+  EXPECT_NE(big.error().message.find("at most 100000"), std::string::npos);
+  Result<Protocol> under = parse_protocol(protocol(55), "under.toml");
+  ASSERT_TRUE(under.ok()) << under.error().message;
+  EXPECT_EQ(under->trials_per_participant(), 99000u);
+  EXPECT_EQ(make_schedule(*under, 0, 1).trials.size(), 99000u);
+}
+
 TEST(Protocol, RefusalsNameTheKeyAndLine) {
   std::string t = kTiny;
   expect_refused(t + "[extra]\nx = 1\n", "p.toml:26: extra: unknown key");

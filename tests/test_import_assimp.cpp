@@ -139,6 +139,18 @@ TEST(AssimpImport, AsciiAndBinaryStl) {
   expect_refused(dir / "short.stl", "truncated: the binary STL header declares 2 triangles (184 bytes) but the file has 120");
 }
 
+TEST(AssimpImport, RefusesAPlyHeaderThatDeclaresMoreThanTheFileHolds) {
+  // A 10^9-vertex header on a file of a few hundred bytes: refused before Assimp allocates for it.
+  TempDir dir;
+  for (const char* format : {"ascii", "binary_little_endian"}) {
+    SCOPED_TRACE(format);
+    write_file(dir / "huge.ply", std::string("ply\nformat ") + format +
+                                     " 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\nproperty float z\n"
+                                     "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n");
+    expect_refused(dir / "huge.ply", "the header declares 1000000000 vertices and 1 faces, more than the file's");
+  }
+}
+
 TEST(AssimpImport, RefusesObjIndexOutOfRange) {
   TempDir dir;
   write_file(dir / "oob.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");

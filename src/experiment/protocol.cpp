@@ -211,6 +211,11 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
   p.shuffle_within_block = shuffle;
   LUCENT_TRY(breaks, r.integer("design.break_every", 0, 0, 100000));
   p.break_every = int(breaks);
+  // A session is a person's hour or two: refused before any schedule is allocated when it would
+  // exceed kMaxTrials (100,000 trials is some 55 hours at 2 s a trial).
+  if (const size_t n = p.trials_per_participant(); n > kMaxTrials)
+    return Error::bad_input(source + ": " + std::to_string(n) + " trials per participant (parts x geometries x textures x "
+                            "repetitions); a session holds at most " + std::to_string(kMaxTrials));
   return p;
 }
 

@@ -58,6 +58,9 @@ std::filesystem::path screen_set_image(const Protocol& p, const std::string& geo
 // Refuses a stimulus set that lacks a render some trial of the protocol needs, naming it.
 Status check_screen_set(const Protocol& p);
 
+// The most trials a protocol may give one participant.
+inline constexpr size_t kMaxTrials = 100000;
+
 Result<Protocol> load_protocol(const std::filesystem::path& path);
 // The same from text (`source` names it in messages).
 Result<Protocol> parse_protocol(const std::string& text, const std::string& source,

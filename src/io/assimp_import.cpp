@@ -76,6 +76,14 @@ Declared scan_ply(const std::filesystem::path& path) {
     if (line.rfind("element face ", 0) == 0) d.faces = std::stoull(line.substr(13));
     if (line == "end_header") break;
   }
+  // Every vertex and face takes at least a byte: a header that declares more than the file holds
+  // is refused before anything is allocated for it (a 10^9-vertex header on a small file).
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && ((d.vertices && *d.vertices > size) || (d.faces && *d.faces > size)))
+    d.problem = "the header declares " + std::to_string(d.vertices.value_or(0)) + " vertices and " +
+                std::to_string(d.faces.value_or(0)) + " faces, more than the file's " + std::to_string(size) +
+                " bytes can hold";
   return d;
 }
 
