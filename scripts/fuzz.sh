@@ -33,6 +33,7 @@ cp tests/fuzz/seeds/"$target"/* "$corpus"/
 for f in "${shipped[@]}"; do cp "$f" "$corpus/shipped-$(basename "$f")"; done
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
+export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0:${LSAN_OPTIONS:-}"  # third parties' own leaks
 "build/fuzz/bin/fuzz_$target" "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
   -artifact_prefix="$regressions/" -print_final_stats=1 "$@"
 rmdir "$regressions" 2> /dev/null || true  # nothing found: no empty folder left behind

@@ -7,6 +7,9 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <vector>
+#include <sstream>
+#include <set>
 
 #include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
@@ -66,15 +69,62 @@ Declared scan_obj(const std::filesystem::path& path) {
   return d;
 }
 
+// The header, line by line, against the PLY grammar: Assimp's reader loops without end on some
+// malformed headers, so nothing it does not know as PLY reaches it.
 Declared scan_ply(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   Declared d;
+  static const std::set<std::string> kTypes = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
+                                               "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+  auto bad = [&](int n, const std::string& line, const std::string& why) {
+    std::string shown;
+    for (char c : line.substr(0, 60)) shown += (c >= 32 && c < 127) ? c : '?';
+    d.problem = "line " + std::to_string(n) + " of the PLY header ('" + shown + "'): " + why;
+    return d;
+  };
   std::string line;
-  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
+  bool ended = false;
+  int n = 0;
+  while (n < 1000 && std::getline(in, line)) {
+    ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.rfind("element vertex ", 0) == 0) d.vertices = std::stoull(line.substr(15));
-    if (line.rfind("element face ", 0) == 0) d.faces = std::stoull(line.substr(13));
-    if (line == "end_header") break;
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string x; words >> x;) w.push_back(x);
+    if (n == 1) {
+      if (line != "ply") return bad(n, line, "a PLY file starts with the line 'ply'");
+      continue;
+    }
+    if (w.empty()) return bad(n, line, "an empty line");
+    if (w[0] == "comment" || w[0] == "obj_info") continue;
+    if (w[0] == "end_header" && w.size() == 1) {
+      ended = true;
+      break;
+    }
+    if (w[0] == "format") {
+      if (w.size() != 3 || (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian"))
+        return bad(n, line, "expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+      continue;
+    }
+    if (w[0] == "element") {
+      if (w.size() != 3 || w[2].find_first_not_of("0123456789") != std::string::npos || w[2].size() > 18)
+        return bad(n, line, "expected 'element NAME COUNT'");
+      const size_t count = std::stoull(w[2]);
+      if (w[1] == "vertex") d.vertices = count;
+      if (w[1] == "face") d.faces = count;
+      continue;
+    }
+    if (w[0] == "property") {
+      const bool list = w.size() == 5 && w[1] == "list" && kTypes.count(w[2]) && kTypes.count(w[3]);
+      if (!list && !(w.size() == 3 && kTypes.count(w[1])))
+        return bad(n, line, "expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
+      continue;
+    }
+    return bad(n, line, "not a PLY header line");
+  }
+  if (!ended) {
+    d.problem = "no end_header line in the first " + std::to_string(n) + " lines of the PLY header";
+    return d;
   }
   // Every vertex and face takes at least a byte: a header that declares more than the file holds
   // is refused before anything is allocated for it (a 10^9-vertex header on a small file).

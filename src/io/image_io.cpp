@@ -1,5 +1,7 @@
 #include "io/image_io.h"
 
+#include <cstdint>
+
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
@@ -34,9 +36,20 @@ Status write_image(const std::filesystem::path& path, const Image& image, PixelF
 }
 
 Result<Image> read_image(const std::filesystem::path& path) {
+  // Only the reader the extension names: a file that is not what its name says is refused, rather
+  // than offered to every format OpenImageIO knows.
+  static const bool one_reader = OIIO::attribute("try_all_readers", 0);
+  (void)one_reader;
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) return Error::bad_input(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
   const OIIO::ImageSpec& spec = in->spec();
+  // What a header declares is checked before anything is allocated for it: at most 65,536 pixels
+  // a side, 64 channels and 2^30 values (4 GiB of floats).
+  if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1 || spec.width > 65536 || spec.height > 65536 ||
+      spec.nchannels > 64 || uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.nchannels) > (uint64_t(1) << 30))
+    return Error::bad_input(path.string() + ": the header declares " + std::to_string(spec.width) + " x " +
+                            std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
+                            " channels, beyond what Lucent reads (65536 a side, 64 channels, 2^30 values)");
   Image img(spec.width, spec.height, spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
     return Error::bad_input(path.string() + ": " + in->geterror());
