@@ -144,11 +144,22 @@ std::string num(double v) {
   return s;
 }
 std::string vec(const glm::vec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+// A TOML basic string: quotes and backslashes escaped, and the control characters TOML does not
+// allow in one as \uXXXX (a name read from a file may hold any of them).
 std::string quoted(const std::string& s) {
   std::string q = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') q += '\\';
-    q += c;
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      q += '\\';
+      q += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\u%04X", unsigned(u));
+      q += esc;
+    } else {
+      q += c;
+    }
   }
   return q + "\"";
 }
