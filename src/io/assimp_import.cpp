@@ -3,6 +3,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -79,11 +80,17 @@ Declared scan_ply(const std::filesystem::path& path) {
   auto bad = [&](int n, const std::string& line, const std::string& why) {
     std::string shown;
     for (char c : line.substr(0, 60)) shown += (c >= 32 && c < 127) ? c : '?';
-    d.problem = "line " + std::to_string(n) + " of the PLY header ('" + shown + "'): " + why;
+    d.problem = "line " + std::to_string(n) + " ('" + shown + "'): " + why;
     return d;
   };
   std::string line;
-  bool ended = false;
+  bool ended = false, ascii = false;
+  struct Element {
+    std::string name;
+    size_t count = 0;
+    int scalars = 0, lists = 0;
+  };
+  std::vector<Element> elements;
   int n = 0;
   while (n < 1000 && std::getline(in, line)) {
     ++n;
@@ -104,6 +111,7 @@ Declared scan_ply(const std::filesystem::path& path) {
     if (w[0] == "format") {
       if (w.size() != 3 || (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian"))
         return bad(n, line, "expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+      ascii = w[1] == "ascii";
       continue;
     }
     if (w[0] == "element") {
@@ -112,12 +120,15 @@ Declared scan_ply(const std::filesystem::path& path) {
       const size_t count = std::stoull(w[2]);
       if (w[1] == "vertex") d.vertices = count;
       if (w[1] == "face") d.faces = count;
+      elements.push_back({w[1], count, 0, 0});
       continue;
     }
     if (w[0] == "property") {
       const bool list = w.size() == 5 && w[1] == "list" && kTypes.count(w[2]) && kTypes.count(w[3]);
       if (!list && !(w.size() == 3 && kTypes.count(w[1])))
         return bad(n, line, "expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
+      if (elements.empty()) return bad(n, line, "a property before any element");
+      ++(list ? elements.back().lists : elements.back().scalars);
       continue;
     }
     return bad(n, line, "not a PLY header line");
@@ -134,6 +145,36 @@ Declared scan_ply(const std::filesystem::path& path) {
     d.problem = "the header declares " + std::to_string(d.vertices.value_or(0)) + " vertices and " +
                 std::to_string(d.faces.value_or(0)) + " faces, more than the file's " + std::to_string(size) +
                 " bytes can hold";
+  // The common ASCII layout (vertices of scalar properties, then faces of one index list) line by
+  // line: Assimp aborts the whole process on some malformed face lists (a failed ai_assert).
+  if (d.problem.empty() && ascii && elements.size() == 2 && elements[0].name == "vertex" && elements[0].lists == 0 &&
+      elements[1].name == "face" && elements[1].lists == 1 && elements[1].scalars == 0) {
+    auto number_line = [&](std::vector<double>& out) {
+      out.clear();
+      if (!std::getline(in, line)) return false;
+      ++n;
+      std::istringstream words(line);
+      for (std::string x; words >> x;) {
+        char* end = nullptr;
+        const double v = std::strtod(x.c_str(), &end);
+        if (end == x.c_str() || *end != '\0') return false;
+        out.push_back(v);
+      }
+      return true;
+    };
+    std::vector<double> v;
+    for (size_t i = 0; i < elements[0].count; ++i)
+      if (!number_line(v) || v.size() != size_t(elements[0].scalars))
+        return bad(n, line, "vertex " + std::to_string(i) + " should be " + std::to_string(elements[0].scalars) + " numbers");
+    for (size_t i = 0; i < elements[1].count; ++i) {
+      bool ok = number_line(v) && !v.empty() && v[0] >= 3 && v[0] == std::floor(v[0]) && v.size() == size_t(v[0]) + 1;
+      for (size_t k = 1; ok && k < v.size(); ++k)
+        ok = v[k] >= 0 && v[k] < double(elements[0].count) && v[k] == std::floor(v[k]);
+      if (!ok)
+        return bad(n, line, "face " + std::to_string(i) + " should be a corner count of 3 or more and as many vertex indices below " +
+                                std::to_string(elements[0].count));
+    }
+  }
   return d;
 }
 
