@@ -1,6 +1,9 @@
 #include "io/image_io.h"
 
 #include <cstdint>
+#include <string>
+#include <iterator>
+#include <fstream>
 
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
@@ -35,7 +38,42 @@ Status write_image(const std::filesystem::path& path, const Image& image, PixelF
   });
 }
 
+namespace {
+// An OpenEXR header's attributes (name, type, size, value), each checked against the bytes the
+// file has: OpenEXR allocates what a size declares before reading it (a 2 GB string attribute in
+// a 244-byte file), so a header that declares more than the file holds is refused first.
+std::string exr_header_problem(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() < 8 || static_cast<unsigned char>(bytes[0]) != 0x76 || bytes[1] != 0x2f ||
+      bytes[2] != 0x31 || bytes[3] != 0x01)
+    return "not an OpenEXR file (no magic number)";
+  size_t at = 8;
+  for (int k = 0; k < 10000; ++k) {
+    if (at >= bytes.size()) return "the header ends before its attributes do";
+    if (bytes[at] == '\0') return "";  // the end of the (first part's) header
+    for (int field = 0; field < 2; ++field) {  // the attribute's name and type, NUL-terminated
+      const size_t end = bytes.find('\0', at);
+      if (end == std::string::npos || end - at > 255) return "an attribute name or type is not terminated";
+      at = end + 1;
+    }
+    if (at + 4 > bytes.size()) return "the header ends inside an attribute";
+    uint32_t size = 0;
+    for (int b = 3; b >= 0; --b) size = size << 8 | static_cast<unsigned char>(bytes[at + size_t(b)]);
+    at += 4;
+    if (size > bytes.size() - at)
+      return "an attribute declares " + std::to_string(size) + " bytes, more than the file's " +
+             std::to_string(bytes.size()) + " hold";
+    at += size;
+  }
+  return "more than 10000 header attributes";
+}
+}  // namespace
+
 Result<Image> read_image(const std::filesystem::path& path) {
+  if (path.extension() == ".exr" || path.extension() == ".EXR")
+    if (const std::string problem = exr_header_problem(path); !problem.empty())
+      return Error::bad_input(path.string() + ": " + problem);
   // Only the reader the extension names: a file that is not what its name says is refused, rather
   // than offered to every format OpenImageIO knows.
   static const bool one_reader = OIIO::attribute("try_all_readers", 0);
