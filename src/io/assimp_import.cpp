@@ -89,6 +89,8 @@ Declared scan_ply(const std::filesystem::path& path) {
     std::string name;
     size_t count = 0;
     int scalars = 0, lists = 0;
+    std::vector<bool> is_list;           // the properties in order
+    std::vector<std::string> list_names;
   };
   std::vector<Element> elements;
   int n = 0;
@@ -120,7 +122,9 @@ Declared scan_ply(const std::filesystem::path& path) {
       const size_t count = std::stoull(w[2]);
       if (w[1] == "vertex") d.vertices = count;
       if (w[1] == "face") d.faces = count;
-      elements.push_back({w[1], count, 0, 0});
+      for (const Element& e : elements)
+        if (e.name == w[1]) return bad(n, line, "element " + w[1] + " is declared twice");
+      elements.push_back({w[1], count, 0, 0, {}, {}});
       continue;
     }
     if (w[0] == "property") {
@@ -129,6 +133,8 @@ Declared scan_ply(const std::filesystem::path& path) {
         return bad(n, line, "expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
       if (elements.empty()) return bad(n, line, "a property before any element");
       ++(list ? elements.back().lists : elements.back().scalars);
+      elements.back().is_list.push_back(list);
+      if (list) elements.back().list_names.push_back(w[4]);
       continue;
     }
     return bad(n, line, "not a PLY header line");
@@ -145,35 +151,47 @@ Declared scan_ply(const std::filesystem::path& path) {
     d.problem = "the header declares " + std::to_string(d.vertices.value_or(0)) + " vertices and " +
                 std::to_string(d.faces.value_or(0)) + " faces, more than the file's " + std::to_string(size) +
                 " bytes can hold";
-  // The common ASCII layout (vertices of scalar properties, then faces of one index list) line by
-  // line: Assimp aborts the whole process on some malformed face lists (a failed ai_assert).
-  if (d.problem.empty() && ascii && elements.size() == 2 && elements[0].name == "vertex" && elements[0].lists == 0 &&
-      elements[1].name == "face" && elements[1].lists == 1 && elements[1].scalars == 0) {
-    auto number_line = [&](std::vector<double>& out) {
-      out.clear();
-      if (!std::getline(in, line)) return false;
-      ++n;
-      std::istringstream words(line);
-      for (std::string x; words >> x;) {
-        char* end = nullptr;
-        const double v = std::strtod(x.c_str(), &end);
-        if (end == x.c_str() || *end != '\0') return false;
-        out.push_back(v);
-      }
-      return true;
-    };
+  // An ASCII body, line by line against the header (Assimp aborts the whole process, a failed
+  // ai_assert, on some malformed face lists): each line holds its element's properties, a list as
+  // its count and that many numbers; a face's list is 3 or more indices of existing vertices.
+  for (const Element& e : elements)
+    if (d.problem.empty() && e.name == "face" && e.count > 0 &&
+        (e.lists != 1 || (e.list_names[0] != "vertex_indices" && e.list_names[0] != "vertex_index")))
+      d.problem = "the face element needs one list property, vertex_indices";
+  if (d.problem.empty() && ascii) {
     std::vector<double> v;
-    for (size_t i = 0; i < elements[0].count; ++i)
-      if (!number_line(v) || v.size() != size_t(elements[0].scalars))
-        return bad(n, line, "vertex " + std::to_string(i) + " should be " + std::to_string(elements[0].scalars) + " numbers");
-    for (size_t i = 0; i < elements[1].count; ++i) {
-      bool ok = number_line(v) && !v.empty() && v[0] >= 3 && v[0] == std::floor(v[0]) && v.size() == size_t(v[0]) + 1;
-      for (size_t k = 1; ok && k < v.size(); ++k)
-        ok = v[k] >= 0 && v[k] < double(elements[0].count) && v[k] == std::floor(v[k]);
-      if (!ok)
-        return bad(n, line, "face " + std::to_string(i) + " should be a corner count of 3 or more and as many vertex indices below " +
-                                std::to_string(elements[0].count));
-    }
+    for (const Element& e : elements)
+      for (size_t i = 0; i < e.count; ++i) {
+        if (!std::getline(in, line)) return bad(n + 1, "", "the file ends at " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count));
+        ++n;
+        v.clear();
+        std::istringstream words(line);
+        bool numbers = true;
+        for (std::string x; numbers && words >> x;) {
+          char* end = nullptr;
+          v.push_back(std::strtod(x.c_str(), &end));
+          numbers = end != x.c_str() && *end == '\0' && std::isfinite(v.back());
+        }
+        size_t at = 0;
+        bool ok = numbers;
+        for (size_t k = 0; ok && k < e.is_list.size(); ++k) {
+          if (!e.is_list[k]) {
+            ok = at < v.size();
+            ++at;
+            continue;
+          }
+          ok = at < v.size() && v[at] >= 0 && v[at] == std::floor(v[at]) && v[at] <= double(v.size());
+          if (!ok) break;
+          const size_t c = size_t(v[at++]);
+          ok = at + c <= v.size() && (e.name != "face" || c >= 3);
+          for (size_t j = 0; ok && e.name == "face" && j < c; ++j)
+            ok = v[at + j] >= 0 && v[at + j] == std::floor(v[at + j]) && v[at + j] < double(d.vertices.value_or(0));
+          at += c;
+        }
+        if (!ok || at != v.size())
+          return bad(n, line, e.name + " " + std::to_string(i) + " does not match the header's properties" +
+                                  (e.name == "face" ? " (3 or more indices of existing vertices)" : ""));
+      }
   }
   return d;
 }

@@ -21,8 +21,7 @@ int main(int argc, char** argv) {
     } else if (std::filesystem::exists(argv[i])) {
       files.push_back(argv[i]);
     } else {
-      std::fprintf(stderr, "%s: no such file or folder\n", argv[i]);
-      return 2;
+      std::printf("%s: none (no crash found there yet)\n", argv[i]);  // a target's regressions folder
     }
     for (const auto& f : files) {
       std::ifstream in(f, std::ios::binary);
