@@ -187,40 +187,6 @@ TEST(AoIntegrator, HardCasesStayFinite) {
 namespace lucent::bake {
 namespace {
 
-// The texels a mesh's UV triangles touch, found independently of the baker's rasteriser: a texel
-// counts when any of 8 x 8 points spread inside it lies in a triangle (rows from the image's top).
-std::vector<uint32_t> touched_texels(const Mesh& mesh, int res) {
-  std::vector<uint8_t> hit(size_t(res) * size_t(res), 0);
-  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-    glm::dvec2 v[3];
-    for (int k = 0; k < 3; ++k) {
-      const glm::vec2 uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
-      v[k] = {uv.x * res, (1.0 - uv.y) * res};
-    }
-    const double area = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
-    if (area == 0) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
-              x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
-    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
-              y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x)
-        for (int s = 0; s < 64 && !hit[size_t(y) * size_t(res) + size_t(x)]; ++s) {
-          const glm::dvec2 q(x + (s % 8 + 0.5) / 8, y + (s / 8 + 0.5) / 8);
-          bool in = true;
-          for (int e = 0; e < 3; ++e) {
-            const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
-            in = in && ((b.x - a.x) * (q.y - a.y) - (q.x - a.x) * (b.y - a.y)) * area >= 0;
-          }
-          if (in) hit[size_t(y) * size_t(res) + size_t(x)] = 1;
-        }
-  }
-  std::vector<uint32_t> out;
-  for (size_t i = 0; i < hit.size(); ++i)
-    if (hit[i]) out.push_back(uint32_t(i));
-  return out;
-}
-
 TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
   // Every point of a convex closed surface sees only sky: AO = 1 in every covered texel, also in
   // texels that a triangle covers only partly (the seams), and after dilation into the gutters.
@@ -246,7 +212,7 @@ TEST(Bake, ACubeIsOpenInEveryTexelIncludingTheSeams) {
   o.dilation = 0;
   Result<BakeResult> b = bake_ao(cube, o);
   ASSERT_TRUE(b.ok()) << b.error().message;
-  const std::vector<uint32_t> touched = touched_texels(b->mesh, o.resolution);
+  const std::vector<uint32_t> touched = test::uv_texels(b->mesh, o.resolution, 8);
   ASSERT_GT(touched.size(), size_t(64 * 64) / 4);  // six faces' charts fill a good part of the atlas
   int bad = 0;
   for (uint32_t id : touched) {
@@ -385,7 +351,7 @@ TEST(Bake, OneTriangleSliversAndDegenerateFacesStayFinite) {
     ASSERT_TRUE(b.ok()) << b.error().message;
     for (float v : b->ao.pixels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
     // A lone flat surface: fully open in every texel it touches (no dilation to fill in for one).
-    const std::vector<uint32_t> touched = touched_texels(b->mesh, o.resolution);
+    const std::vector<uint32_t> touched = test::uv_texels(b->mesh, o.resolution, 8);
     ASSERT_GT(touched.size(), 10u);
     for (uint32_t id : touched) EXPECT_EQ(b->ao.pixels[id], 1.0f) << "texel " << id % 32 << "," << id / 32;
   }

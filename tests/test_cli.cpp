@@ -187,27 +187,9 @@ TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
   EXPECT_EQ(j["options"]["samples"], 32);
   EXPECT_EQ(j["rays"].get<size_t>(), j["texels"].get<size_t>() * 32);
   // The utilisation is the share of texel centres inside a UV triangle: counted here from the
-  // mesh.glb's UVs (the texels on the image's rows, v = 1 at the top).
+  // mesh.glb's UVs.
   {
-    const Mesh& m = glb->mesh;
-    std::vector<uint8_t> in(128 * 128, 0);
-    for (size_t t = 0; t < m.triangle_count(); ++t) {
-      glm::dvec2 v[3];
-      for (int k = 0; k < 3; ++k) v[k] = {m.uvs[m.indices[3 * t + size_t(k)]].x * 128.0, (1.0 - m.uvs[m.indices[3 * t + size_t(k)]].y) * 128.0};
-      const double area = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
-      if (area == 0) continue;
-      for (int y = std::max(0, int(std::min({v[0].y, v[1].y, v[2].y}))); y < std::min(128.0, std::max({v[0].y, v[1].y, v[2].y}) + 1); ++y)
-        for (int x = std::max(0, int(std::min({v[0].x, v[1].x, v[2].x}))); x < std::min(128.0, std::max({v[0].x, v[1].x, v[2].x}) + 1); ++x) {
-          const glm::dvec2 q(x + 0.5, y + 0.5);
-          bool inside = true;
-          for (int e = 0; e < 3; ++e) {
-            const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
-            inside = inside && ((b.x - a.x) * (q.y - a.y) - (q.x - a.x) * (b.y - a.y)) * area >= 0;
-          }
-          if (inside) in[size_t(y) * 128 + size_t(x)] = 1;
-        }
-    }
-    const double counted = double(std::count(in.begin(), in.end(), 1)) / (128.0 * 128.0);
+    const double counted = double(test::uv_texels(glb->mesh, 128, 1).size()) / (128.0 * 128.0);
     EXPECT_NEAR(j["atlas"]["utilization"].get<double>(), counted, 8.0 / (128 * 128));  // centres on an edge: float UVs
     EXPECT_GT(counted, 0.05);
   }

@@ -93,22 +93,33 @@ struct Stored {
   std::string status;
 };
 
-Stored stored(const std::filesystem::path& db, const std::string& participant) {
-  Stored out;
+// The rows of a query about one participant (its one parameter), each column as text.
+std::vector<std::vector<std::string>> rows_of(const std::filesystem::path& db, const char* sql, const std::string& participant) {
+  std::vector<std::vector<std::string>> out;
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
   sqlite3_stmt* s = nullptr;
-  sqlite3_prepare_v2(h,
-                     "SELECT r.rating, s.status FROM response r JOIN session s ON s.id = r.session_id "
-                     "WHERE s.participant_id = ? ORDER BY r.trial_index",
-                     -1, &s, nullptr);
+  sqlite3_prepare_v2(h, sql, -1, &s, nullptr);
   sqlite3_bind_text(s, 1, participant.c_str(), -1, SQLITE_TRANSIENT);
   while (sqlite3_step(s) == SQLITE_ROW) {
-    out.ratings.push_back(sqlite3_column_int(s, 0));
-    out.status = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+    out.emplace_back();
+    for (int c = 0; c < sqlite3_column_count(s); ++c)
+      out.back().emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, c)));
   }
   sqlite3_finalize(s);
   sqlite3_close(h);
+  return out;
+}
+
+Stored stored(const std::filesystem::path& db, const std::string& participant) {
+  Stored out;
+  for (const auto& r : rows_of(db,
+                               "SELECT r.rating, s.status FROM response r JOIN session s ON s.id = r.session_id "
+                               "WHERE s.participant_id = ? ORDER BY r.trial_index",
+                               participant)) {
+    out.ratings.push_back(std::stoi(r[0]));
+    out.status = r[1];
+  }
   return out;
 }
 
@@ -117,19 +128,11 @@ void keys(const std::string& k) { ASSERT_EQ(sh("xdotool key --delay 150 " + k), 
 // The conditions of a participant's trials, "texture_lighting", in trial order.
 std::vector<std::string> trial_conditions(const std::filesystem::path& db, const std::string& participant) {
   std::vector<std::string> out;
-  sqlite3* h = nullptr;
-  sqlite3_open(db.c_str(), &h);
-  sqlite3_stmt* s = nullptr;
-  sqlite3_prepare_v2(h,
-                     "SELECT t.texture, t.lighting FROM trial t JOIN session s ON s.id = t.session_id "
-                     "WHERE s.participant_id = ? ORDER BY t.trial_index",
-                     -1, &s, nullptr);
-  sqlite3_bind_text(s, 1, participant.c_str(), -1, SQLITE_TRANSIENT);
-  while (sqlite3_step(s) == SQLITE_ROW)
-    out.push_back(std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, 0))) + "_" +
-                  reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
-  sqlite3_finalize(s);
-  sqlite3_close(h);
+  for (const auto& r : rows_of(db,
+                               "SELECT t.texture, t.lighting FROM trial t JOIN session s ON s.id = t.session_id "
+                               "WHERE s.participant_id = ? ORDER BY t.trial_index",
+                               participant))
+    out.push_back(r[0] + "_" + r[1]);
   return out;
 }
 

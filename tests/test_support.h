@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <cstdint>
+#include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -164,6 +167,41 @@ inline ProcessRun run_lucent(const std::string& args) {
 }
 #endif
 inline bool output_has(const ProcessRun& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
+
+// The texels (y * res + x, rows from the image's top) that a mesh's UV triangles reach, found
+// independently of the baker's rasteriser: a texel counts when any of n x n points spread inside
+// it lies in a triangle, edges included (n = 1: its centre alone).
+inline std::vector<uint32_t> uv_texels(const Mesh& mesh, int res, int n) {
+  std::vector<uint8_t> hit(size_t(res) * size_t(res), 0);
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    glm::dvec2 v[3];
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec2 uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
+      v[k] = {uv.x * res, (1.0 - uv.y) * res};
+    }
+    const double area = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
+    if (area == 0) continue;
+    const int x0 = std::max(0, int(std::floor(std::min({v[0].x, v[1].x, v[2].x})))),
+              x1 = std::min(res - 1, int(std::floor(std::max({v[0].x, v[1].x, v[2].x}))));
+    const int y0 = std::max(0, int(std::floor(std::min({v[0].y, v[1].y, v[2].y})))),
+              y1 = std::min(res - 1, int(std::floor(std::max({v[0].y, v[1].y, v[2].y}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        for (int s = 0; s < n * n && !hit[size_t(y) * size_t(res) + size_t(x)]; ++s) {
+          const glm::dvec2 q(x + (s % n + 0.5) / n, y + (s / n + 0.5) / n);
+          bool in = true;
+          for (int e = 0; e < 3; ++e) {
+            const glm::dvec2 a = v[e], b = v[(e + 1) % 3];
+            in = in && ((b.x - a.x) * (q.y - a.y) - (q.x - a.x) * (b.y - a.y)) * area >= 0;
+          }
+          if (in) hit[size_t(y) * size_t(res) + size_t(x)] = 1;
+        }
+  }
+  std::vector<uint32_t> out;
+  for (size_t i = 0; i < hit.size(); ++i)
+    if (hit[i]) out.push_back(uint32_t(i));
+  return out;
+}
 
 inline Mesh make_cube() {
   Mesh m;

@@ -88,9 +88,8 @@ Declared scan_ply(const std::filesystem::path& path) {
   struct Element {
     std::string name;
     size_t count = 0;
-    int scalars = 0, lists = 0;
-    std::vector<bool> is_list;           // the properties in order
-    std::vector<std::string> list_names;
+    std::vector<bool> is_list;            // the properties in order
+    std::vector<std::string> list_names;  // the names of its list properties
   };
   std::vector<Element> elements;
   int n = 0;
@@ -124,7 +123,7 @@ Declared scan_ply(const std::filesystem::path& path) {
       if (w[1] == "face") d.faces = count;
       for (const Element& e : elements)
         if (e.name == w[1]) return bad(n, line, "element " + w[1] + " is declared twice");
-      elements.push_back({w[1], count, 0, 0, {}, {}});
+      elements.push_back({w[1], count, {}, {}});
       continue;
     }
     if (w[0] == "property") {
@@ -132,7 +131,6 @@ Declared scan_ply(const std::filesystem::path& path) {
       if (!list && !(w.size() == 3 && kTypes.count(w[1])))
         return bad(n, line, "expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
       if (elements.empty()) return bad(n, line, "a property before any element");
-      ++(list ? elements.back().lists : elements.back().scalars);
       elements.back().is_list.push_back(list);
       if (list) elements.back().list_names.push_back(w[4]);
       continue;
@@ -156,7 +154,7 @@ Declared scan_ply(const std::filesystem::path& path) {
   // its count and that many numbers; a face's list is 3 or more indices of existing vertices.
   for (const Element& e : elements)
     if (d.problem.empty() && e.name == "face" && e.count > 0 &&
-        (e.lists != 1 || (e.list_names[0] != "vertex_indices" && e.list_names[0] != "vertex_index")))
+        (e.list_names.size() != 1 || (e.list_names[0] != "vertex_indices" && e.list_names[0] != "vertex_index")))
       d.problem = "the face element needs one list property, vertex_indices";
   if (d.problem.empty() && ascii) {
     std::vector<double> v;

@@ -2,7 +2,6 @@
 
 #include <cstdint>
 #include <string>
-#include <iterator>
 #include <fstream>
 
 #include <OpenImageIO/imagebufalgo.h>
@@ -43,28 +42,30 @@ namespace {
 // file has: OpenEXR allocates what a size declares before reading it (a 2 GB string attribute in
 // a 244-byte file), so a header that declares more than the file holds is refused first.
 std::string exr_header_problem(const std::filesystem::path& path) {
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return "";  // OpenImageIO names what is wrong with a file it cannot open
   std::ifstream in(path, std::ios::binary);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() < 8 || static_cast<unsigned char>(bytes[0]) != 0x76 || bytes[1] != 0x2f ||
-      bytes[2] != 0x31 || bytes[3] != 0x01)
+  unsigned char magic[8] = {};
+  if (!in.read(reinterpret_cast<char*>(magic), 8) || magic[0] != 0x76 || magic[1] != 0x2f || magic[2] != 0x31 ||
+      magic[3] != 0x01)
     return "not an OpenEXR file (no magic number)";
-  size_t at = 8;
+  // Only the header is read: each attribute's name and type, then its size, and its value skipped.
   for (int k = 0; k < 10000; ++k) {
-    if (at >= bytes.size()) return "the header ends before its attributes do";
-    if (bytes[at] == '\0') return "";  // the end of the (first part's) header
+    const int first = in.peek();
+    if (first == std::char_traits<char>::eof()) return "the header ends before its attributes do";
+    if (first == 0) return "";  // the end of the (first part's) header
     for (int field = 0; field < 2; ++field) {  // the attribute's name and type, NUL-terminated
-      const size_t end = bytes.find('\0', at);
-      if (end == std::string::npos || end - at > 255) return "an attribute name or type is not terminated";
-      at = end + 1;
+      std::string text;
+      if (!std::getline(in, text, '\0') || in.eof() || text.size() > 255) return "an attribute name or type is not terminated";
     }
-    if (at + 4 > bytes.size()) return "the header ends inside an attribute";
-    uint32_t size = 0;
-    for (int b = 3; b >= 0; --b) size = size << 8 | static_cast<unsigned char>(bytes[at + size_t(b)]);
-    at += 4;
-    if (size > bytes.size() - at)
-      return "an attribute declares " + std::to_string(size) + " bytes, more than the file's " +
-             std::to_string(bytes.size()) + " hold";
-    at += size;
+    unsigned char le[4];
+    if (!in.read(reinterpret_cast<char*>(le), 4)) return "the header ends inside an attribute";
+    const uint32_t bytes = uint32_t(le[0]) | uint32_t(le[1]) << 8 | uint32_t(le[2]) << 16 | uint32_t(le[3]) << 24;
+    const uintmax_t at = uintmax_t(in.tellg());
+    if (bytes > size - at)
+      return "an attribute declares " + std::to_string(bytes) + " bytes, more than the file's " + std::to_string(size) + " hold";
+    in.seekg(std::streamoff(bytes), std::ios::cur);
   }
   return "more than 10000 header attributes";
 }

@@ -10,8 +10,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Result<StimulusSpec> s = load_stimulus(fuzz::input_file(data, size, ".toml"));
   if (!s.ok()) return 0;
   const std::string once = stimulus_to_toml(*s);
-  const std::string bytes = once;
-  Result<StimulusSpec> again = load_stimulus(fuzz::input_file(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), ".toml"));
+  Result<StimulusSpec> again = load_stimulus(fuzz::input_file(reinterpret_cast<const uint8_t*>(once.data()), once.size(), ".toml"));
   if (!again.ok() || stimulus_to_toml(*again) != once) std::abort();  // the round trip is a promise
   return 0;
 }

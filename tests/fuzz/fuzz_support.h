@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -16,6 +17,10 @@ inline std::filesystem::path input_file(const uint8_t* data, size_t size, const 
   static const std::filesystem::path dir = [] {
     std::filesystem::path d = std::filesystem::temp_directory_path() / ("lucent-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
+    std::atexit([] {  // the folder goes with the process (libFuzzer and the replay both exit())
+      std::error_code ec;
+      std::filesystem::remove_all(std::filesystem::temp_directory_path() / ("lucent-fuzz-" + std::to_string(::getpid())), ec);
+    });
     return d;
   }();
   const std::filesystem::path p = dir / ("input" + ext);
