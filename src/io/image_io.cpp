@@ -71,7 +71,7 @@ std::string exr_header_problem(const std::filesystem::path& path) {
 }
 }  // namespace
 
-Result<Image> read_image(const std::filesystem::path& path) {
+Result<Image> read_image(const std::filesystem::path& path, uint64_t max_values) {
   if (path.extension() == ".exr" || path.extension() == ".EXR")
     if (const std::string problem = exr_header_problem(path); !problem.empty())
       return Error::bad_input(path.string() + ": " + problem);
@@ -83,15 +83,26 @@ Result<Image> read_image(const std::filesystem::path& path) {
   if (!in) return Error::bad_input(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
   const OIIO::ImageSpec& spec = in->spec();
   // What a header declares is checked before anything is allocated for it: at most 65,536 pixels
-  // a side, 64 channels and 2^30 values (4 GiB of floats).
+  // a side, 64 channels and `max_values` values (2^30 unless the caller says less).
   if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1 || spec.width > 65536 || spec.height > 65536 ||
-      spec.nchannels > 64 || uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.nchannels) > (uint64_t(1) << 30))
+      spec.nchannels > 64 || uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.nchannels) > max_values)
     return Error::bad_input(path.string() + ": the header declares " + std::to_string(spec.width) + " x " +
                             std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
-                            " channels, beyond what Lucent reads (65536 a side, 64 channels, 2^30 values)");
+                            " channels, beyond what Lucent reads (65536 a side, 64 channels, " +
+                            std::to_string(max_values) + " values)");
   Image img(spec.width, spec.height, spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
-    return Error::bad_input(path.string() + ": " + in->geterror());
+  // Scanline files are read a row at a time: OpenImageIO's whole-image and many-row reads
+  // allocate an 8 MB staging buffer even for a tiny file.
+  const bool read = spec.tile_width > 0
+                        ? in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())
+                        : [&] {
+                            const size_t row = size_t(spec.width) * size_t(spec.nchannels);
+                            for (int y = 0; y < spec.height; ++y)
+                              if (!in->read_scanline(spec.y + y, spec.z, OIIO::TypeDesc::FLOAT, img.pixels.data() + size_t(y) * row))
+                                return false;
+                            return true;
+                          }();
+  if (!read) return Error::bad_input(path.string() + ": " + in->geterror());
   in->close();
   return img;
 }

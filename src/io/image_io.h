@@ -1,6 +1,7 @@
 // Image files through OpenImageIO; OIIO's types stay in image_io.cpp.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -16,8 +17,12 @@ enum class PixelFormat { UInt8, UInt16, Float32 };
 // appears whole or not at all.
 Status write_image(const std::filesystem::path& path, const Image& image, PixelFormat format = PixelFormat::UInt8);
 
-// Reads any format OIIO knows, as float.
-Result<Image> read_image(const std::filesystem::path& path);
+// The most values (width x height x channels) read_image allocates by default: 2^30, 4 GiB of floats.
+inline constexpr uint64_t kMaxImageValues = uint64_t(1) << 30;
+
+// Reads any format OIIO knows, as float. A header declaring more than 65,536 pixels a side, 64
+// channels or `max_values` values is refused before anything is allocated for it.
+Result<Image> read_image(const std::filesystem::path& path, uint64_t max_values = kMaxImageValues);
 
 // Draws `text` (ASCII) into an RGB image with its baseline's left end at (x, y), in DejaVu Sans
 // (the Debian package fonts-dejavu-core) at `size` pixels. Refused when the font is missing.

@@ -224,8 +224,8 @@ Result<SetSpec> load_set(const std::filesystem::path& file, const std::optional<
   s.selection_size = int(size);
   s.selection_spp = int(spp);
   // The paper's filter bank must fit the selection render: refused here, before anything is built.
-  if (Result<textures::SubbandAnalyzer> a = textures::SubbandAnalyzer::make(s.selection_size, s.selection_size, {}); !a)
-    return Error::bad_input(r.where(r.node("textures.size"), "textures.size") + ": " + a.error().message);
+  if (Status fits = textures::SubbandAnalyzer::check(s.selection_size, s.selection_size, {}); !fits)
+    return Error::bad_input(r.where(r.node("textures.size"), "textures.size") + ": " + fits.error().message);
   SET_TRY(make, string_list(r, "textures.make", s.make, {"none", "texture1", "texture2"}));
   s.make = make;
   SET_TRY(formats, string_list(r, "export.formats", {"obj", "wrl", "3mf", "glb"}, {"obj", "wrl", "3mf", "glb", "all"}));

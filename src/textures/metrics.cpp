@@ -96,7 +96,7 @@ struct SubbandAnalyzer::Impl {
   }
 };
 
-Result<SubbandAnalyzer> SubbandAnalyzer::make(int w, int h, const FilterBank& bank) {
+Status SubbandAnalyzer::check(int w, int h, const FilterBank& bank) {
   char buf[200];
   if (w < 2 || h < 2) return Error::bad_input("sub-band contrast: the render must be at least 2 x 2 pixels");
   if (!(bank.fwhm > 0.0) || !std::isfinite(bank.fwhm)) return Error::bad_input("filter bank: the band width must be positive");
@@ -106,6 +106,11 @@ Result<SubbandAnalyzer> SubbandAnalyzer::make(int w, int h, const FilterBank& ba
                     "frequency of a %d-pixel-wide render", k + 1, bank.centres[k], 0.5 * w, w);
       return Error::bad_input(buf);
     }
+  return {};
+}
+
+Result<SubbandAnalyzer> SubbandAnalyzer::make(int w, int h, const FilterBank& bank) {
+  if (Status fits = check(w, h, bank); !fits) return fits.error();
   SubbandAnalyzer a;
   a.impl_ = new Impl;
   Impl& m = *a.impl_;

@@ -60,6 +60,8 @@ struct ContrastScore {
 class SubbandAnalyzer {
  public:
   static Result<SubbandAnalyzer> make(int width, int height, const FilterBank& bank);
+  // What make refuses (a render under 2 x 2, a band outside (0, Nyquist]), without building it.
+  static Status check(int width, int height, const FilterBank& bank);
   ~SubbandAnalyzer();
   SubbandAnalyzer(SubbandAnalyzer&&) noexcept;
   SubbandAnalyzer& operator=(SubbandAnalyzer&&) = delete;

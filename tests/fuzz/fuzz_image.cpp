@@ -1,5 +1,7 @@
 // The image readers as Lucent uses them: PNG textures, and HDR/EXR maps made into an environment.
-// The first byte picks the format, the rest is the file.
+// The first byte picks the format, the rest is the file. Headers may declare at most 2^18 values
+// here (Lucent's own limit is 2^30): a fuzzed header that declares a large image within the limit
+// is valid, and allocating it each time would spend the run on page faults instead of parsing.
 #include "fuzz_support.h"
 #include "io/image_io.h"
 #include "render/environment.h"
@@ -8,7 +10,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const char* const kExt[] = {".png", ".hdr", ".exr"};
   int choice = 0;
   if (!lucent::fuzz::pick(data, size, 3, choice)) return 0;
-  lucent::Result<lucent::Image> img = lucent::read_image(lucent::fuzz::input_file(data, size, kExt[choice]));
+  lucent::Result<lucent::Image> img = lucent::read_image(lucent::fuzz::input_file(data, size, kExt[choice]), uint64_t(1) << 18);
   if (img.ok() && choice > 0) (void)lucent::make_environment(*img, "fuzz");
   return 0;
 }
