@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include <cmath>
@@ -434,6 +436,101 @@ TEST(Cli, TablesFromASessionDatabase) {
   EXPECT_FALSE(std::filesystem::exists(dir / "md/report.html"));
   EXPECT_EQ(lucent("tables --db '" + (dir / "none.db").string() + "'").code, 2);
   EXPECT_EQ(lucent("tables --db '" + (dir / "s.db").string() + "' --format pdf").code, 2);
+}
+
+// Every file under `dir` (relative path -> size), hidden ones included.
+std::map<std::string, uintmax_t> files_under(const std::filesystem::path& dir) {
+  std::map<std::string, uintmax_t> files;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) files[std::filesystem::relative(e.path(), dir).string()] = e.file_size();
+  return files;
+}
+
+TEST(Cli, AFullDiskDuringABakeTexturesExportOrSetBuildLeavesWholeFilesOrNone) {
+  // Each job runs once freely, then again with the largest file it may write held under half the
+  // size of one of its outputs (ulimit -f: the write fails with EFBIG as a full disk's does with
+  // ENOSPC, and at the same point in the writer). Each limited run must fail with exit status 1
+  // and a message naming a file in its output, and leave no partial or staging file behind:
+  // what exists is whole (the size of the free run's file, or a JSON that parses; the bake's
+  // files and the texture and print packages appear all together or not at all).
+  TempDir dir;
+  const std::string bake = (dir / "bake").string();
+  ASSERT_EQ(lucent("bake --out '" + bake + "' --res 128 --samples 4").code, 0);
+  test::write_file(dir / "tiny.toml", test::kTinySet);
+  struct Job {
+    const char* name;
+    std::string args;       // with OUT for the output folder
+    bool all_or_nothing;    // the output folder appears whole or not at all
+  };
+  const std::vector<Job> jobs = {
+      {"bake", "bake --out OUT --res 128 --samples 4", true},
+      {"textures", "textures '" + bake + "' --out OUT --width 128 --spp 8 --bands 6,12,18,24,30,36,42,48,54 --band-width 6", true},
+      {"export", "export '" + bake + "' --texture '" + bake + "/ao.png' --out OUT --size-mm 60 --format all", true},
+      {"set", "stimuli build '" + (dir / "tiny.toml").string() + "' --out OUT", false},
+  };
+  int limited_runs = 0;
+  for (const Job& job : jobs) {
+    SCOPED_TRACE(job.name);
+    auto args_for = [&](const std::filesystem::path& out) {
+      std::string a = job.args;
+      a.replace(a.find("OUT"), 3, "'" + out.string() + "'");
+      return a;
+    };
+    const std::filesystem::path free_out = dir / (std::string(job.name) + "-free");
+    CliRun free_run = lucent(args_for(free_out));
+    ASSERT_EQ(free_run.code, 0) << free_run.output;
+    const std::map<std::string, uintmax_t> reference = files_under(free_out);
+    ASSERT_FALSE(reference.empty());
+    // Limits in 512-byte blocks: none at all, and half of up to six of the outputs' sizes.
+    std::set<uintmax_t> sizes;
+    for (const auto& [name, size] : reference)
+      if (size >= 2048) sizes.insert(size);
+    std::vector<uintmax_t> limits{0};
+    const std::vector<uintmax_t> sorted(sizes.begin(), sizes.end());
+    for (size_t k = 0; k < std::min<size_t>(6, sorted.size()); ++k)
+      limits.push_back(sorted[k * sorted.size() / std::min<size_t>(6, sorted.size())] / 2 / 512);
+    std::sort(limits.begin(), limits.end());
+    limits.erase(std::unique(limits.begin(), limits.end()), limits.end());
+    for (const uintmax_t blocks : limits) {
+      SCOPED_TRACE("files limited to " + std::to_string(blocks * 512) + " bytes");
+      const std::filesystem::path out = dir / (std::string(job.name) + "-" + std::to_string(blocks));
+      CliRun r = test::run_command("trap '' XFSZ; ulimit -f " + std::to_string(blocks) + "; '" + LUCENT_BINARY + "' " +
+                                   args_for(out));
+      ++limited_runs;
+      EXPECT_EQ(r.code, 1) << r.output;
+      EXPECT_TRUE(has(r, out.string())) << r.output;  // the message names the file
+      const std::map<std::string, uintmax_t> left = files_under(out);
+      if (job.all_or_nothing) {
+        EXPECT_TRUE(left.empty()) << left.size() << " files left, e.g. " << left.begin()->first;
+      }
+      for (const auto& [name, size] : left) {
+        EXPECT_EQ(name.find(".partial-"), std::string::npos) << name;
+        EXPECT_EQ(name.find(".staging-"), std::string::npos) << name;
+        ASSERT_EQ(reference.count(name), 1u) << name << " is not among the free run's files";
+        // Whole: what the set builds around a failed stage differs from the free run's (the
+        // overview lacks its thumbnails), so images must read, JSON parse and HTML end; the
+        // rest must be the free run's size.
+        const std::string ext = std::filesystem::path(name).extension().string();
+        if (ext == ".json") {
+          EXPECT_TRUE(nlohmann::json::accept(test::read_file(out / name))) << name;
+        } else if (ext == ".png" || ext == ".exr") {
+          Result<Image> im = read_image(out / name);
+          EXPECT_TRUE(im.ok()) << name << ": " << (im.ok() ? "" : im.error().message);
+        } else if (ext == ".html") {
+          const std::string text = test::read_file(out / name);
+          EXPECT_TRUE(text.size() > 8 && text.substr(text.size() - 8) == "</html>\n") << name << " is not whole";
+        } else {
+          EXPECT_EQ(size, reference.at(name)) << name << " is not whole";
+        }
+      }
+      // Nothing beside the output either (a partial file or staging folder in its parent).
+      for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+        EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+    }
+  }
+  std::printf("%d limited runs, each failed cleanly\n", limited_runs);
 }
 
 TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {

@@ -345,6 +345,95 @@ TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
   EXPECT_EQ(rec.error().exit_code(), 1);
 }
 
+// One participant's session of `p` in `db`, from its start or where it stopped, to the end or
+// the first failure: the store's message then ("" when it finished). Trial i is rated i % 7;
+// every trial whose rating the store acknowledged goes into `acknowledged`.
+std::string run_session(const Protocol& p, const std::filesystem::path& db, StoreFaults* faults,
+                        std::set<int>& acknowledged) {
+  auto st = Store::open(db, {.faults = faults});
+  if (!st.ok()) return st.error().message;
+  auto rec = (*st)->open_session(p, "p1", "headless", false);
+  if (!rec.ok()) return rec.error().message;
+  SessionRunner run(p, **st, *rec);
+  for (int guard = 0; guard < 1000; ++guard) {
+    if (run.stage() == Stage::Finished) return "";
+    if (run.stage() == Stage::Trial) {
+      const int index = run.current()->index;
+      if (Status s = run.rate(index % 7); !s) return s.error().message;
+      acknowledged.insert(index);
+    } else if (Status s = run.next(); !s) {
+      return s.error().message;
+    }
+  }
+  return "the session did not end";
+}
+
+TEST(StoreFaults, EveryWriteSyncAndLockFailedInTurnLosesNothingAndTheSessionResumes) {
+  // For each kind, a fault-free session counts its writes, syncs and locks (database, WAL and
+  // WAL index, open to close); then for every N, a fresh session whose N-th one fails stops with
+  // a message naming the database, a second run without faults resumes it to the end, and the
+  // database then holds every trial's rating exactly once, with every acknowledged one.
+  const Protocol p = tiny();
+  const size_t trials = make_schedule(p, 0, 1).trials.size();
+  long injected = 0, recovered = 0;
+  for (const auto kind : {StoreFaults::Kind::Write, StoreFaults::Kind::Sync, StoreFaults::Kind::Lock}) {
+    const char* kind_name = kind == StoreFaults::Kind::Write ? "write" : kind == StoreFaults::Kind::Sync ? "sync" : "lock";
+    long total = 0;
+    {
+      TempDir dir;
+      StoreFaults count{kind, 0};
+      std::set<int> acknowledged;
+      ASSERT_EQ(run_session(p, dir / "s.db", &count, acknowledged), "");
+      ASSERT_EQ(acknowledged.size(), trials);
+      total = count.seen;
+    }
+    ASSERT_GT(total, long(trials)) << kind_name;  // at least one per committed response
+    for (long at = 1; at <= total; ++at) {
+      SCOPED_TRACE(std::string(kind_name) + " " + std::to_string(at) + " of " + std::to_string(total) + " fails");
+      TempDir dir;
+      const std::filesystem::path db = dir / "s.db";
+      StoreFaults fault{kind, at};
+      std::set<int> acknowledged;
+      const std::string message = run_session(p, db, &fault, acknowledged);
+      ASSERT_TRUE(fault.fired);
+      ++injected;
+      std::set<int> resumed;
+      if (message.empty()) {
+        // The fault did not reach the session: SQLite redid the call or did not need it (at the
+        // database's creation, a read lock, the checkpoint at the close after the last commit).
+        ++recovered;
+        EXPECT_EQ(acknowledged.size(), trials);
+      } else {
+        EXPECT_NE(message.find(db.string()), std::string::npos) << message;
+        EXPECT_NE(message.find("disk"), std::string::npos) << message;
+        ASSERT_EQ(run_session(p, db, nullptr, resumed), "") << "after: " << message;
+      }
+      sqlite3* h = nullptr;
+      ASSERT_EQ(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+      sqlite3_stmt* q = nullptr;
+      ASSERT_EQ(sqlite3_prepare_v2(h, "SELECT trial_index, rating FROM response", -1, &q, nullptr), SQLITE_OK);
+      std::map<int, int> count_of;
+      while (sqlite3_step(q) == SQLITE_ROW) {
+        const int index = sqlite3_column_int(q, 0);
+        ++count_of[index];
+        EXPECT_EQ(sqlite3_column_int(q, 1), index % 7) << "trial " << index;
+      }
+      sqlite3_finalize(q);
+      ASSERT_EQ(sqlite3_prepare_v2(h, "SELECT COUNT(*) FROM session WHERE status = 'finished'", -1, &q, nullptr), SQLITE_OK);
+      ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+      EXPECT_EQ(sqlite3_column_int(q, 0), 1);
+      sqlite3_finalize(q);
+      sqlite3_close(h);
+      EXPECT_EQ(count_of.size(), trials);
+      for (const auto& [index, n] : count_of) EXPECT_EQ(n, 1) << "trial " << index;
+      for (int index : acknowledged) EXPECT_EQ(count_of.count(index), 1u) << "acknowledged trial " << index << " lost";
+      for (int index : resumed) EXPECT_EQ(acknowledged.count(index), 0u) << "trial " << index << " asked twice";
+      if (HasFailure()) return;
+    }
+  }
+  std::printf("%ld faults injected, each survived (%ld recovered by SQLite itself)\n", injected, recovered);
+}
+
 // Store::open of `db` by a user the file's mode keeps from writing it: this process when it is
 // not root, else a child that drops to "nobody" (uid 65534; root writes through any mode). The
 // open's error message, or "" when it opened; nullopt when no such user could be had.

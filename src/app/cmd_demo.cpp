@@ -85,7 +85,8 @@ int run_demo(const Args& args) {
     Result<StagedFolder> staged = StagedFolder::begin(out / "textures", true);
     if (!staged) return report(staged.error());
     textures::SelectionResult r;
-    if (Status s = run_texture_selection(*setup, std::move(input).value(), staged->dir(), &r); !s) return report(s.error());
+    if (Status s = run_texture_selection(*setup, std::move(input).value(), staged->dir(), &r); !s)
+      return report(staged->named(s.error()));
     if (Status s = staged->commit(); !s) return report(s.error());
     const textures::Eq2Params &p1 = r.candidates[r.texture1].params, &p2 = r.candidates[r.texture2].params;
     std::printf("  [3/%d] textures  %s/textures: 28 candidates, texture 1 (t %g, gamma %g), texture 2 (t %g, gamma %g), "

@@ -144,7 +144,7 @@ int run_textures(const Args& args) {
     input.mesh_source = source + " (baked into bake/)";
   }
   textures::SelectionResult r;
-  if (Status s = run_texture_selection(*setup, std::move(input), staged->dir(), &r); !s) return report(s.error());
+  if (Status s = run_texture_selection(*setup, std::move(input), staged->dir(), &r); !s) return report(staged->named(s.error()));
   if (Status s = staged->commit(); !s) return report(s.error());
   const textures::Candidate &t1 = r.candidates[r.texture1], &t2 = r.candidates[r.texture2];
   std::printf("textures: %zu candidates in %.2f s after a %.2f s irradiance pass (%.1f ms each)\n", r.candidates.size(),

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
@@ -178,21 +179,25 @@ Status write_glb(const Mesh& mesh, const std::filesystem::path& path, const std:
   model.defaultScene = 0;
   model.asset.version = "2.0";
   model.asset.generator = std::string("Lucent ") + kVersion;
-  return write_atomically(path, [&](const std::filesystem::path& tmp) -> Status {
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToFile(&model, tmp.string(), true, true, false, true))
-      return Error::runtime(path.string() + ": cannot write the glTF file (is the disk full?)");
-    return {};
-  });
+  // Into memory first: tinygltf's file writer does not check its writes (a full disk would leave
+  // a truncated GLB that looks written); write_text_file checks every byte and syncs.
+  std::ostringstream glb;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, glb, false, true) || !glb)
+    return Error::runtime(path.string() + ": cannot encode the glTF file");
+  return write_text_file(path, glb.str());
 }
 
 Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesystem::path& dir, const std::string& source) {
-  if (Status s = ensure_directory(dir); !s) return s;
-  if (Status s = write_image(dir / "ao.png", b.ao, PixelFormat::UInt16); !s) return s;
-  if (Status s = write_image(dir / "ao.exr", b.ao, PixelFormat::Float32); !s) return s;
-  if (Status s = write_glb(b.mesh, dir / "mesh.glb"); !s) return s;
+  // The bake's files appear together or not at all (a full disk at the last leaves none).
+  Result<StagedFiles> begun = StagedFiles::begin(dir);
+  if (!begun) return begun.error();
+  StagedFiles& staged = *begun;
+  if (Status s = write_image(staged.add("ao.png"), b.ao, PixelFormat::UInt16); !s) return s;
+  if (Status s = write_image(staged.add("ao.exr"), b.ao, PixelFormat::Float32); !s) return s;
+  if (Status s = write_glb(b.mesh, staged.add("mesh.glb")); !s) return s;
   if (!b.thickness.empty())
-    if (Status s = write_image(dir / "thickness.exr", b.thickness, PixelFormat::Float32); !s) return s;
+    if (Status s = write_image(staged.add("thickness.exr"), b.thickness, PixelFormat::Float32); !s) return s;
   const double ao_s = std::max(b.seconds_ao, 1e-9);
   const nlohmann::json j = {
       {"source", source},
@@ -211,7 +216,8 @@ Status write_bake(const BakeResult& b, const BakeOptions& o, const std::filesyst
   if (!b.thickness.empty())
     out["thickness"] = {{"file", "thickness.exr"}, {"units", "mesh"}, {"samples", o.thickness_samples},
                         {"seconds", b.seconds_thickness}};
-  return write_text_file(dir / "bake.json", out.dump(2) + "\n");
+  if (Status s = write_text_file(staged.add("bake.json"), out.dump(2) + "\n"); !s) return s;
+  return staged.commit();
 }
 
 }  // namespace lucent::bake

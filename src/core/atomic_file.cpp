@@ -49,6 +49,49 @@ Status write_text_file(const std::filesystem::path& target, const std::string& t
   });
 }
 
+Result<StagedFiles> StagedFiles::begin(const std::filesystem::path& dir) {
+  if (Status s = ensure_directory(dir); !s) return s.error();
+  StagedFiles f;
+  f.dir_ = dir;
+  f.staging_ = dir / (".staging-" + std::to_string(::getpid()));
+  std::error_code ec;
+  std::filesystem::remove_all(f.staging_, ec);
+  std::filesystem::create_directory(f.staging_, ec);
+  if (ec) return Error::runtime(f.staging_.string() + ": cannot create folder (" + ec.message() + ")");
+  return f;
+}
+
+StagedFiles::StagedFiles(StagedFiles&& o) noexcept
+    : dir_(std::move(o.dir_)), staging_(std::move(o.staging_)), names_(std::move(o.names_)) {
+  o.staging_.clear();
+}
+
+std::filesystem::path StagedFiles::add(const std::string& name) {
+  names_.push_back(name);
+  return staging_ / name;
+}
+
+Status StagedFiles::commit() {
+  for (const std::string& name : names_) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(staging_ / name, ec)) return Error::runtime((dir_ / name).string() + ": was not written");
+  }
+  for (const std::string& name : names_) {
+    std::error_code ec;
+    std::filesystem::rename(staging_ / name, dir_ / name, ec);
+    if (ec)
+      return Error::runtime((dir_ / name).string() + ": cannot move the finished file into place (" + ec.message() + ")");
+  }
+  names_.clear();
+  return {};
+}
+
+StagedFiles::~StagedFiles() {
+  if (staging_.empty()) return;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+}
+
 Status ensure_directory(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -85,6 +128,13 @@ StagedFolder::~StagedFolder() {
   if (done_) return;
   std::error_code ec;
   std::filesystem::remove_all(staging_, ec);
+}
+
+Error StagedFolder::named(Error e) const {
+  const std::string from = staging_.string(), to = target_.string();
+  for (size_t at = e.message.find(from); at != std::string::npos; at = e.message.find(from, at + to.size()))
+    e.message.replace(at, from.size(), to);
+  return e;
 }
 
 Status StagedFolder::commit() {

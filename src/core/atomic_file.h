@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "core/result.h"
 
@@ -22,6 +23,24 @@ Status write_text_file(const std::filesystem::path& target, const std::string& t
 // Creates a folder and its parents; the message names the folder when it cannot.
 Status ensure_directory(const std::filesystem::path& dir);
 
+// Files that appear in an existing folder together or not at all: each is written under its own
+// name into a hidden staging folder inside it (so that messages still name "ao.png"), and
+// commit() moves them all into place once all are whole. The staging folder goes with the set.
+class StagedFiles {
+ public:
+  static Result<StagedFiles> begin(const std::filesystem::path& dir);
+  StagedFiles(StagedFiles&& o) noexcept;
+  StagedFiles& operator=(StagedFiles&&) = delete;
+  ~StagedFiles();
+  std::filesystem::path add(const std::string& name);  // write the file `name` here
+  Status commit();
+
+ private:
+  StagedFiles() = default;
+  std::filesystem::path dir_, staging_;
+  std::vector<std::string> names_;
+};
+
 // A folder that appears whole or not at all: its files are written into a hidden sibling, and
 // commit() renames that onto the target. An existing target is refused unless `overwrite`, and
 // then replaced only once the new one is complete. An uncommitted folder is removed.
@@ -34,6 +53,9 @@ class StagedFolder {
   const std::filesystem::path& dir() const { return staging_; }    // write here
   const std::filesystem::path& target() const { return target_; }
   Status commit();
+  // `e` with the staging folder's name replaced by the target's: a message about a file being
+  // written names the place it was going to.
+  Error named(Error e) const;
 
  private:
   StagedFolder() = default;

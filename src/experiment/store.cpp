@@ -118,6 +118,96 @@ void sql_sha256(sqlite3_context* ctx, int, sqlite3_value** argv) {
   sqlite3_result_text(ctx, h.c_str(), int(h.size()), SQLITE_TRANSIENT);
 }
 
+// The fault-injecting VFS: the default VFS's methods, with xOpen wrapping each file so that its
+// writes, syncs and locks are counted and the chosen one fails (StoreFaults). One per store.
+struct FaultVfs {
+  sqlite3_vfs vfs;  // first, so that a sqlite3_vfs* is a FaultVfs*
+  sqlite3_vfs* real = nullptr;
+  StoreFaults* faults = nullptr;
+  std::string name;
+};
+
+struct FaultFile {
+  sqlite3_file base;  // first, as SQLite requires
+  StoreFaults* faults;
+  sqlite3_file* real;  // the default VFS's file, in the bytes right after this struct
+};
+
+// True when this call is the one to fail.
+bool fault_now(sqlite3_file* f, StoreFaults::Kind kind) {
+  StoreFaults* faults = reinterpret_cast<FaultFile*>(f)->faults;
+  if (faults->kind != kind) return false;
+  ++faults->seen;
+  if (faults->at <= 0 || faults->seen != faults->at) return false;
+  faults->fired = true;
+  return true;
+}
+sqlite3_file* real_file(sqlite3_file* f) { return reinterpret_cast<FaultFile*>(f)->real; }
+
+int fault_close(sqlite3_file* f) { return real_file(f)->pMethods->xClose(real_file(f)); }
+int fault_read(sqlite3_file* f, void* b, int n, sqlite3_int64 o) { return real_file(f)->pMethods->xRead(real_file(f), b, n, o); }
+int fault_write(sqlite3_file* f, const void* b, int n, sqlite3_int64 o) {
+  if (fault_now(f, StoreFaults::Kind::Write)) return SQLITE_IOERR_WRITE;
+  return real_file(f)->pMethods->xWrite(real_file(f), b, n, o);
+}
+int fault_truncate(sqlite3_file* f, sqlite3_int64 size) { return real_file(f)->pMethods->xTruncate(real_file(f), size); }
+int fault_sync(sqlite3_file* f, int flags) {
+  if (fault_now(f, StoreFaults::Kind::Sync)) return SQLITE_IOERR_FSYNC;
+  return real_file(f)->pMethods->xSync(real_file(f), flags);
+}
+int fault_size(sqlite3_file* f, sqlite3_int64* size) { return real_file(f)->pMethods->xFileSize(real_file(f), size); }
+int fault_lock(sqlite3_file* f, int level) {
+  if (fault_now(f, StoreFaults::Kind::Lock)) return SQLITE_IOERR_LOCK;
+  return real_file(f)->pMethods->xLock(real_file(f), level);
+}
+int fault_unlock(sqlite3_file* f, int level) { return real_file(f)->pMethods->xUnlock(real_file(f), level); }
+int fault_check_lock(sqlite3_file* f, int* out) { return real_file(f)->pMethods->xCheckReservedLock(real_file(f), out); }
+int fault_control(sqlite3_file* f, int op, void* arg) { return real_file(f)->pMethods->xFileControl(real_file(f), op, arg); }
+int fault_sector(sqlite3_file* f) { return real_file(f)->pMethods->xSectorSize(real_file(f)); }
+int fault_device(sqlite3_file* f) { return real_file(f)->pMethods->xDeviceCharacteristics(real_file(f)); }
+int fault_shm_map(sqlite3_file* f, int page, int size, int extend, void volatile** p) {
+  return real_file(f)->pMethods->xShmMap(real_file(f), page, size, extend, p);
+}
+int fault_shm_lock(sqlite3_file* f, int offset, int n, int flags) {
+  // Taking a WAL lock counts as a lock; releasing one cannot fail.
+  if ((flags & SQLITE_SHM_LOCK) && fault_now(f, StoreFaults::Kind::Lock)) return SQLITE_IOERR_SHMLOCK;
+  return real_file(f)->pMethods->xShmLock(real_file(f), offset, n, flags);
+}
+void fault_shm_barrier(sqlite3_file* f) { real_file(f)->pMethods->xShmBarrier(real_file(f)); }
+int fault_shm_unmap(sqlite3_file* f, int del) { return real_file(f)->pMethods->xShmUnmap(real_file(f), del); }
+
+// Version 2 (shared memory for WAL; no memory-mapped I/O, which would bypass xWrite).
+const sqlite3_io_methods kFaultIo = {2,           fault_close,  fault_read,    fault_write,      fault_truncate,
+                                     fault_sync,  fault_size,   fault_lock,    fault_unlock,     fault_check_lock,
+                                     fault_control, fault_sector, fault_device, fault_shm_map,   fault_shm_lock,
+                                     fault_shm_barrier, fault_shm_unmap, nullptr, nullptr};
+
+int fault_open(sqlite3_vfs* vfs, const char* name, sqlite3_file* file, int flags, int* out_flags) {
+  FaultVfs* fv = reinterpret_cast<FaultVfs*>(vfs);
+  FaultFile* f = reinterpret_cast<FaultFile*>(file);
+  f->base.pMethods = nullptr;
+  f->faults = fv->faults;
+  f->real = reinterpret_cast<sqlite3_file*>(f + 1);
+  const int rc = fv->real->xOpen(fv->real, name, f->real, flags, out_flags);
+  if (f->real->pMethods) f->base.pMethods = &kFaultIo;
+  return rc;
+}
+
+std::unique_ptr<FaultVfs> make_fault_vfs(StoreFaults* faults) {
+  static long next_id = 0;
+  auto fv = std::make_unique<FaultVfs>();
+  fv->real = sqlite3_vfs_find(nullptr);
+  fv->faults = faults;
+  fv->name = "lucent-faults-" + std::to_string(++next_id);
+  fv->vfs = *fv->real;  // every method but xOpen is the default VFS's own
+  fv->vfs.szOsFile = int(sizeof(FaultFile)) + fv->real->szOsFile;
+  fv->vfs.zName = fv->name.c_str();
+  fv->vfs.pNext = nullptr;
+  fv->vfs.xOpen = fault_open;
+  if (sqlite3_vfs_register(&fv->vfs, 0) != SQLITE_OK) return nullptr;
+  return fv;
+}
+
 }  // namespace
 
 const char* schema_migration(int v) { return v >= 0 && v < kSchemaVersion ? kMigrations[v] : ""; }
@@ -126,26 +216,33 @@ struct Store::Impl {
   sqlite3* db = nullptr;
   std::string path;
   long records = 0;
+  std::unique_ptr<FaultVfs> fault_vfs;
 
   ~Impl() {
     if (db) sqlite3_close_v2(db);
+    if (fault_vfs) sqlite3_vfs_unregister(&fault_vfs->vfs);
+  }
+
+  // What the failure means for the session, after SQLite's own words.
+  std::string consequence() const {
+    switch (sqlite3_extended_errcode(db) & 0xff) {
+      case SQLITE_FULL: return " (the disk or the database is full; no response was lost)";
+      case SQLITE_READONLY: return " (the database cannot be written)";
+      case SQLITE_IOERR:
+        return " (the disk failed to read, write, sync or lock the database; every response committed before it is "
+               "kept: run the session again to resume)";
+      default: return "";
+    }
   }
 
   Error fail(const std::string& what) const {
-    const int code = sqlite3_extended_errcode(db);
-    std::string m = path + ": " + what + ": " + sqlite3_errmsg(db);
-    if ((code & 0xff) == SQLITE_FULL) m += " (the disk or the database is full; no response was lost)";
-    if ((code & 0xff) == SQLITE_READONLY) m += " (the database cannot be written)";
-    return Error::runtime(m);
+    return Error::runtime(path + ": " + what + ": " + sqlite3_errmsg(db) + consequence());
   }
 
   Status exec(const std::string& sql, const char* what) {
     char* err = nullptr;
     if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-      std::string m = path + ": " + what + ": " + (err ? err : "error");
-      const int code = sqlite3_extended_errcode(db) & 0xff;
-      if (code == SQLITE_FULL) m += " (the disk or the database is full; no response was lost)";
-      if (code == SQLITE_READONLY) m += " (the database cannot be written)";
+      const std::string m = path + ": " + what + ": " + (err ? err : "error") + consequence();
       sqlite3_free(err);
       return Error::runtime(m);
     }
@@ -210,8 +307,12 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
   std::error_code ec;
   if (path.has_parent_path() && !std::filesystem::is_directory(path.parent_path(), ec))
     return Error::bad_input(path.string() + ": the folder " + path.parent_path().string() + " does not exist");
+  if (options.faults) {
+    impl->fault_vfs = make_fault_vfs(options.faults);
+    if (!impl->fault_vfs) return Error::runtime(path.string() + ": cannot register the fault-injecting VFS");
+  }
   if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK)
+                      impl->fault_vfs ? impl->fault_vfs->name.c_str() : nullptr) != SQLITE_OK)
     return Error::runtime(path.string() + ": cannot open the database: " +
                           (impl->db ? sqlite3_errmsg(impl->db) : std::string("out of memory")));
   sqlite3_busy_timeout(impl->db, 5000);

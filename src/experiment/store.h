@@ -19,10 +19,23 @@ namespace lucent::experiment {
 
 inline constexpr int kSchemaVersion = 3;
 
+// Fault injection for tests, as SQLite's own tests do it: the store's files go through a VFS that
+// counts every write, sync or lock (of the database, its WAL and its shared-memory index, from
+// the open to the close) and fails the `at`-th one of `kind` with an I/O error.
+struct StoreFaults {
+  enum class Kind { Write, Sync, Lock };
+  Kind kind = Kind::Write;
+  long at = 0;         // 1: the first; 0: count, fail none
+  long seen = 0;       // counted so far (kept by the store, read by the test)
+  bool fired = false;  // the `at`-th came and failed
+};
+
 struct StoreOptions {
-  // Fault injection for tests (as SQLite's own tests do): the database may not grow beyond this
-  // many pages, so writes past it fail as on a full disk. 0: no limit.
+  // The database may not grow beyond this many pages, so writes past it fail as on a full
+  // disk. 0: no limit.
   long max_pages = 0;
+  // Owned by the caller, who keeps it alive until the store is closed; nullptr: no faults.
+  StoreFaults* faults = nullptr;
 };
 
 // The SQL that takes a database from schema version v to v + 1 (for the migration tests).

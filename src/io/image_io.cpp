@@ -2,9 +2,11 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 #include <fstream>
 
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "core/atomic_file.h"
@@ -25,14 +27,32 @@ OIIO::TypeDesc to_oiio(PixelFormat f) {
 Status write_image(const std::filesystem::path& path, const Image& image, PixelFormat format) {
   if (image.empty() || image.width <= 0 || image.height <= 0)
     return Error::runtime(path.string() + ": refusing to write an empty image");
+  auto out = OIIO::ImageOutput::create(path.string());  // format from the extension
+  if (!out) return Error::bad_input(path.string() + ": no image writer for this extension (" + OIIO::geterror() + ")");
+  const OIIO::ImageSpec spec(image.width, image.height, image.channels, to_oiio(format));
+  // OpenImageIO's PNG writer does not report a failed write (a full disk left a truncated PNG
+  // that looked written): formats that can are encoded into memory, and Lucent writes the bytes,
+  // checking each and syncing.
+  if (out->supports("ioproxy")) {
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput memory(bytes);
+    if (!out->set_ioproxy(&memory) || !out->open(path.string(), spec))
+      return Error::runtime(path.string() + ": " + out->geterror());
+    const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+    const bool closed = out->close();
+    if (!ok || !closed) return Error::runtime(path.string() + ": cannot encode the image (" + out->geterror() + ")");
+    return write_text_file(path, std::string(bytes.begin(), bytes.end()));
+  }
   return write_atomically(path, [&](const std::filesystem::path& tmp) -> Status {
-    auto out = OIIO::ImageOutput::create(path.string());  // format from the real extension
-    if (!out) return Error::bad_input(path.string() + ": no image writer for this extension (" + OIIO::geterror() + ")");
-    OIIO::ImageSpec spec(image.width, image.height, image.channels, to_oiio(format));
     if (!out->open(tmp.string(), spec)) return Error::runtime(path.string() + ": " + out->geterror());
     const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
     const bool closed = out->close();
     if (!ok || !closed) return Error::runtime(path.string() + ": write failed (" + out->geterror() + "; is the disk full?)");
+    // The writer's word is checked: the file must read back whole.
+    Result<Image> back = read_image(tmp);
+    if (!back || back->width != image.width || back->height != image.height)
+      return Error::runtime(path.string() + ": write failed (the written file does not read back" +
+                            (back ? std::string() : ": " + back.error().message) + "; is the disk full?)");
     return {};
   });
 }

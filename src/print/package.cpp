@@ -226,10 +226,10 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   if (!staged) return staged.error();
   const std::filesystem::path dir = staged->dir();
   const std::string png_name = name + ".png";
-  if (Status s = write_image(dir / png_name, to_rgb8(in.texture), PixelFormat::UInt8); !s) return s.error();
+  if (Status s = write_image(dir / png_name, to_rgb8(in.texture), PixelFormat::UInt8); !s) return staged->named(s.error());
   r.files.push_back(png_name);
   Result<std::vector<unsigned char>> png = read_bytes(dir / png_name);
-  if (!png) return png.error();
+  if (!png) return staged->named(png.error());
   // The formats are independent files: written side by side on all cores.
   std::vector<Status> written;
   std::vector<std::function<Status()>> writers;
@@ -257,7 +257,7 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   written.resize(writers.size());
   parallel_for(writers.size(), int(writers.size()), [&](size_t k) { written[k] = writers[k](); });
   for (const Status& st : written)
-    if (!st) return st.error();
+    if (!st) return staged->named(st.error());
   bool only_glb = o.formats.size() == 1 && o.formats[0] == Format::Glb;
   if (only_glb) {  // the texture is inside the GLB
     std::error_code ec;
@@ -270,8 +270,8 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   pj["forced"] = !r.preflight.printable();
   pj["mesh"] = in.mesh_source;
   pj["texture"] = in.texture_source;
-  if (Status s = write_text_file(dir / "preflight.json", pj.dump(2) + "\n"); !s) return s.error();
-  if (Status s = write_text_file(dir / "preflight.txt", pre_text); !s) return s.error();
+  if (Status s = write_text_file(dir / "preflight.json", pj.dump(2) + "\n"); !s) return staged->named(s.error());
+  if (Status s = write_text_file(dir / "preflight.txt", pre_text); !s) return staged->named(s.error());
   std::ostringstream readme;
   readme << name << ": a textured print sample made by Lucent " << kVersion << "\n\n"
          << "Geometry: " << in.mesh_source << "\nTexture:  " << in.texture_source << " (" << in.texture.width << " x "
@@ -291,7 +291,7 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
          << "Result: " << (r.preflight.printable() ? "printable" : "NOT printable (written anyway: forced)") << "\n\n"
          << "Printers: Mimaki 3DUJ (Mimaki 3D Print prep): OBJ or WRL with the PNG beside it. Stratasys J-series\n"
          << "(GrabCAD Print): OBJ, WRL or 3MF. HP Multi Jet Fusion colour: 3MF. GLB for viewers and renderers.\n";
-  if (Status s = write_text_file(dir / "README.txt", readme.str()); !s) return s.error();
+  if (Status s = write_text_file(dir / "README.txt", readme.str()); !s) return staged->named(s.error());
   if (Status s = staged->commit(); !s) return s.error();
   return r;
 }

@@ -77,11 +77,14 @@ Status write_3mf_file(const Solid& s, const Mesh& placed, const std::vector<unsi
     return fail(mesh.p, "default property");
   if (lib3mf_model_addbuilditem(model.p, mesh.p, nullptr, &item.p) != LIB3MF_OK) return fail(model.p, "build item");
   if (lib3mf_model_querywriter(model.p, "3mf", &writer.p) != LIB3MF_OK) return fail(model.p, "writer");
-  return write_atomically(path, [&](const std::filesystem::path& tmp) -> Status {
-    if (lib3mf_writer_writetofileutf8(writer.p, tmp.c_str()) != LIB3MF_OK)
-      return Error::runtime(path.string() + ": cannot write (" + last_error(writer.p) + ")");
-    return {};
-  });
+  // Into memory, then to the file by Lucent: lib3mf's file writer throws through its C interface
+  // when a write fails (a full disk aborted the process and left a partial file).
+  ULONG64 size = 0;
+  if (lib3mf_writer_getstreamsize(writer.p, &size) != LIB3MF_OK) return fail(writer.p, "encoding");
+  std::string encoded(size_t(size), '\0');
+  if (lib3mf_writer_writetobuffer(writer.p, reinterpret_cast<BYTE*>(encoded.data()), size) != LIB3MF_OK)
+    return fail(writer.p, "encoding");
+  return write_text_file(path, encoded);
 }
 
 Result<ThreeMfContent> read_3mf(const std::filesystem::path& path) {

@@ -55,7 +55,7 @@ Status write_staged(const std::filesystem::path& target, bool overwrite,
                     const std::function<Status(const std::filesystem::path&)>& write) {
   Result<StagedFolder> staged = StagedFolder::begin(target, overwrite);
   if (!staged) return staged.error();
-  if (Status s = write(staged->dir()); !s) return s;
+  if (Status s = write(staged->dir()); !s) return staged->named(s.error());
   return staged->commit();
 }
 

@@ -421,7 +421,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
       }
       Status st = run(staged->dir());
       if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
-      if (st) st = staged->commit();
+      if (!st) st = staged->named(st.error());
+      else st = staged->commit();
       if (!st) {
         record_failure(gi, name, st.error());
         return false;
@@ -573,7 +574,8 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     Result<StagedFolder> staged = StagedFolder::begin(dir0, true);
     Status st = staged ? render_all(staged->dir()) : Status(staged.error());
     if (st) st = write_stage_json(staged->dir(), name, key, since(t0));
-    if (st) st = staged->commit();
+    if (!st) st = staged ? Status(staged->named(st.error())) : st;
+    else st = staged->commit();
     if (!st) {
       record_failure(gi, name, st.error());
       return;
@@ -634,8 +636,15 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
           html << "<figure><img src='" << g.name << "/renders/" << e.path().filename().string() << "'><figcaption>"
                << e.path().stem().string() << "</figcaption></figure>";
   }
-  (void)write_image(build_dir / "overview.png", overview);
-  (void)write_text_file(build_dir / "index.html", html.str());
+  // The summary files are failures of the build when they cannot be written (a full disk).
+  auto summary_failure = [&](const Status& st) {
+    if (st) return;
+    sum.failures.push_back(st.error().message);
+    if (sum.exit_code == 0) sum.exit_code = st.error().exit_code();
+  };
+  html << "</html>\n";
+  summary_failure(write_image(build_dir / "overview.png", overview));
+  summary_failure(write_text_file(build_dir / "index.html", html.str()));
 
   rusage ru1{};
   getrusage(RUSAGE_SELF, &ru1);
@@ -651,7 +660,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   manifest["built_stages"] = sum.built;
   manifest["up_to_date_stages"] = sum.cached;
   manifest["failures"] = sum.failures;
-  (void)write_text_file(build_dir / "manifest.json", manifest.dump(2) + "\n");
+  summary_failure(write_text_file(build_dir / "manifest.json", manifest.dump(2) + "\n"));
   return sum;
 }
 
