@@ -21,6 +21,7 @@ endfunction()
 lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)
 lucent_test(test_import_gltf LABEL quick SOURCES test_import_gltf.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
 lucent_test(test_import_assimp LABEL quick SOURCES test_import_assimp.cpp LIBS lucent_io)
+lucent_test(test_image_io LABEL quick SOURCES test_image_io.cpp LIBS lucent_io)
 lucent_test(test_shared_meshes LABEL full SOURCES test_shared_meshes.cpp LIBS lucent_io)
 lucent_test(test_gl_render LABEL quick SOURCES test_gl_render.cpp LIBS lucent_render)
 

@@ -70,21 +70,59 @@ std::string exr_header_problem(const std::filesystem::path& path) {
   if (!in.read(reinterpret_cast<char*>(magic), 8) || magic[0] != 0x76 || magic[1] != 0x2f || magic[2] != 0x31 ||
       magic[3] != 0x01)
     return "not an OpenEXR file (no magic number)";
-  // Only the header is read: each attribute's name and type, then its size, and its value skipped.
+  // Only the headers are read: each attribute's name and type, then its size, and its value
+  // skipped. A multi-part file (version flag 0x1000) has one header per part, then an empty one.
+  const bool multipart = (magic[5] & 0x10) != 0;
   for (int k = 0; k < 10000; ++k) {
     const int first = in.peek();
     if (first == std::char_traits<char>::eof()) return "the header ends before its attributes do";
-    if (first == 0) return "";  // the end of the (first part's) header
-    for (int field = 0; field < 2; ++field) {  // the attribute's name and type, NUL-terminated
-      std::string text;
-      if (!std::getline(in, text, '\0') || in.eof() || text.size() > 255) return "an attribute name or type is not terminated";
+    if (first == 0) {  // the end of a header
+      if (!multipart) return "";
+      in.get();
+      const int next = in.peek();
+      if (next == 0) return "";  // the empty header that ends a multi-part file's list
+      if (next == std::char_traits<char>::eof()) return "the header ends before its attributes do";
+      continue;
     }
+    std::string field[2];  // the attribute's name and type, NUL-terminated
+    for (std::string& text : field)
+      if (!std::getline(in, text, '\0') || in.eof() || text.size() > 255) return "an attribute name or type is not terminated";
     unsigned char le[4];
     if (!in.read(reinterpret_cast<char*>(le), 4)) return "the header ends inside an attribute";
     const uint32_t bytes = uint32_t(le[0]) | uint32_t(le[1]) << 8 | uint32_t(le[2]) << 16 | uint32_t(le[3]) << 24;
     const uintmax_t at = uintmax_t(in.tellg());
     if (bytes > size - at)
       return "an attribute declares " + std::to_string(bytes) + " bytes, more than the file's " + std::to_string(size) + " hold";
+    // OpenEXR reads a channel list and a preview by their content, not by their declared size: a
+    // content that disagrees with the size would put its reader elsewhere in the file than this
+    // walk (where a fuzzed "size" then allocates 200 MB), so it is refused.
+    if (field[1] == "chlist" || field[1] == "preview") {
+      std::string value(bytes, '\0');
+      if (!in.read(value.data(), std::streamsize(bytes))) return "the header ends inside an attribute";
+      const auto u32 = [&](size_t p) {
+        return uint32_t(uint8_t(value[p])) | uint32_t(uint8_t(value[p + 1])) << 8 | uint32_t(uint8_t(value[p + 2])) << 16 |
+               uint32_t(uint8_t(value[p + 3])) << 24;
+      };
+      size_t content = 0;
+      if (field[1] == "preview") {
+        content = bytes >= 8 ? size_t(8 + 4 * uint64_t(u32(0)) * uint64_t(u32(4))) : size_t(8);
+      } else {  // channels: a name, then 16 bytes (type, linear, reserved, sampling), to an empty name
+        for (;;) {
+          const size_t end = value.find('\0', content);
+          if (end == std::string::npos) return "the channel list '" + field[0] + "' is not terminated";
+          if (end == content) {
+            ++content;
+            break;
+          }
+          content = end + 1 + 16;
+          if (content > value.size()) break;
+        }
+      }
+      if (content != bytes)
+        return "the attribute '" + field[0] + "' declares " + std::to_string(bytes) + " bytes, but its " + field[1] +
+               " holds " + std::to_string(content);
+      continue;
+    }
     in.seekg(std::streamoff(bytes), std::ios::cur);
   }
   return "more than 10000 header attributes";
