@@ -22,6 +22,8 @@ lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_co
 lucent_test(test_import_gltf LABEL quick SOURCES test_import_gltf.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
 lucent_test(test_import_assimp LABEL quick SOURCES test_import_assimp.cpp LIBS lucent_io)
 lucent_test(test_image_io LABEL quick SOURCES test_image_io.cpp LIBS lucent_io)
+lucent_test(test_memory LABEL quick SOURCES test_memory.cpp LIBS lucent_io lucent_bake lucent_print)
+add_dependencies(test_memory lucent)
 lucent_test(test_shared_meshes LABEL full SOURCES test_shared_meshes.cpp LIBS lucent_io)
 lucent_test(test_gl_render LABEL quick SOURCES test_gl_render.cpp LIBS lucent_render)
 

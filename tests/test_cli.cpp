@@ -533,6 +533,30 @@ TEST(Cli, AFullDiskDuringABakeTexturesExportOrSetBuildLeavesWholeFilesOrNone) {
   std::printf("%d limited runs, each failed cleanly\n", limited_runs);
 }
 
+TEST(Cli, AbsurdSizesAreRefusedBeforeAnythingIsAllocatedOrWritten) {
+  // A 10^6-texel bake, 10^6-pixel-wide renders and selection renders, a 10^9 mm print: exit 2,
+  // the flag and its range named, nothing written.
+  TempDir dir;
+  const std::string out = (dir / "out").string();
+  const struct {
+    std::string args, expected;
+  } cases[] = {
+      {"bake --out '" + out + "' --res 1000000", "--res: 1000000 is out of range (16 to 16384)"},
+      {"render --out '" + out + ".png' --width 1000000 --height 10", "--width: 1000000 is out of range (1 to 16384)"},
+      {"reference --out '" + out + ".png' --width 1000000", "--width: 1000000 is out of range (1 to 16384)"},
+      {"textures --out '" + out + "' --width 1000000", "--width: 1000000 is out of range (16 to 8192)"},
+      {"export '" + out + "' --texture '" + out + ".png' --out '" + out + "' --size-mm 1e9", "--size-mm: 1e9 is out of range"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    CliRun r = lucent(c.args);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_TRUE(has(r, c.expected)) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out));
+    EXPECT_FALSE(std::filesystem::exists(out + ".png"));
+  }
+}
+
 TEST(Cli, RenderToAnUnwritablePlaceFailsCleanly) {
   CliRun r = lucent("render --out /proc/lucent-cannot-write-here.png --width 8 --height 8");
   EXPECT_EQ(r.code, 1);

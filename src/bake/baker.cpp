@@ -9,6 +9,7 @@
 
 #include "bake/texels.h"
 #include "core/atomic_file.h"
+#include "core/memory.h"
 #include "core/parallel.h"
 #include "raytrace/thickness.h"
 #include "core/version.h"
@@ -21,8 +22,25 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
 
+// Calibrated by measurement (README, "Memory"): the peak resident size of a whole `lucent bake`
+// (its import included) on the default scene at 1024^2 to 8192^2 and on generated meshes of
+// 2 x 10^5 to 10^7 triangles, with a margin of 10 % or more.
+constexpr uint64_t kBakeBaseBytes = 160ull << 20;
+constexpr uint64_t kBakeBytesPerTriangle = 520, kBakeBytesPerTexel = 32, kThicknessBytesPerTexel = 8;
+
+uint64_t bake_memory_estimate(uint64_t triangles, int resolution, bool thickness) {
+  const uint64_t texels = uint64_t(resolution) * uint64_t(resolution);
+  return kBakeBaseBytes + kBakeBytesPerTriangle * triangles +
+         (kBakeBytesPerTexel + (thickness ? kThicknessBytesPerTexel : 0)) * texels;
+}
+
 Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& o) {
   if (o.resolution < 16 || o.resolution > 16384) return Error::bad_input("the bake resolution must be 16 to 16384 texels");
+  if (Status s = check_memory("the bake", "baking " + std::to_string(mesh.triangle_count()) + " triangles into " +
+                                              std::to_string(o.resolution) + "^2 texels",
+                              bake_memory_estimate(mesh.triangle_count(), o.resolution, o.thickness));
+      !s)
+    return s.error();
   BakeResult out;
   auto phase = [&](const char* name, double f) {
     if (o.progress) o.progress(name, f);

@@ -43,6 +43,10 @@ struct BakeResult {
          seconds_thickness = 0;
 };
 
+// The peak memory of a bake (calibrated on whole `lucent bake` runs, import included): a bake
+// whose estimate exceeds memory_budget() is refused before work.
+uint64_t bake_memory_estimate(uint64_t triangles, int resolution, bool thickness);
+
 Result<BakeResult> bake_ao(Mesh mesh, const BakeOptions& options);
 
 // Writes ao.png, ao.exr, mesh.glb, bake.json (and thickness.exr) into `dir` (created if needed).

@@ -16,6 +16,7 @@
 #include <glm/mat4x4.hpp>
 #include <glm/matrix.hpp>
 
+#include "core/memory.h"
 #include "io/mesh_import.h"
 
 namespace lucent {
@@ -242,6 +243,13 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   if (ext == ".ply" && declared.faces == size_t(0))
     return Error::bad_input(name + ": no faces: the header declares " + std::to_string(declared.vertices.value_or(0)) +
                             " vertices and 0 faces, so there is no surface");
+  {
+    const uint64_t declared_triangles = std::max<uint64_t>(declared.triangles.value_or(0), declared.faces.value_or(0));
+    if (Status s = check_memory(name, "importing " + std::to_string(declared_triangles) + " triangles",
+                                import_memory_estimate(declared_triangles));
+        !s)
+      return s.error();
+  }
   out.report.format = ext == ".obj" ? "OBJ" : ext == ".ply" ? "PLY" : "STL";
   out.report.vertices_in_file = declared.vertices;
   out.report.triangles_in_file = declared.triangles;

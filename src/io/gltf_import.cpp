@@ -12,6 +12,7 @@
 
 #include <tiny_gltf.h>
 
+#include "core/memory.h"
 #include "io/mesh_import.h"
 
 namespace lucent {
@@ -329,6 +330,13 @@ Result<ImportedMesh> read_gltf(const std::filesystem::path& path) {
   const bool binary = path.extension() == ".glb" || path.extension() == ".GLB";
   if (binary)
     if (const std::string problem = glb_header_problem(path); !problem.empty()) return Error::bad_input(name + ": " + problem);
+  {
+    std::error_code ec;
+    const uintmax_t bytes = std::filesystem::file_size(path, ec);
+    if (!ec)
+      if (Status s = check_memory(name, "importing a " + format_bytes(bytes) + " glTF file", gltf_memory_estimate(bytes)); !s)
+        return s.error();
+  }
   const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, name)
                          : loader.LoadASCIIFromFile(&model, &err, &warn, name);
   if (!ok) {

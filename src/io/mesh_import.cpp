@@ -9,12 +9,21 @@
 namespace lucent {
 
 namespace {
+
+// Calibrated by measurement (README, "Memory"): the peak resident size of `lucent info` on
+// generated binary PLY meshes of 2 x 10^5 to 10^7 triangles, and on GLB files, with a margin.
+constexpr uint64_t kImportBaseBytes = 160ull << 20;
+constexpr uint64_t kImportBytesPerTriangle = 480;
+constexpr uint64_t kGltfBytesPerFileByte = 6;
 std::string lower_extension(const std::filesystem::path& p) {
   std::string e = p.extension().string();
   std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return e;
 }
 }  // namespace
+
+uint64_t import_memory_estimate(uint64_t triangles) { return kImportBaseBytes + kImportBytesPerTriangle * triangles; }
+uint64_t gltf_memory_estimate(uint64_t file_bytes) { return kImportBaseBytes + kGltfBytesPerFileByte * file_bytes; }
 
 Result<ImportedMesh> import_mesh(const std::filesystem::path& path, const ImportOptions& options) {
   const std::string name = path.string();

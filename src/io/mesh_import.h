@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -43,6 +44,11 @@ struct ImportedMesh {
   Mesh mesh;
   ImportReport report;
 };
+
+// The peak memory an import takes (measured on binary PLY, STL and OBJ through Assimp and on GLB,
+// with a margin): a file declaring more than memory_budget() allows is refused before it is read.
+uint64_t import_memory_estimate(uint64_t triangles);  // OBJ, PLY, STL: from the declared count
+uint64_t gltf_memory_estimate(uint64_t file_bytes);    // glTF: from the file's size
 
 Result<ImportedMesh> import_mesh(const std::filesystem::path& path, const ImportOptions& options = {});
 

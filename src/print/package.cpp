@@ -13,6 +13,7 @@
 
 #include "bake/baker.h"
 #include "core/atomic_file.h"
+#include "core/memory.h"
 #include "core/version.h"
 #include "io/image_io.h"
 #include "io/mesh_import.h"
@@ -189,6 +190,16 @@ float place_for_print(Mesh& mesh, double size_mm, char up) {
   return s;
 }
 
+// Calibrated by measurement (README, "Memory"): the peak resident size of `lucent export`
+// beyond its input on generated meshes of 2 x 10^5 to 10^7 triangles, with a margin. Each format
+// is encoded in memory before it is written (a failed write is then seen), side by side.
+constexpr uint64_t kPackageBaseBytes = 200ull << 20;
+constexpr uint64_t kPackageBytesPerTriangle = 240, kPackageBytesPerTrianglePerFormat = 120;
+
+uint64_t package_memory_estimate(uint64_t triangles, size_t formats) {
+  return kPackageBaseBytes + (kPackageBytesPerTriangle + kPackageBytesPerTrianglePerFormat * formats) * triangles;
+}
+
 Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& o, const std::filesystem::path& parent) {
   if (!(o.size_mm > 0.0) || !std::isfinite(o.size_mm)) return Error::bad_input("the print size must be a positive length");
   if (o.up != 'y' && o.up != 'z') return Error::bad_input("the up axis must be y or z");
@@ -196,6 +207,10 @@ Result<ExportResult> export_package(const ExportInput& in, const ExportOptions& 
   ExportResult r;
   const std::string name = sanitize(o.name.empty() ? in.geometry_name + "_" + in.texture_name : o.name);
   r.folder = parent / name;
+  if (Status s = check_memory(in.mesh_source, "exporting " + std::to_string(in.mesh.triangle_count()) + " triangles",
+                              package_memory_estimate(in.mesh.triangle_count(), o.formats.size()));
+      !s)
+    return s.error();
 
   Mesh placed = in.mesh;
   place_for_print(placed, o.size_mm, o.up);

@@ -51,6 +51,10 @@ struct ExportResult {
 // Places the mesh (Z up, longest side size_mm, min corner at the origin) and returns the scale.
 float place_for_print(Mesh& mesh, double size_mm, char up);
 
+// The peak memory an export takes beyond its input mesh: refused before work when it exceeds
+// memory_budget().
+uint64_t package_memory_estimate(uint64_t triangles, size_t formats);
+
 Result<ExportResult> export_package(const ExportInput& input, const ExportOptions& options,
                                     const std::filesystem::path& out_parent);
 
