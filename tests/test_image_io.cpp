@@ -86,6 +86,18 @@ TEST(ImageIo, HeadersDeclaringMoreThanLucentReadsAreRefusedBeforeAllocation) {
   EXPECT_NE(r.error().message.find("declares 2147483392 bytes"), std::string::npos) << r.error().message;
   EXPECT_NE(r.error().message.find("huge.exr"), std::string::npos) << r.error().message;
 
+  // A data window wider than 65536 pixels: refused by Lucent's walk of the header, before
+  // OpenEXR sizes its line buffers from it.
+  const size_t dw = exr_attribute_size_at(good, "dataWindow");
+  ASSERT_GT(dw, 0u);
+  ASSERT_EQ(get_u32(good, dw), 16u);
+  std::string wide = good;
+  put_u32(wide, dw + 4 + 8, 99999);  // xMax
+  test::write_file(dir / "wide.exr", wide);
+  r = read_image(dir / "wide.exr");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("100000 x 32 pixels of 3 channels"), std::string::npos) << r.error().message;
+
   // A channel list whose declared size is not what its channels take: OpenEXR reads the channels
   // and would go on reading from a place other than where the declared size ends (a fuzzed file
   // then declared a 200 MB attribute there). Refused, naming the attribute.

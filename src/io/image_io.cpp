@@ -1,5 +1,6 @@
 #include "io/image_io.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -61,7 +62,7 @@ namespace {
 // An OpenEXR header's attributes (name, type, size, value), each checked against the bytes the
 // file has: OpenEXR allocates what a size declares before reading it (a 2 GB string attribute in
 // a 244-byte file), so a header that declares more than the file holds is refused first.
-std::string exr_header_problem(const std::filesystem::path& path) {
+std::string exr_header_problem(const std::filesystem::path& path, uint64_t max_values) {
   std::error_code ec;
   const uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) return "";  // OpenImageIO names what is wrong with a file it cannot open
@@ -73,10 +74,19 @@ std::string exr_header_problem(const std::filesystem::path& path) {
   // Only the headers are read: each attribute's name and type, then its size, and its value
   // skipped. A multi-part file (version flag 0x1000) has one header per part, then an empty one.
   const bool multipart = (magic[5] & 0x10) != 0;
+  // Each part's data window and channel count, checked at the end of its header against what
+  // read_image takes: OpenEXR sizes its line buffers from them when the file is opened, before
+  // read_image could look (a 392-byte file had it allocate 220 MB).
+  int64_t width = 0, height = 0, channels = 0;
   for (int k = 0; k < 10000; ++k) {
     const int first = in.peek();
     if (first == std::char_traits<char>::eof()) return "the header ends before its attributes do";
     if (first == 0) {  // the end of a header
+      if (width > 65536 || height > 65536 || width * height * std::max<int64_t>(channels, 1) > int64_t(max_values))
+        return "the header declares " + std::to_string(width) + " x " + std::to_string(height) + " pixels of " +
+               std::to_string(channels) + " channels, beyond what Lucent reads (65536 a side, 64 channels, " +
+               std::to_string(max_values) + " values)";
+      width = height = channels = 0;
       if (!multipart) return "";
       in.get();
       const int next = in.peek();
@@ -114,6 +124,7 @@ std::string exr_header_problem(const std::filesystem::path& path) {
             ++content;
             break;
           }
+          ++channels;
           content = end + 1 + 16;
           if (content > value.size()) break;
         }
@@ -121,6 +132,18 @@ std::string exr_header_problem(const std::filesystem::path& path) {
       if (content != bytes)
         return "the attribute '" + field[0] + "' declares " + std::to_string(bytes) + " bytes, but its " + field[1] +
                " holds " + std::to_string(content);
+      continue;
+    }
+    if (field[0] == "dataWindow" && field[1] == "box2i" && bytes == 16) {
+      unsigned char box[16];
+      if (!in.read(reinterpret_cast<char*>(box), 16)) return "the header ends inside an attribute";
+      int32_t v[4];
+      for (int i = 0; i < 4; ++i)
+        v[i] = int32_t(uint32_t(box[4 * i]) | uint32_t(box[4 * i + 1]) << 8 | uint32_t(box[4 * i + 2]) << 16 |
+                       uint32_t(box[4 * i + 3]) << 24);
+      width = int64_t(v[2]) - v[0] + 1;
+      height = int64_t(v[3]) - v[1] + 1;
+      if (width < 1 || height < 1) return "the data window is empty or inverted";
       continue;
     }
     in.seekg(std::streamoff(bytes), std::ios::cur);
@@ -131,7 +154,7 @@ std::string exr_header_problem(const std::filesystem::path& path) {
 
 Result<Image> read_image(const std::filesystem::path& path, uint64_t max_values) {
   if (path.extension() == ".exr" || path.extension() == ".EXR")
-    if (const std::string problem = exr_header_problem(path); !problem.empty())
+    if (const std::string problem = exr_header_problem(path, max_values); !problem.empty())
       return Error::bad_input(path.string() + ": " + problem);
   // Only the reader the extension names: a file that is not what its name says is refused, rather
   // than offered to every format OpenImageIO knows.
