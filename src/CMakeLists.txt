@@ -9,7 +9,7 @@ target_link_libraries(lucent_core PUBLIC glm::glm Threads::Threads PRIVATE OpenS
 target_link_libraries(lucent_core INTERFACE lucent_sanitizers)
 
 add_library(lucent_io STATIC
-  io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp
+  io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp io/obj_import.cpp
   io/tinygltf_impl.cpp io/toml_fields.cpp)
 target_link_libraries(lucent_io PUBLIC lucent_core PkgConfig::TOMLPP
   PRIVATE assimp::assimp nlohmann_json::nlohmann_json PkgConfig::OIIO ${STB_LIBRARY}

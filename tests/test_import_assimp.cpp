@@ -28,6 +28,16 @@ std::string crlf(std::string s) {
 
 const auto expect_refused = test::expect_import_refused;  // names the file and the element
 
+// The mesh's area projected on z (positive when its triangles wind counter-clockwise seen from +z).
+double signed_area_z(const Mesh& m) {
+  double a = 0;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    const glm::vec3 p = m.positions[m.indices[3 * t]], q = m.positions[m.indices[3 * t + 1]], r = m.positions[m.indices[3 * t + 2]];
+    a += 0.5 * double((q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x));
+  }
+  return a;
+}
+
 TEST(AssimpImport, ObjQuadsTriangulateToAClosedCube) {
   TempDir dir;
   write_file(dir / "cube.obj", kCubeObj);
@@ -63,6 +73,35 @@ TEST(AssimpImport, ObjUnusedVerticesAndDegenerateFacesAreCounted) {
   bool noted = false;
   for (const std::string& n : r->report.notes) noted |= n.find("2 vertices") != std::string::npos;
   EXPECT_TRUE(noted);
+}
+
+TEST(ObjImport, CornersWithUvsAndNormalsGroupsAndNegativeIndices) {
+  // Two triangles of a unit quad in group "top", written with v/vt/vn, v//vn and negative
+  // corners; a line and a two-corner face are skipped; the shared diagonal corners have the same
+  // position, UV and normal, so the quad has 4 vertices.
+  TempDir dir;
+  write_file(dir / "quad.obj",
+             "mtllib missing.mtl\no quad\ng top\nusemtl paint\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+             "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+             "f 1/1/1 2/2/1 3/3/1\nf -4/-4/-1 -2/-2/-1 -1/-1/-1\nl 1 2\nf 1 2\n");
+  Result<ImportedMesh> r = import_mesh(dir / "quad.obj");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->mesh.triangle_count(), 2u);
+  EXPECT_EQ(r->mesh.vertex_count(), 4u);
+  ASSERT_TRUE(r->mesh.has_uvs());
+  ASSERT_TRUE(r->mesh.has_normals());
+  EXPECT_TRUE(r->report.normals_from_file);
+  for (size_t i = 0; i < r->mesh.vertex_count(); ++i) {
+    EXPECT_EQ(r->mesh.uvs[i], glm::vec2(r->mesh.positions[i].x, r->mesh.positions[i].y)) << i;  // the UV is the position
+    EXPECT_EQ(r->mesh.normals[i], glm::vec3(0, 0, 1)) << i;
+  }
+  EXPECT_EQ(r->report.skipped_primitives, 2u);
+  ASSERT_EQ(r->mesh.submeshes.size(), 1u);
+  EXPECT_EQ(r->mesh.submeshes[0].name, "top");
+  EXPECT_NEAR(signed_area_z(r->mesh), 1.0, 1e-9);
+  // A texture coordinate the file has not defined: refused with its line and corner.
+  write_file(dir / "vt.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n");
+  expect_refused(dir / "vt.obj", "line 5: face corner 2 '2/2' refers to a texture coordinate or normal that is not defined");
 }
 
 TEST(AssimpImport, InwardMeshIsFlippedOnRequest) {

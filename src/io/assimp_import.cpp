@@ -17,6 +17,7 @@
 #include <glm/matrix.hpp>
 
 #include "core/memory.h"
+#include "io/detail/obj_reader.h"
 #include "io/mesh_import.h"
 
 namespace lucent {
@@ -163,6 +164,9 @@ Declared scan_ply(const std::filesystem::path& path) {
       for (size_t i = 0; i < e.count; ++i) {
         if (!std::getline(in, line)) return bad(n + 1, "", "the file ends at " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count));
         ++n;
+        // Assimp ends a line at a carriage return too: one inside a line would split it there.
+        if (const size_t cr = line.find('\r'); cr != std::string::npos && cr + 1 != line.size())
+          return bad(n, line, "a carriage return inside the line");
         v.clear();
         std::istringstream words(line);
         bool numbers = true;
@@ -254,27 +258,17 @@ Result<ImportedMesh> read_with_assimp(const std::filesystem::path& path) {
   out.report.vertices_in_file = declared.vertices;
   out.report.triangles_in_file = declared.triangles;
 
+  if (ext == ".obj") {  // Lucent's own reader (io/obj_import.cpp)
+    if (Status s = read_obj(path, out); !s) return s.error();
+    return out;
+  }
+
   Assimp::Importer importer;
   // Lines and points are removed at import: a surface cannot use them.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
                          aiProcess_ValidateDataStructure;
-  // OBJ goes through memory so that Assimp cannot open the `mtllib` file: materials play no
-  // part in Lucent's geometry, and Assimp 5.2 refuses whole meshes over MTL lines it does not
-  // know (Blender 4's PBR extension, "aniso").
-  const aiScene* scene = nullptr;
-  std::vector<char> bytes;
-  if (ext == ".obj") {
-    std::ifstream in(path, std::ios::binary | std::ios::ate);
-    const std::streamoff size = in.tellg();
-    if (size <= 0) return Error::bad_input(name + ": cannot read the file");
-    bytes.resize(size_t(size));
-    in.seekg(0);
-    if (!in.read(bytes.data(), size)) return Error::bad_input(name + ": cannot read the file");
-    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, "obj");
-  } else {
-    scene = importer.ReadFile(path.string(), flags);
-  }
+  const aiScene* scene = importer.ReadFile(path.string(), flags);
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "Assimp could not read it";
