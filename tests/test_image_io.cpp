@@ -98,6 +98,19 @@ TEST(ImageIo, HeadersDeclaringMoreThanLucentReadsAreRefusedBeforeAllocation) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("100000 x 32 pixels of 3 channels"), std::string::npos) << r.error().message;
 
+  // A fixed-size attribute declared at another size (OpenEXR reads a v2f's 8 bytes whatever it
+  // declares, and would read on from there).
+  const size_t centre = exr_attribute_size_at(good, "screenWindowCenter");
+  ASSERT_GT(centre, 0u);
+  ASSERT_EQ(get_u32(good, centre), 8u);
+  std::string v2f = good;
+  put_u32(v2f, centre, 44);
+  test::write_file(dir / "v2f.exr", v2f);
+  r = read_image(dir / "v2f.exr");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("'screenWindowCenter' of type v2f declares 44 bytes; a v2f holds 8"), std::string::npos)
+      << r.error().message;
+
   // A channel list whose declared size is not what its channels take: OpenEXR reads the channels
   // and would go on reading from a place other than where the declared size ends (a fuzzed file
   // then declared a 200 MB attribute there). Refused, naming the attribute.

@@ -190,6 +190,21 @@ TEST(AssimpImport, RefusesAPlyHeaderThatDeclaresMoreThanTheFileHolds) {
   }
 }
 
+TEST(AssimpImport, RefusesControlCharactersInsideAnAsciiPlyLine) {
+  // Assimp ends a line at a carriage return and a word at a NUL, then aborts the process on the
+  // short line (both found by the mesh fuzzer): refused first, naming the line.
+  TempDir dir;
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n";
+  write_file(dir / "cr.ply", head + "1 \r0 0\n0 1 0\n3 0 1 2\n");
+  expect_refused(dir / "cr.ply", "line 11 ('1 ?0 0'): a carriage return inside the line");
+  write_file(dir / "nul.ply", head + "1 0 0\n0 1" + std::string(1, '\0') + " 0\n3 0 1 2\n");
+  expect_refused(dir / "nul.ply", "line 12 ('0 1? 0'): a control character inside the line");
+  write_file(dir / "crlf.ply", crlf(head + "1 0 0\n0 1 0\n3 0 1 2\n"));  // CRLF line ends are fine
+  EXPECT_TRUE(import_mesh(dir / "crlf.ply").ok());
+}
+
 TEST(AssimpImport, RefusesObjIndexOutOfRange) {
   TempDir dir;
   write_file(dir / "oob.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");

@@ -164,9 +164,13 @@ Declared scan_ply(const std::filesystem::path& path) {
       for (size_t i = 0; i < e.count; ++i) {
         if (!std::getline(in, line)) return bad(n + 1, "", "the file ends at " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count));
         ++n;
-        // Assimp ends a line at a carriage return too: one inside a line would split it there.
-        if (const size_t cr = line.find('\r'); cr != std::string::npos && cr + 1 != line.size())
-          return bad(n, line, "a carriage return inside the line");
+        // Assimp ends a line at a carriage return too, and a word at a NUL: one inside a line
+        // would split it there (Assimp then aborts the process). Control characters are refused.
+        for (size_t k = 0; k < line.size(); ++k) {
+          const unsigned char c = static_cast<unsigned char>(line[k]);
+          if (c == '\r' && k + 1 != line.size()) return bad(n, line, "a carriage return inside the line");
+          if (c < 0x20 && c != '\t' && c != '\r') return bad(n, line, "a control character inside the line");
+        }
         v.clear();
         std::istringstream words(line);
         bool numbers = true;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 #include <fstream>
 
@@ -134,7 +135,18 @@ std::string exr_header_problem(const std::filesystem::path& path, uint64_t max_v
                " holds " + std::to_string(content);
       continue;
     }
-    if (field[0] == "dataWindow" && field[1] == "box2i" && bytes == 16) {
+    // The fixed-size types OpenEXR reads by their size, not the declared one: a declaration that
+    // disagrees would put its reader elsewhere than this walk (a fuzzed v2f declared 44 bytes).
+    static const std::pair<const char*, uint32_t> kFixed[] = {
+        {"box2i", 16}, {"box2f", 16}, {"v2i", 8},  {"v2f", 8},  {"v2d", 16}, {"v3i", 12}, {"v3f", 12},
+        {"v3d", 24},   {"int", 4},    {"float", 4}, {"double", 8}, {"compression", 1}, {"lineOrder", 1},
+        {"envmap", 1}, {"deepImageState", 1}, {"chromaticities", 32}, {"m33f", 36}, {"m33d", 72},
+        {"m44f", 64},  {"m44d", 128}, {"keycode", 28}, {"timecode", 8}, {"rational", 8}, {"tiledesc", 9}};
+    for (const auto& [type, fixed] : kFixed)
+      if (field[1] == type && bytes != fixed)
+        return "the attribute '" + field[0] + "' of type " + field[1] + " declares " + std::to_string(bytes) +
+               " bytes; a " + field[1] + " holds " + std::to_string(fixed);
+    if (field[0] == "dataWindow" && field[1] == "box2i") {
       unsigned char box[16];
       if (!in.read(reinterpret_cast<char*>(box), 16)) return "the header ends inside an attribute";
       int32_t v[4];
