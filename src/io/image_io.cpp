@@ -60,6 +60,11 @@ Status write_image(const std::filesystem::path& path, const Image& image, PixelF
 }
 
 namespace {
+// The little-endian 32-bit value at `p` (OpenEXR's byte order).
+uint32_t le32(const unsigned char* p) {
+  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+}
+
 // An OpenEXR header's attributes (name, type, size, value), each checked against the bytes the
 // file has: OpenEXR allocates what a size declares before reading it (a 2 GB string attribute in
 // a 244-byte file), so a header that declares more than the file holds is refused first.
@@ -100,7 +105,7 @@ std::string exr_header_problem(const std::filesystem::path& path, uint64_t max_v
       if (!std::getline(in, text, '\0') || in.eof() || text.size() > 255) return "an attribute name or type is not terminated";
     unsigned char le[4];
     if (!in.read(reinterpret_cast<char*>(le), 4)) return "the header ends inside an attribute";
-    const uint32_t bytes = uint32_t(le[0]) | uint32_t(le[1]) << 8 | uint32_t(le[2]) << 16 | uint32_t(le[3]) << 24;
+    const uint32_t bytes = le32(le);
     const uintmax_t at = uintmax_t(in.tellg());
     if (bytes > size - at)
       return "an attribute declares " + std::to_string(bytes) + " bytes, more than the file's " + std::to_string(size) + " hold";
@@ -110,10 +115,7 @@ std::string exr_header_problem(const std::filesystem::path& path, uint64_t max_v
     if (field[1] == "chlist" || field[1] == "preview") {
       std::string value(bytes, '\0');
       if (!in.read(value.data(), std::streamsize(bytes))) return "the header ends inside an attribute";
-      const auto u32 = [&](size_t p) {
-        return uint32_t(uint8_t(value[p])) | uint32_t(uint8_t(value[p + 1])) << 8 | uint32_t(uint8_t(value[p + 2])) << 16 |
-               uint32_t(uint8_t(value[p + 3])) << 24;
-      };
+      const auto u32 = [&](size_t p) { return le32(reinterpret_cast<const unsigned char*>(value.data()) + p); };
       size_t content = 0;
       if (field[1] == "preview") {
         content = bytes >= 8 ? size_t(8 + 4 * uint64_t(u32(0)) * uint64_t(u32(4))) : size_t(8);
@@ -151,8 +153,7 @@ std::string exr_header_problem(const std::filesystem::path& path, uint64_t max_v
       if (!in.read(reinterpret_cast<char*>(box), 16)) return "the header ends inside an attribute";
       int32_t v[4];
       for (int i = 0; i < 4; ++i)
-        v[i] = int32_t(uint32_t(box[4 * i]) | uint32_t(box[4 * i + 1]) << 8 | uint32_t(box[4 * i + 2]) << 16 |
-                       uint32_t(box[4 * i + 3]) << 24);
+        v[i] = int32_t(le32(box + 4 * i));
       width = int64_t(v[2]) - v[0] + 1;
       height = int64_t(v[3]) - v[1] + 1;
       if (width < 1 || height < 1) return "the data window is empty or inverted";
