@@ -63,12 +63,12 @@ target_link_libraries(lucent_print INTERFACE lucent_sanitizers)
 
 add_library(lucent_experiment STATIC
   experiment/protocol.cpp experiment/responses_csv.cpp experiment/schedule.cpp experiment/session.cpp
-  experiment/store.cpp)
+  experiment/session_files.cpp experiment/store.cpp)
 target_link_libraries(lucent_experiment PUBLIC lucent_core
   PRIVATE lucent_io PkgConfig::TOMLPP SQLite::SQLite3 lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_experiment INTERFACE lucent_sanitizers)
 
-add_library(lucent_analysis STATIC analysis/plots.cpp analysis/report.cpp analysis/stats.cpp analysis/tables.cpp)
+add_library(lucent_analysis STATIC analysis/design.cpp analysis/plots.cpp analysis/report.cpp analysis/stats.cpp analysis/tables.cpp)
 target_link_libraries(lucent_analysis PUBLIC lucent_core lucent_experiment
   PRIVATE PkgConfig::PLPLOT nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_analysis INTERFACE lucent_sanitizers)

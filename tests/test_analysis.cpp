@@ -82,8 +82,10 @@ Analysis make(const TempDir& dir, bool complete_only = false) {
   // And an unfinished session of a third participant.
   auto rec = (*st)->open_session(*p, "c", "headless", false);
   EXPECT_TRUE(rec.ok());
-  EXPECT_TRUE((*st)->record({rec->id, 0, 6, -1, "", ""}).ok());
-  Result<Analysis> a = analyze(dir / "s.db", {.protocol = std::nullopt, .complete_only = complete_only});
+  EXPECT_TRUE((*st)->record(experiment::rating_response(rec->id, 0, 6, -1)).ok());
+  AnalysisOptions opts;
+  opts.complete_only = complete_only;
+  Result<Analysis> a = analyze(dir / "s.db", opts);
   EXPECT_TRUE(a.ok()) << a.error().message;
   return std::move(a).value();
 }

@@ -212,8 +212,8 @@ TEST(Store, SchemaWalAndNoDuplicates) {
   Result<SessionRecord> rec = (*st)->open_session(p, "p1", "headless", false);
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   EXPECT_EQ(rec->schedule.trials.size(), 12u);
-  ASSERT_TRUE((*st)->record({rec->id, 3, 4, 500.0, "", ""}).ok());
-  Status again = (*st)->record({rec->id, 3, 5, 500.0, "", ""});
+  ASSERT_TRUE((*st)->record(rating_response(rec->id, 3, 4, 500.0)).ok());
+  Status again = (*st)->record(rating_response(rec->id, 3, 5, 500.0));
   ASSERT_FALSE(again.ok());
   EXPECT_NE(again.error().message.find("never overwritten"), std::string::npos);
 
@@ -249,7 +249,7 @@ TEST(Store, ResumesWithTheSameScheduleAndRefusesFinishedSessions) {
     ASSERT_TRUE(rec.ok());
     first = rec->schedule.trials;
     id = rec->id;
-    for (int i : {0, 1, 2, 4}) ASSERT_TRUE((*st)->record({id, i, 3, -1, "", ""}).ok());
+    for (int i : {0, 1, 2, 4}) ASSERT_TRUE((*st)->record(rating_response(id, i, 3, -1)).ok());
   }
   auto st = Store::open(dir / "s.db");
   ASSERT_TRUE(st.ok());
@@ -310,7 +310,7 @@ TEST(Store, MigratesAVersion1DatabaseKeepingItsResponses) {
   auto rec = (*st)->open_session(p, "p1", "headless", false);  // resumes across the migration
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   EXPECT_EQ(rec->answered, (std::set<int>{0, 1}));
-  ASSERT_TRUE((*st)->record({rec->id, 2, 6, -1, "", ""}).ok());
+  ASSERT_TRUE((*st)->record(rating_response(rec->id, 2, 6, -1)).ok());
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open((dir / "old.db").c_str(), &db), SQLITE_OK);
   sqlite3_stmt* s = nullptr;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "analysis/plots.h"
 #include "core/atomic_file.h"
 #include "core/version.h"
+#include "experiment/session_files.h"
 #include "experiment/store.h"
 
 namespace lucent::analysis {
@@ -51,9 +53,12 @@ std::string latex_escape(const std::string& s) {
   }
   return o;
 }
-const Table* tables_of(const Analysis& a, int i) {
-  const Table* t[] = {&a.table1, &a.table2, &a.table3, &a.table4};
-  return t[i];
+// The tables to print: the paper's four (its preset), then the design's.
+std::vector<const Table*> all_tables(const Analysis& a) {
+  std::vector<const Table*> t;
+  if (a.paper_tables) t = {&a.table1, &a.table2, &a.table3, &a.table4};
+  for (const Table& d : a.design_tables) t.push_back(&d);
+  return t;
 }
 std::string p_value(double p) {
   char buf[32];
@@ -92,8 +97,9 @@ std::string tables_markdown(const Analysis& a) {
     << a.participants << " participants, " << a.responses << " responses"
     << (a.complete_only ? " (finished sessions only)" : "") << ". Each participant's repeated ratings of a cell are "
     << "averaged first; a cell is the mean over participants. Marked values are **bold**.\n\n";
-  for (int i = 0; i < 4; ++i) {
-    const Table& t = *tables_of(a, i);
+  if (!a.balance.empty()) o << "Counterbalancing: " << a.balance << "\n\n";
+  for (const Table* tp : all_tables(a)) {
+    const Table& t = *tp;
     o << "## " << t.title << "\n\n";
     if (!t.note.empty()) o << t.note << "\n\n";
     o << "| |";
@@ -111,23 +117,25 @@ std::string tables_markdown(const Analysis& a) {
     }
     o << "\n";
   }
-  o << "## Table 1 per cell: n, SD, 95 % confidence interval\n\n| sample | condition | mean | n | SD | 95 % CI |\n|---|---|---:|---:|---:|---|\n";
-  for (size_t r = 0; r < a.table1.rows.size(); ++r)
-    for (size_t c = 0; c < a.table1.columns.size(); ++c) {
-      const Cell& cell = a.table1.cells[r][c];
-      if (!cell.value) continue;
-      o << "| " << a.table1.rows[r] << " | " << a.table1.columns[c] << " | " << format_value(*cell.value, 2) << " | "
-        << cell.stats.n << " | " << format_value(cell.stats.sd, 2) << " | [" << format_value(cell.stats.ci_lo, 2) << ", "
-        << format_value(cell.stats.ci_hi, 2) << "] |\n";
-    }
-  o << "\n## Each texture against " << a.protocol.textures[0]
-    << ": Wilcoxon signed-rank tests (paired by participant), Holm-corrected over all " << a.tests.size()
-    << " tests\n\n| geometry | texture | condition | pairs | W+ | z | p | p (Holm) | r |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
-  for (const TestRow& t : a.tests)
-    o << "| " << t.geometry << " | " << t.texture << " | " << t.lighting << " / " << t.area << " / " << t.view << " | "
-      << t.pairs << " | " << format_value(t.w.w_plus, 1) << " | " << format_value(t.w.z, 2) << " | " << p_value(t.w.p)
-      << (t.w.exact ? " (exact)" : "") << " | " << (t.p_holm < 0.05 ? "**" + p_value(t.p_holm) + "**" : p_value(t.p_holm))
-      << " | " << format_value(t.w.r, 2) << " |\n";
+  if (a.paper_tables) {
+    o << "## Table 1 per cell: n, SD, 95 % confidence interval\n\n| sample | condition | mean | n | SD | 95 % CI |\n|---|---|---:|---:|---:|---|\n";
+    for (size_t r = 0; r < a.table1.rows.size(); ++r)
+      for (size_t c = 0; c < a.table1.columns.size(); ++c) {
+        const Cell& cell = a.table1.cells[r][c];
+        if (!cell.value) continue;
+        o << "| " << a.table1.rows[r] << " | " << a.table1.columns[c] << " | " << format_value(*cell.value, 2) << " | "
+          << cell.stats.n << " | " << format_value(cell.stats.sd, 2) << " | [" << format_value(cell.stats.ci_lo, 2) << ", "
+          << format_value(cell.stats.ci_hi, 2) << "] |\n";
+      }
+    o << "\n## Each texture against " << a.protocol.textures[0]
+      << ": Wilcoxon signed-rank tests (paired by participant), Holm-corrected over all " << a.tests.size()
+      << " tests\n\n| geometry | texture | condition | pairs | W+ | z | p | p (Holm) | r |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+    for (const TestRow& t : a.tests)
+      o << "| " << t.geometry << " | " << t.texture << " | " << t.lighting << " / " << t.area << " / " << t.view << " | "
+        << t.pairs << " | " << format_value(t.w.w_plus, 1) << " | " << format_value(t.w.z, 2) << " | " << p_value(t.w.p)
+        << (t.w.exact ? " (exact)" : "") << " | " << (t.p_holm < 0.05 ? "**" + p_value(t.p_holm) + "**" : p_value(t.p_holm))
+        << " | " << format_value(t.w.r, 2) << " |\n";
+  }
   o << "\n## Incomplete data\n\n";
   if (a.incomplete_cells.empty() && a.unfinished_participants.empty()) o << "None: every cell has every participant.\n";
   for (const auto& s : a.incomplete_cells) o << "- cell " << s << "\n";
@@ -137,9 +145,9 @@ std::string tables_markdown(const Analysis& a) {
 
 std::string tables_latex(const Analysis& a) {
   std::ostringstream o;
-  o << "% " << a.protocol.name << ": Tables 1-4 (Lucent " << kVersion << "). Needs \\usepackage{xcolor}.\n";
-  for (int i = 0; i < 4; ++i) {
-    const Table& t = *tables_of(a, i);
+  o << "% " << a.protocol.name << ": tables (Lucent " << kVersion << "). Needs \\usepackage{xcolor}.\n";
+  for (const Table* tp : all_tables(a)) {
+    const Table& t = *tp;
     o << "\\begin{table}[ht]\n\\centering\n\\caption{" << latex_escape(t.title) << "}\n\\begin{tabular}{l";
     for (size_t c = 0; c < t.columns.size(); ++c) o << "r";
     o << "}\n\\hline\n";
@@ -167,8 +175,9 @@ std::string report_html(const Analysis& a, const std::vector<std::string>& svgs)
   o << "<h1>" << html_escape(a.protocol.name) << " " << html_escape(a.protocol.version) << "</h1>\n<p>" << a.participants
     << " participants, " << a.responses << " responses" << (a.complete_only ? " (finished sessions only)" : "")
     << ". Marked values in <span class=\"m\">red</span>. Made by Lucent " << kVersion << ".</p>\n";
-  for (int i = 0; i < 4; ++i) {
-    const Table& t = *tables_of(a, i);
+  if (!a.balance.empty()) o << "<p>Counterbalancing: " << html_escape(a.balance) << "</p>\n";
+  for (const Table* tp : all_tables(a)) {
+    const Table& t = *tp;
     o << "<h2>" << html_escape(t.title) << "</h2>\n";
     if (!t.note.empty()) o << "<p>" << html_escape(t.note) << "</p>\n";
     o << "<table><tr><th></th>";
@@ -188,20 +197,23 @@ std::string report_html(const Analysis& a, const std::vector<std::string>& svgs)
     }
     o << "</table>\n";
   }
-  o << "<h2>Rating distributions</h2>\n";
-  for (const std::string& svg : svgs) {
-    const size_t start = svg.find("<svg");
-    o << "<figure>" << (start == std::string::npos ? svg : svg.substr(start)) << "</figure>\n";
+  if (a.paper_tables) {
+    o << "<h2>Rating distributions</h2>\n";
+    for (const std::string& svg : svgs) {
+      const size_t start = svg.find("<svg");
+      o << "<figure>" << (start == std::string::npos ? svg : svg.substr(start)) << "</figure>\n";
+    }
+    o << "<h2>Each texture against " << html_escape(a.protocol.textures[0])
+      << ": Wilcoxon signed-rank, Holm-corrected</h2>\n<table><tr><th>geometry</th><th>texture</th><th>condition</th><th>"
+         "pairs</th><th>z</th><th>p</th><th>p (Holm)</th><th>r</th></tr>\n";
+    for (const TestRow& t : a.tests)
+      o << "<tr><td>" << t.geometry << "</td><td>" << t.texture << "</td><td>" << t.lighting << " / " << t.area << " / "
+        << t.view << "</td><td>" << t.pairs << "</td><td>" << format_value(t.w.z, 2) << "</td><td>" << p_value(t.w.p)
+        << "</td><td" << (t.p_holm < 0.05 ? " class=\"m\"" : "") << ">" << p_value(t.p_holm) << "</td><td>"
+        << format_value(t.w.r, 2) << "</td></tr>\n";
+    o << "</table>\n";
   }
-  o << "<h2>Each texture against " << html_escape(a.protocol.textures[0])
-    << ": Wilcoxon signed-rank, Holm-corrected</h2>\n<table><tr><th>geometry</th><th>texture</th><th>condition</th><th>"
-       "pairs</th><th>z</th><th>p</th><th>p (Holm)</th><th>r</th></tr>\n";
-  for (const TestRow& t : a.tests)
-    o << "<tr><td>" << t.geometry << "</td><td>" << t.texture << "</td><td>" << t.lighting << " / " << t.area << " / "
-      << t.view << "</td><td>" << t.pairs << "</td><td>" << format_value(t.w.z, 2) << "</td><td>" << p_value(t.w.p)
-      << "</td><td" << (t.p_holm < 0.05 ? " class=\"m\"" : "") << ">" << p_value(t.p_holm) << "</td><td>"
-      << format_value(t.w.r, 2) << "</td></tr>\n";
-  o << "</table>\n<h2>Incomplete data</h2>\n<ul>\n";
+  o << "<h2>Incomplete data</h2>\n<ul>\n";
   if (a.incomplete_cells.empty() && a.unfinished_participants.empty()) o << "<li>None.</li>\n";
   for (const auto& s : a.incomplete_cells) o << "<li>cell " << html_escape(s) << "</li>\n";
   for (const auto& s : a.unfinished_participants) o << "<li>unfinished: " << html_escape(s) << "</li>\n";
@@ -223,16 +235,22 @@ Result<std::vector<std::filesystem::path>> write_report(const Analysis& a, const
     return {};
   };
   if (want("csv")) {
-    for (int i = 0; i < 4; ++i)
-      if (Status s = put(tables_of(a, i)->id + ".csv", tables_csv(*tables_of(a, i))); !s) return s.error();
-    if (Status s = put("tests.csv", tests_csv(a)); !s) return s.error();
+    for (const Table* t : all_tables(a))
+      if (Status s = put(t->id + ".csv", tables_csv(*t)); !s) return s.error();
+    if (a.paper_tables)
+      if (Status s = put("tests.csv", tests_csv(a)); !s) return s.error();
+    if (!a.info_fields.empty()) {
+      if (Status s = put("participants.tsv", participants_tsv(a)); !s) return s.error();
+      if (Status s = put("participants.json", participants_json(a)); !s) return s.error();
+    }
   }
   if (want("md"))
     if (Status s = put("tables.md", tables_markdown(a)); !s) return s.error();
   if (want("latex"))
     if (Status s = put("tables.tex", tables_latex(a)); !s) return s.error();
   if (want("html") || want("plots")) {
-    Result<std::vector<std::filesystem::path>> plots = write_box_plots(a, dir);
+    Result<std::vector<std::filesystem::path>> plots =
+        a.paper_tables ? write_box_plots(a, dir) : Result<std::vector<std::filesystem::path>>(std::vector<std::filesystem::path>{});
     if (!plots) return plots.error();
     std::vector<std::string> svgs;
     for (const auto& p : *plots) {
@@ -255,13 +273,86 @@ Result<std::vector<std::filesystem::path>> write_report(const Analysis& a, const
   return files;
 }
 
+std::string participants_tsv(const Analysis& a) {
+  // BIDS's participants.tsv: one row per participant, "n/a" where a field was not given.
+  std::string s = "participant_id";
+  for (const std::string& f : a.info_fields) s += "\t" + f;
+  s += "\n";
+  for (const auto& [who, fields] : a.info) {
+    s += who;
+    for (const std::string& f : a.info_fields) {
+      auto it = fields.find(f);
+      std::string v = it == fields.end() || it->second.empty() ? "n/a" : it->second;
+      for (char& c : v)
+        if (c == '\t' || c == '\n') c = ' ';
+      s += "\t" + v;
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string participants_json(const Analysis& a) {
+  nlohmann::json j = nlohmann::json::object();
+  j["participant_id"] = {{"Description", "the participant's ID in the session database"}};
+  for (const experiment::InfoField& f : a.protocol.participant_info) {
+    nlohmann::json d = {{"Description", f.label}, {"Type", f.type}, {"Required", f.required}};
+    if (!f.options.empty()) {
+      nlohmann::json levels = nlohmann::json::object();
+      for (const std::string& o : f.options) levels[o] = o;
+      d["Levels"] = levels;
+    }
+    j[f.name] = d;
+  }
+  return j.dump(2) + "\n";
+}
+
+namespace {
+
+// What each column of the Psych-DS data file is (schema.org PropertyValue).
+nlohmann::json variable(const experiment::Protocol& p, const std::string& c) {
+  static const std::map<std::string, std::string> known = {
+      {"participant_id", "the participant's ID"},
+      {"session", "the participant's session number (1, or more after a rerun)"},
+      {"session_kind", "gui (on screen or with a physical sample), headless (from a responses file), simulated or imported"},
+      {"session_status", "running, finished or aborted when exported"},
+      {"latin_row", "the balanced Latin-square row that ordered the blocks (-1: imported)"},
+      {"trial", "the trial's position in the session's schedule, from 0"},
+      {"block", "the block, from 0, in presentation order"},
+      {"repetition", "the repetition of the condition, from 0"},
+      {"first", "paired comparison: the level shown first (left)"},
+      {"second", "paired comparison: the level shown second (right)"},
+      {"rating", "the rating on the protocol's scale"},
+      {"value", "the numeric response: the rating, the slider's position, or for a paired comparison 1 when the second was chosen"},
+      {"choice", "paired comparison: the chosen level"},
+      {"rt_ms", "response time in milliseconds from the stimulus's onset"},
+      {"shown_at", "the stimulus's onset, ISO 8601 UTC"},
+      {"answered_at", "when the response was committed, ISO 8601 UTC"}};
+  nlohmann::json v = {{"@type", "PropertyValue"}, {"name", c}};
+  if (auto it = known.find(c); it != known.end()) v["description"] = it->second;
+  if (const experiment::Factor* f = p.factor(c)) {
+    std::string levels;
+    for (const std::string& l : f->levels) levels += (levels.empty() ? "" : ", ") + l;
+    v["description"] = "factor " + c + " (levels: " + levels + ")";
+  }
+  if (c.rfind("matched_", 0) == 0) v["description"] = "method of adjustment: the final " + c.substr(8) + " of the match";
+  if (c == "rt_ms") v["unitText"] = "ms";
+  if (c == "rating" && !p.scale.empty()) {
+    v["minValue"] = p.min_rating();
+    v["maxValue"] = p.max_rating();
+  }
+  return v;
+}
+
+}  // namespace
+
 Result<std::vector<std::filesystem::path>> write_psych_ds(const std::filesystem::path& db, const Analysis& a,
                                                           const std::filesystem::path& dir) {
   Result<std::unique_ptr<experiment::StoreReader>> reader = experiment::StoreReader::open(db);
   if (!reader) return reader.error();
-  Result<std::vector<std::vector<std::string>>> rows = (*reader)->response_rows(a.protocol.hash);
+  Result<std::vector<std::vector<std::string>>> rows = (*reader)->response_rows(a.protocol);
   if (!rows) return rows.error();
-  const std::vector<std::string>& cols = experiment::StoreReader::response_columns();
+  const std::vector<std::string> cols = experiment::StoreReader::response_columns(a.protocol);
   std::string csv;
   for (size_t i = 0; i < cols.size(); ++i) csv += std::string(i ? "," : "") + cols[i];
   csv += "\n";
@@ -270,18 +361,28 @@ Result<std::vector<std::filesystem::path>> write_psych_ds(const std::filesystem:
     csv += "\n";
   }
   nlohmann::json variables = nlohmann::json::array();
-  for (const std::string& c : cols) variables.push_back(c);
+  for (const std::string& c : cols) variables.push_back(variable(a.protocol, c));
+  std::string measure;
+  switch (a.protocol.method) {
+    case experiment::Method::Rating:
+      measure = "Translucency ratings (scale " + std::to_string(a.protocol.min_rating()) + " = " +
+                a.protocol.scale.front().label + " to " + std::to_string(a.protocol.max_rating()) + " = " +
+                a.protocol.scale.back().label + ")";
+      break;
+    case experiment::Method::Slider: measure = "Translucency judgements on a continuous slider"; break;
+    case experiment::Method::Paired: measure = "Paired comparisons of " + a.protocol.paired.factor; break;
+    case experiment::Method::Matching: measure = "Method-of-adjustment matches of the shader's parameters"; break;
+  }
   const nlohmann::json desc = {
       {"@context", "https://schema.org/"},
       {"@type", "Dataset"},
       {"name", a.protocol.name},
-      {"description", "Translucency ratings (scale " + std::to_string(a.protocol.min_rating()) + " = " +
-                          a.protocol.scale.front().label + " to " + std::to_string(a.protocol.max_rating()) + " = " +
-                          a.protocol.scale.back().label + ") collected with Lucent " + kVersion + ", protocol " +
-                          a.protocol.name + " " + a.protocol.version + " (hash " + a.protocol.hash + ")."},
+      {"description", measure + " collected with Lucent " + kVersion + ", protocol " + a.protocol.name + " " +
+                          a.protocol.version + " (SHA-256 " + a.protocol.hash + ")."},
       {"variableMeasured", variables}};
   if (Status s = ensure_directory(dir / "data"); !s) return s.error();
-  const std::filesystem::path data = dir / "data" / ("study-" + a.protocol.name + "_data.csv");
+  // Psych-DS keywords take letters and digits only: "printed-texture-study" -> "printedTextureStudy".
+  const std::filesystem::path data = dir / "data" / ("study-" + experiment::psychds_value(a.protocol.name) + "_data.csv");
   if (Status s = write_text_file(dir / "dataset_description.json", desc.dump(2) + "\n"); !s) return s.error();
   if (Status s = write_text_file(data, csv); !s) return s.error();
   return std::vector<std::filesystem::path>{dir / "dataset_description.json", data};

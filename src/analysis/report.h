@@ -25,6 +25,11 @@ Result<std::vector<std::filesystem::path>> write_report(const Analysis& a, const
                                                         const std::filesystem::path& dir,
                                                         const std::filesystem::path& db);
 
+// participants.tsv (BIDS style: participant_id and the form's fields, n/a where empty) and its
+// participants.json describing each column.
+std::string participants_tsv(const Analysis& a);
+std::string participants_json(const Analysis& a);
+
 // Psych-DS: <dir>/dataset_description.json and <dir>/data/study-<name>_data.csv (one row per response).
 Result<std::vector<std::filesystem::path>> write_psych_ds(const std::filesystem::path& db, const Analysis& a,
                                                           const std::filesystem::path& dir);

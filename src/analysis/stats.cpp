@@ -157,4 +157,101 @@ std::vector<double> holm(const std::vector<double>& p) {
   return adj;
 }
 
+double normal_quantile(double p) {
+  p = std::clamp(p, 1e-15, 1.0 - 1e-15);
+  double lo = -40, hi = 40;
+  for (int i = 0; i < 200 && hi - lo > 1e-12; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (normal_cdf(mid) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+namespace {
+// The x with I_x(a, b) = q (bisection; I rises with x).
+double beta_quantile(double a, double b, double q) {
+  double lo = 0, hi = 1;
+  for (int i = 0; i < 200 && hi - lo > 1e-14; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (incomplete_beta(a, b, mid) < q ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+Interval clopper_pearson(size_t k, size_t n, double level) {
+  Interval iv;
+  if (n == 0) return iv;
+  const double alpha = 1.0 - level;
+  iv.lo = k == 0 ? 0.0 : beta_quantile(double(k), double(n - k + 1), alpha / 2);
+  iv.hi = k == n ? 1.0 : beta_quantile(double(k + 1), double(n - k), 1.0 - alpha / 2);
+  return iv;
+}
+
+std::vector<double> thurstone_case_v(const std::vector<std::vector<double>>& w) {
+  const size_t n = w.size();
+  std::vector<double> s(n, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0;  // the diagonal's z(1/2) = 0 counts in the mean
+    int count = 1;
+    for (size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double total = w[i][j] + w[j][i];
+      if (total <= 0) continue;
+      const double p = std::clamp(w[i][j] / total, 0.5 / total, 1.0 - 0.5 / total);
+      sum += normal_quantile(p);
+      ++count;
+    }
+    s[i] = sum / count;
+  }
+  const double mean = n ? std::accumulate(s.begin(), s.end(), 0.0) / double(n) : 0.0;
+  for (double& v : s) v -= mean;
+  return s;
+}
+
+std::vector<double> bradley_terry(const std::vector<std::vector<double>>& w0, bool* smoothed) {
+  const size_t n = w0.size();
+  std::vector<std::vector<double>> w = w0;
+  bool smooth = false;
+  for (size_t i = 0; i < n; ++i) {
+    double won = 0, lost = 0;
+    for (size_t j = 0; j < n; ++j)
+      if (j != i) won += w[i][j], lost += w[j][i];
+    if (won <= 0 || lost <= 0) smooth = true;
+  }
+  if (smooth)
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = 0; j < n; ++j)
+        if (i != j && w0[i][j] + w0[j][i] > 0) w[i][j] += 0.5;
+  if (smoothed) *smoothed = smooth;
+  std::vector<double> pi(n, 1.0);
+  for (int it = 0; it < 100000; ++it) {
+    double change = 0;
+    std::vector<double> next(n, 1.0);
+    for (size_t i = 0; i < n; ++i) {
+      double won = 0, denom = 0;
+      for (size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const double nij = w[i][j] + w[j][i];
+        won += w[i][j];
+        if (nij > 0) denom += nij / (pi[i] + pi[j]);
+      }
+      next[i] = denom > 0 ? won / denom : pi[i];
+    }
+    // Geometric mean 1 (log worths of mean 0).
+    double lg = 0;
+    for (double v : next) lg += std::log(std::max(v, 1e-300));
+    const double g = std::exp(lg / double(n));
+    for (size_t i = 0; i < n; ++i) {
+      next[i] /= g;
+      change = std::max(change, std::abs(std::log(std::max(next[i], 1e-300)) - std::log(std::max(pi[i], 1e-300))));
+    }
+    pi = next;
+    if (change < 1e-12) break;
+  }
+  std::vector<double> out(n);
+  for (size_t i = 0; i < n; ++i) out[i] = std::log(std::max(pi[i], 1e-300));
+  return out;
+}
+
 }  // namespace lucent::analysis

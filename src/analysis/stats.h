@@ -37,4 +37,24 @@ Wilcoxon wilcoxon_signed_rank(const std::vector<double>& x, const std::vector<do
 // Holm-Bonferroni adjusted p values, in the input order.
 std::vector<double> holm(const std::vector<double>& p);
 
+// The inverse of normal_cdf (bisection to 1e-12; p clamped to (1e-15, 1 - 1e-15)).
+double normal_quantile(double p);
+
+// The exact (Clopper-Pearson) interval of a binomial proportion k / n at `level` (0 to 1 for n = 0).
+struct Interval {
+  double lo = 0, hi = 1;
+};
+Interval clopper_pearson(size_t k, size_t n, double level = 0.95);
+
+// Scale values from paired comparisons, wins[i][j] = how often i was chosen over j.
+//   Thurstone Case V: S_i = mean over j of z(P_ij), P_ij = w_ij / (w_ij + w_ji) with P_ii = 1/2,
+//     proportions of 0 or 1 clamped to 1/(2n) and 1 - 1/(2n) (Bock and Jones); pairs never
+//     compared are left out of the mean. Units: the SD of a difference of discriminal processes.
+//   Bradley-Terry: maximum-likelihood log worths (Hunter's MM iterations to 1e-12), mean 0. When
+//     some stimulus never wins (or always does) the MLE is infinite: 0.5 is then added to every
+//     compared pair's wins each way (`smoothed` says so).
+// Both return one value per stimulus, mean 0.
+std::vector<double> thurstone_case_v(const std::vector<std::vector<double>>& wins);
+std::vector<double> bradley_terry(const std::vector<std::vector<double>>& wins, bool* smoothed = nullptr);
+
 }  // namespace lucent::analysis

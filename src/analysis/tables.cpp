@@ -1,5 +1,6 @@
 #include "analysis/tables.h"
 
+#include "analysis/design.h"
 #include "experiment/store.h"
 
 #include <algorithm>
@@ -25,70 +26,33 @@ Table empty_table(std::string id, std::string title, std::vector<std::string> ro
   return t;
 }
 
-// Marks the largest value of each row (ties all marked), where the row has more than one value.
+}  // namespace
+
 void mark_row_max(Table& t) {
+  // A tie is what a reader sees as one: equal at the printed decimals (the sums behind two means
+  // may differ in their last bits).
+  const double unit = std::pow(10.0, double(t.decimals));
   for (auto& row : t.cells) {
     double best = -1e300;
     int n = 0;
     for (const Cell& c : row)
       if (c.value) {
-        best = std::max(best, *c.value);
+        best = std::max(best, std::round(*c.value * unit));
         ++n;
       }
     if (n < 2) continue;
-    for (Cell& c : row) c.marked = c.value && *c.value == best;
+    for (Cell& c : row) c.marked = c.value && std::round(*c.value * unit) == best;
   }
 }
 
-}  // namespace
+namespace {
 
-Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOptions& options) {
-  Result<std::unique_ptr<experiment::StoreReader>> reader = experiment::StoreReader::open(path);
-  if (!reader) return reader.error();
-  const experiment::StoreReader& db = **reader;
-
-  Analysis an;
-  an.complete_only = options.complete_only;
-  if (options.protocol) {
-    Result<experiment::Protocol> p = experiment::load_protocol(*options.protocol);
-    if (!p) return p.error();
-    an.protocol = std::move(p).value();
-  } else {
-    Result<std::vector<experiment::StoreReader::StoredProtocol>> stored = db.protocols();
-    if (!stored) return stored.error();
-    std::vector<std::pair<std::string, std::string>> found;
-    for (const auto& sp : *stored) found.push_back({sp.text, sp.name});
-    if (found.empty()) return Error::bad_input(path.string() + ": holds no sessions yet");
-    if (found.size() > 1) {
-      std::string names;
-      for (const auto& f : found) names += (names.empty() ? "" : ", ") + f.second;
-      return Error::bad_input(path.string() + ": holds several protocols (" + names + "); choose one").with_setting("protocol");
-    }
-    Result<experiment::Protocol> p = experiment::parse_protocol(found[0].first, path.string() + " (stored protocol)");
-    if (!p) return p.error();
-    an.protocol = std::move(p).value();
-  }
+// Tables 1-4 of the 2023 paper, with the per-cell statistics, the Wilcoxon tests and the
+// incomplete cells, from the sums per session and condition.
+Status paper_tables(const experiment::StoreReader& db, Analysis& an,
+                    const std::unordered_map<int64_t, size_t>& session_person, const std::vector<std::string>& people,
+                    int only_finished) {
   const experiment::Protocol& P = an.protocol;
-  const int only_finished = options.complete_only ? 1 : 0;
-
-  // Sessions of this protocol -> participant index; unfinished ones are listed.
-  std::unordered_map<int64_t, size_t> session_person;
-  std::vector<std::string> people;
-  {
-    Result<std::vector<experiment::StoreReader::SessionSummary>> sessions = db.sessions(P.hash);
-    if (!sessions) return sessions.error();
-    std::map<std::string, size_t> index;
-    for (const auto& s : *sessions) {
-      const std::string& who = s.participant;
-      if (s.status != "finished")
-        an.unfinished_participants.push_back(who + " (session " + std::to_string(s.number) + ": " + s.status + ", " +
-                                             std::to_string(s.answered) + " of " + std::to_string(s.trials) + " answered)");
-      if (only_finished && s.status != "finished") continue;
-      auto [it, fresh] = index.try_emplace(who, people.size());
-      if (fresh) people.push_back(who);
-      session_person[s.id] = it->second;
-    }
-  }
   // Conditions -> their place in the protocol's factor orders.
   struct Where {
     size_t g, x, l, a, v;
@@ -262,7 +226,72 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
                                             " participants");
           }
   std::sort(an.incomplete_cells.begin(), an.incomplete_cells.end());
+  return {};
+}
+
+}  // namespace
+
+Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOptions& options) {
+  Result<std::unique_ptr<experiment::StoreReader>> reader = experiment::StoreReader::open(path);
+  if (!reader) return reader.error();
+  const experiment::StoreReader& db = **reader;
+
+  Analysis an;
+  an.complete_only = options.complete_only;
+  if (options.protocol) {
+    Result<experiment::Protocol> p = experiment::load_protocol(*options.protocol);
+    if (!p) return p.error();
+    an.protocol = std::move(p).value();
+  } else {
+    Result<std::vector<experiment::StoreReader::StoredProtocol>> stored = db.protocols();
+    if (!stored) return stored.error();
+    struct Found {
+      std::string first, second, csv;
+    };
+    std::vector<Found> found;
+    for (const auto& sp : *stored) found.push_back({sp.text, sp.name, sp.conditions_csv});
+    if (found.empty()) return Error::bad_input(path.string() + ": holds no sessions yet");
+    if (found.size() > 1) {
+      std::string names;
+      for (const auto& f : found) names += (names.empty() ? "" : ", ") + f.second;
+      return Error::bad_input(path.string() + ": holds several protocols (" + names + "); choose one").with_setting("protocol");
+    }
+    Result<experiment::Protocol> p =
+        experiment::parse_protocol(found[0].first, path.string() + " (stored protocol)", {},
+                                   found[0].csv.empty() ? std::nullopt : std::optional<std::string>(found[0].csv));
+    if (!p) return p.error();
+    an.protocol = std::move(p).value();
+  }
+  const experiment::Protocol& P = an.protocol;
+  const int only_finished = options.complete_only ? 1 : 0;
+
+  // Sessions of this protocol -> participant index; unfinished ones are listed.
+  std::unordered_map<int64_t, size_t> session_person;
+  std::vector<std::string> people;
+  {
+    Result<std::vector<experiment::StoreReader::SessionSummary>> sessions = db.sessions(P.hash);
+    if (!sessions) return sessions.error();
+    std::map<std::string, size_t> index;
+    for (const auto& s : *sessions) {
+      const std::string& who = s.participant;
+      if (s.status != "finished")
+        an.unfinished_participants.push_back(who + " (session " + std::to_string(s.number) + ": " + s.status + ", " +
+                                             std::to_string(s.answered) + " of " + std::to_string(s.trials) + " answered)");
+      if (only_finished && s.status != "finished") continue;
+      auto [it, fresh] = index.try_emplace(who, people.size());
+      if (fresh) people.push_back(who);
+      session_person[s.id] = it->second;
+    }
+  }
+  an.paper_tables = options.preset == "paper2023" || (options.preset == "auto" && P.paper_design());
+  if (an.paper_tables && !P.paper_design())
+    return Error::bad_input("--preset paper2023: " + P.name + " is not the 2023 paper's design (its factors geometry, "
+                            "texture, lighting, area and view, rated on a scale)").with_setting("preset");
+  if (an.paper_tables)
+    if (Status s = paper_tables(db, an, session_person, people, only_finished); !s) return s.error();
+  if (Status s = design_tables(db, an, options, session_person, people); !s) return s.error();
   return an;
 }
+
 
 }  // namespace lucent::analysis

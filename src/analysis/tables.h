@@ -40,7 +40,17 @@ struct TestRow {
 
 struct Analysis {
   experiment::Protocol protocol;
+  bool paper_tables = false;  // Tables 1-4 of the 2023 paper (its design, preset paper2023)
   Table table1, table2, table3, table4;
+  // Any protocol: means by a factor or a pair of factors (rating and slider), the paired
+  // comparison's proportions and scale values, the matching's mean parameters per condition.
+  std::vector<Table> design_tables;
+  // Counterbalancing: the live participants per Latin-square row, and whether that is balanced.
+  std::string balance;
+  bool balanced = true;
+  // The participant form's fields (participants.tsv): the protocol's field names, and per participant.
+  std::vector<std::string> info_fields;
+  std::map<std::string, std::map<std::string, std::string>> info;
   std::vector<TestRow> tests;
   // Ratings (participants' cell means) per sample "geometry/texture" and condition "lighting/area/view".
   std::map<std::string, std::map<std::string, std::vector<double>>> distributions;
@@ -53,8 +63,16 @@ struct Analysis {
 struct AnalysisOptions {
   std::optional<std::filesystem::path> protocol;  // default: the one protocol in the database
   bool complete_only = false;                      // only finished sessions
+  // Means by these factors, one or two each ("lighting", "geometry,texture"); empty: by each
+  // factor alone, unless the paper's preset gives its tables.
+  std::vector<std::vector<std::string>> by;
+  std::string preset = "auto";  // auto (paper2023 for the paper's design), paper2023, none
 };
 
 Result<Analysis> analyze(const std::filesystem::path& db, const AnalysisOptions& options = {});
+
+// Marks the largest value of each row where the row has more than one value; values equal at the
+// table's printed precision are ties and are all marked.
+void mark_row_max(Table& t);
 
 }  // namespace lucent::analysis

@@ -401,18 +401,29 @@ const std::vector<Command>& commands() {
                               {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"},
                               {"no-effects", "", "no rows without each effect (translucency)", ""}}),
        1, 1000, run_bench},
-      {"session", "run a 7-level rating session (window, or headless)",
-       "lucent session PROTOCOL --participant ID --db DB [--headless --responses FILE.csv | --simulate SEED]",
+      {"session", "run a session of any protocol: rating, slider, paired comparison or matching (window, or headless)",
+       "lucent session PROTOCOL --participant ID --db DB [--info k=v,...] [--latin-row N|participant]\n"
+       "               [--headless --responses FILE.csv | --simulate SEED] [--data-dir DIR]",
        "Runs the protocol's trials for one participant and stores every response in DB (SQLite)\n"
        "before the next trial is shown. Running the same participant again resumes at the first\n"
        "unanswered trial with the same schedule; a finished session runs again only with --rerun.\n"
-       "In the window: Enter goes on, keys 0-6 rate, Space pauses, Esc stops (answers are kept).\n"
+       "The protocol's response method sets the keys: 0-9 rate on a scale; Left/Right move a slider\n"
+       "and Enter confirms it; Left/Right (or 1/2 in sequence) choose in a paired comparison;\n"
+       "Q/A, W/S, E/D adjust the shader in a match and Enter accepts it. Enter goes on, Space\n"
+       "pauses, Esc stops (answers are kept). The first screen asks the protocol's participant_info\n"
+       "fields (Tab moves between them); headless, they come from --info.\n"
        "--present physical (default) tells the experimenter which printed sample to place;\n"
-       "--present screen renders each trial's stimulus (stimuli.screen in the protocol).\n"
+       "--present screen shows each trial's stimulus (stimuli.screen or stimuli.set), at the\n"
+       "protocol's [display] visual angle, with the panels beside it, not over it.\n"
        "--headless takes the answers from a CSV in the import format, matched by condition;\n"
-       "--simulate SEED answers as a simulated observer (stored as such).",
+       "--simulate SEED answers as a simulated observer (stored as such).\n"
+       "Beside DB, DIR gets a wide CSV per session written as it runs\n"
+       "(study-NAME_subject-ID_session-N_data.csv) and a timestamped event log (_events.tsv).",
        {{"participant", "ID", "participant identifier", ""},
         {"db", "DB", "SQLite database (created if absent)", ""},
+        {"info", "K=V,...", "the participant form's fields (headless)", ""},
+        {"latin-row", "N|participant", "Latin-square row (participant: the ID's number - 1)", "next live row"},
+        {"data-dir", "DIR", "the per-session CSV and event log", "DB's folder/NAME-sessions"},
         {"headless", "", "no window: answers from --responses", ""},
         {"responses", "FILE.csv", "answers for --headless (import format)", ""},
         {"simulate", "SEED", "a simulated observer answers (headless)", ""},
@@ -426,21 +437,28 @@ const std::vector<Command>& commands() {
        1, 1, run_session},
       {"import", "import responses gathered elsewhere (CSV)",
        "lucent import PROTOCOL --db DB --csv FILE",
-       "Imports ratings from paper forms or another runner, in the long format\n"
-       "participant,geometry,texture,lighting,area,view,rating[,trial][,timestamp][,rt_ms].\n"
+       "Imports ratings (or slider values) from paper forms or another runner, in the long format\n"
+       "participant,<every factor>,rating|value[,trial][,timestamp][,rt_ms] (the 2023 protocol:\n"
+       "participant,geometry,texture,lighting,area,view,rating).\n"
        "Every row is checked against the protocol (levels, the scale, duplicate cells); a file with\n"
        "any bad row is refused whole, with the line numbers. Data already in DB is never overwritten.",
        {{"db", "DB", "SQLite database", ""}, {"csv", "FILE", "the responses", ""}},
        1, 1, run_import},
-      {"tables", "Tables 1-4, statistics and plots from a session database",
-       "lucent tables --db DB [--protocol P] [--format csv,md,latex,html,plots,psychds|all] [--out DIR] [--complete-only]",
-       "Computes the paper's Tables 1-4 from the stored responses (each participant's repeated\n"
-       "ratings of a cell averaged first; a cell is the mean over participants), with n, SD and 95 %\n"
-       "intervals per cell, Wilcoxon signed-rank tests of each texture against no texture (Holm),\n"
-       "box plots (PNG, SVG), one self-contained HTML report and a Psych-DS dataset. Incomplete data\n"
-       "(cells with fewer participants, unfinished sessions) is listed.",
+      {"tables", "tables by any factor, Tables 1-4, paired and matching analyses, from a session database",
+       "lucent tables --db DB [--protocol P] [--by F[,G]] [--preset auto|paper2023|none]\n"
+       "              [--format csv,md,latex,html,plots,psychds|all] [--out DIR] [--complete-only]",
+       "Means by any factor or pair of factors (--by, repeatable as F;G,H), for any protocol; for the\n"
+       "2023 paper's design its Tables 1-4 (preset paper2023: each participant's repeated ratings of\n"
+       "a cell averaged first; a cell is the mean over participants), with n, SD and 95 % intervals\n"
+       "per cell, Wilcoxon signed-rank tests of each texture against no texture (Holm), box plots\n"
+       "(PNG, SVG). A paired comparison gets proportions with exact binomial intervals, position bias,\n"
+       "Thurstone Case V and Bradley-Terry scale values; a matching the mean matched parameters per\n"
+       "condition. Also: the Latin-square balance of the live participants, participants.tsv, one\n"
+       "self-contained HTML report and a Psych-DS dataset. Incomplete data is listed.",
        {{"db", "DB", "session database", ""},
         {"protocol", "P", "protocol file (default: the one stored in DB)", ""},
+        {"by", "F[,G][;...]", "means by these factors (one or two per table)", "each factor, or the preset"},
+        {"preset", "NAME", "auto, paper2023 or none", "auto"},
         {"format", "LIST", "comma-separated formats", "all"},
         {"out", "DIR", "output folder", "results/tables"},
         {"complete-only", "", "only finished sessions", ""}},

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <csignal>
 #include <map>
+#include <sstream>
 #include <tuple>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@
 #include "core/atomic_file.h"
 #include "experiment/responses_csv.h"
 #include "experiment/session.h"
+#include "experiment/session_files.h"
 #include "io/image_io.h"
 #include "render/gl_context.h"
 
@@ -50,17 +52,75 @@ Result<Opened> open_protocol_and_db(const Args& args) {
   return Opened{std::move(p).value(), std::move(store).value()};
 }
 
+// --info key=value,key=value, checked against the protocol's participant_info fields. A simulated
+// observer without --info fills the form itself (the first option, the lowest number, "simulated").
+Result<std::map<std::string, std::string>> participant_form(const Args& args, const Protocol& p, bool simulate) {
+  std::map<std::string, std::string> given;
+  if (auto info = args.value("info")) {
+    std::stringstream ss(*info);
+    for (std::string item; std::getline(ss, item, ',');) {
+      const size_t eq = item.find('=');
+      if (eq == std::string::npos || eq == 0)
+        return Error::bad_input("--info: '" + item + "' is not key=value").with_setting("info");
+      given[item.substr(0, eq)] = item.substr(eq + 1);
+    }
+  } else if (simulate) {
+    for (const InfoField& f : p.participant_info)
+      given[f.name] = f.type == "choice" ? f.options.front()
+                      : f.type == "text" ? "simulated"
+                                         : std::to_string(long(std::max(f.min > -1e299 ? f.min : 0.0, 0.0)));
+  }
+  return check_participant_info(p, given);
+}
+
+// The session's options from the command line: --rerun, --seed, --latin-row, the form.
+Result<SessionOptions> session_options(const Args& args, const Protocol& p, const std::string& participant,
+                                       const std::map<std::string, std::string>& info) {
+  SessionOptions o;
+  o.rerun = args.flag("rerun");
+  o.info = info;
+  if (args.value("seed")) {
+    Result<long> s = args.integer("seed", 0, 0, 1L << 62);
+    if (!s) return s.error();
+    o.seed = uint64_t(*s);
+  }
+  if (auto row = args.value("latin-row")) {
+    if (*row == "participant") {
+      Result<int> r = latin_row_for(participant);
+      if (!r) return r.error();
+      o.latin_row = *r;
+    } else {
+      Result<long> r = args.integer("latin-row", 0, 0, 1000000);
+      if (!r) return r.error();
+      o.latin_row = int(*r);
+    }
+  }
+  (void)p;
+  return o;
+}
+
+// The per-session CSV and event log, beside the database unless --data-dir says where.
+Result<std::unique_ptr<SessionFiles>> open_session_files(const Args& args, const Protocol& p, const SessionRecord& rec,
+                                                         const std::string& db) {
+  std::filesystem::path dir;
+  if (auto d = args.value("data-dir")) {
+    dir = *d;
+  } else {
+    const std::filesystem::path dbp(db);
+    dir = dbp.parent_path() / (dbp.stem().string() + "-sessions");
+  }
+  return SessionFiles::open(p, rec, dir);
+}
+
 int run_headless(const Args& args, Opened& o, const std::string& participant) {
   const bool simulate = args.value("simulate").has_value();
   Result<long> sim_seed = args.integer("simulate", 0, 0, 1L << 62);
   if (!sim_seed) return report(sim_seed.error());
-  std::optional<uint64_t> seed;
-  if (args.value("seed")) {
-    Result<long> s = args.integer("seed", 0, 0, 1L << 62);
-    if (!s) return report(s.error());
-    seed = uint64_t(*s);
-  }
-  // Ratings by condition, from the responses file (the import format), for this participant.
+  Result<std::map<std::string, std::string>> form = participant_form(args, o.protocol, simulate);
+  if (!form) return report(form.error());
+  Result<SessionOptions> opts = session_options(args, o.protocol, participant, *form);
+  if (!opts) return report(opts.error());
+  // Answers by condition, from the responses file (the import format), for this participant.
   std::map<std::string, std::vector<Store::ImportRow>> answers;
   if (!simulate) {
     auto file = args.value("responses");
@@ -72,13 +132,16 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
     if (answers.empty())
       return report(Error::bad_input(*file + ": no rows for participant '" + participant + "'"));
   }
-  Result<SessionRecord> rec = o.store->open_session(o.protocol, participant, simulate ? "simulated" : "headless",
-                                                    args.flag("rerun"), seed);
+  Result<SessionRecord> rec = o.store->open_session(o.protocol, participant, simulate ? "simulated" : "headless", *opts);
   if (!rec) return report(rec.error());
   const bool resumed = !rec->answered.empty();
+  Result<std::unique_ptr<SessionFiles>> files = open_session_files(args, o.protocol, *rec, *args.value("db"));
+  if (!files) return report(files.error());
   SessionRunner runner(o.protocol, *o.store, std::move(rec).value());
-  std::printf("session %lld: participant %s, %s, %d trials%s\n", static_cast<long long>(runner.record().id),
-              participant.c_str(), o.protocol.name.c_str(), runner.total(),
+  runner.set_log(files->get());
+  std::printf("session %lld: participant %s, %s (%s), %d trials, Latin-square row %d%s\n",
+              static_cast<long long>(runner.record().id), participant.c_str(), o.protocol.name.c_str(),
+              method_name(o.protocol.method), runner.total(), runner.record().schedule.latin_row,
               resumed ? (", resumed at " + std::to_string(runner.answered()) + " answered").c_str() : "");
   std::fflush(stdout);  // progress is visible even if the process is killed
   for (int i = 0; i < 3; ++i)
@@ -90,12 +153,10 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
       continue;
     }
     const Trial& t = *runner.current();
-    int rating = 0;
-    double rt = -1.0;
+    Answer answer;
     if (simulate) {
       // One observer per seed and participant: the same seed simulates a different person per ID.
-      rating = simulated_rating(o.protocol, t, mix64(uint64_t(*sim_seed)) ^ Fnv1a().add(participant.data(), participant.size()).h);
-      rt = 800.0 + 50.0 * (t.index % 7);
+      answer = simulated_answer(o.protocol, t, mix64(uint64_t(*sim_seed)) ^ Fnv1a().add(participant.data(), participant.size()).h);
     } else {
       auto& list = answers[t.condition.describe()];
       size_t& k = used[t.condition.describe()];
@@ -103,18 +164,21 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
       size_t skip = size_t(t.repetition);
       if (skip >= list.size() || k > skip) skip = k;
       if (skip >= list.size())
-        return report(Error::bad_input(*args.value("responses") + ": no rating for trial " + std::to_string(t.index) +
+        return report(Error::bad_input(*args.value("responses") + (o.protocol.method == Method::Slider ? ": no value for trial " : ": no rating for trial ") + std::to_string(t.index) +
                                        " (" + t.condition.describe() + ", repetition " +
                                        std::to_string(t.repetition + 1) + "); the session stops here and resumes later"));
-      rating = list[skip].rating;
-      rt = list[skip].rt_ms;
+      if (list[skip].value) answer.value = list[skip].value;
+      else answer.rating = list[skip].rating;
+      answer.rt_ms = list[skip].rt_ms;
       k = skip + 1;
     }
-    if (Status s = runner.rate(rating, rt); !s) return report(s.error());
+    if (Status s = runner.respond(answer); !s) return report(s.error());
     if (runner.answered() % 20 == 0 || runner.stage() == Stage::Finished)
       std::printf("  %d / %d answered\n", runner.answered(), runner.total()), std::fflush(stdout);
   }
   std::printf("finished: %d responses stored in %s\n", runner.answered(), o.store->path().c_str());
+  std::printf("session files: %s, %s\n", (*files)->csv_path().c_str(), (*files)->events_path().c_str());
+  if (!(*files)->error().empty()) std::fprintf(stderr, "lucent session: warning: %s\n", (*files)->error().c_str());
   return kOk;
 }
 

@@ -13,7 +13,10 @@ Result<CsvTable> read_csv(const std::filesystem::path& path) {
   if (!in) return Error::bad_input(path.string() + ": cannot open");
   std::ostringstream ss;
   ss << in.rdbuf();
-  const std::string text = ss.str();
+  return parse_csv(ss.str(), path.string());
+}
+
+Result<CsvTable> parse_csv(const std::string& text, const std::string& source) {
   CsvTable t;
   std::vector<std::string> row;
   std::string field;
@@ -64,41 +67,50 @@ Result<CsvTable> read_csv(const std::filesystem::path& path) {
       field += c;
     }
   }
-  if (quoted) return Error::bad_input(path.string() + ": line " + std::to_string(row_line) + ": a quoted field never ends");
+  if (quoted) return Error::bad_input(source + ": line " + std::to_string(row_line) + ": a quoted field never ends");
   if (any || !field.empty() || !row.empty()) end_row();
-  if (t.header.empty()) return Error::bad_input(path.string() + ": the file is empty (it needs a header line)");
+  if (t.header.empty()) return Error::bad_input(source + ": the file is empty (it needs a header line)");
+  for (std::string& h : t.header) {
+    h.erase(std::remove_if(h.begin(), h.end(), [](unsigned char ch) { return std::isspace(ch); }), h.end());
+    if (&h == &t.header.front() && h.rfind("\xEF\xBB\xBF", 0) == 0) h = h.substr(3);  // a spreadsheet's byte-order mark
+  }
   return t;
 }
 
 bool protocol_has(const Protocol& p, const Condition& c) {
-  auto in = [](const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); };
-  if (!in(p.geometries, c.geometry) || !in(p.textures, c.texture)) return false;
+  const std::string key = c.key();
   for (const ConditionGroup& g : p.parts)
-    if (g.view == c.view && in(g.lightings, c.lighting) && in(g.areas, c.area)) return true;
+    for (const Condition& x : g.conditions)
+      if (x.key() == key) return true;
   return false;
 }
 
 Result<std::vector<Store::ImportRow>> read_responses(const Protocol& p, const std::filesystem::path& path) {
+  const std::string src = path.string();
+  if (p.method == Method::Paired || p.method == Method::Matching)
+    return Error::bad_input(src + ": " + p.name + " is a " + method_name(p.method) +
+                            " protocol; files of ratings or slider values are what can be imported");
   Result<CsvTable> t = read_csv(path);
   if (!t) return t.error();
-  const std::string src = path.string();
+  const std::string answer = p.method == Method::Slider ? "value" : "rating";
   std::map<std::string, int> col;
-  for (size_t i = 0; i < t->header.size(); ++i) {
-    std::string h = t->header[i];
-    h.erase(std::remove_if(h.begin(), h.end(), [](unsigned char ch) { return std::isspace(ch); }), h.end());
-    if (i == 0 && h.rfind("\xEF\xBB\xBF", 0) == 0) h = h.substr(3);  // a spreadsheet's byte-order mark
-    col[h] = int(i);
-  }
-  for (const char* need : {"participant", "geometry", "texture", "lighting", "area", "view", "rating"})
-    if (!col.count(need))
-      return Error::bad_input(src + ": line 1: the header has no '" + need +
-                              "' column (expected participant,geometry,texture,lighting,area,view,rating"
-                              "[,trial][,timestamp][,rt_ms])");
+  for (size_t i = 0; i < t->header.size(); ++i) col[t->header[i]] = int(i);
+  std::string expected = "participant";
+  for (const Factor& f : p.factors) expected += "," + f.name;
+  expected += "," + answer + "[,trial][,timestamp][,rt_ms]";
+  std::vector<std::string> need = {"participant"};
+  for (const Factor& f : p.factors) need.push_back(f.name);
+  need.push_back(answer);
+  for (const std::string& n : need)
+    if (!col.count(n))
+      return Error::bad_input(src + ": line 1: the header has no '" + n + "' column (expected " + expected + ")");
   for (const auto& [name, _] : col)
-    if (name != "participant" && name != "geometry" && name != "texture" && name != "lighting" && name != "area" &&
-        name != "view" && name != "rating" && name != "trial" && name != "timestamp" && name != "rt_ms")
-      return Error::bad_input(src + ": line 1: unknown column '" + name + "'");
+    if (std::find(need.begin(), need.end(), name) == need.end() && name != "trial" && name != "timestamp" && name != "rt_ms")
+      return Error::bad_input(src + ": line 1: unknown column '" + name + "' (expected " + expected + ")");
 
+  std::map<std::string, int> repetitions;  // the protocol's condition keys -> their part's repetitions
+  for (const ConditionGroup& g : p.parts)
+    for (const Condition& c : g.conditions) repetitions[c.key()] = g.repetitions;
   std::vector<std::string> problems;
   std::vector<Store::ImportRow> rows;
   std::map<std::string, int> cell_count;  // participant + condition -> rows
@@ -109,7 +121,7 @@ Result<std::vector<Store::ImportRow>> read_responses(const Protocol& p, const st
     const auto& r = t->rows[i];
     const int line = t->lines[i];
     const std::string at = "line " + std::to_string(line) + ": ";
-    auto get = [&](const char* name) -> std::string {
+    auto get = [&](const std::string& name) -> std::string {
       const int c = col[name];
       return size_t(c) < r.size() ? r[size_t(c)] : std::string();
     };
@@ -120,30 +132,35 @@ Result<std::vector<Store::ImportRow>> read_responses(const Protocol& p, const st
     Store::ImportRow row;
     row.line = line;
     row.participant = get("participant");
-    row.condition = {get("geometry"), get("texture"), get("lighting"), get("area"), get("view")};
     if (row.participant.empty()) problems.push_back(at + "the participant is empty");
-    struct {
-      const char* factor;
-      const std::vector<std::string>& levels;
-      const std::string& value;
-    } checks[] = {{"geometry", p.geometries, row.condition.geometry}, {"texture", p.textures, row.condition.texture},
-                  {"lighting", p.lightings, row.condition.lighting},  {"area", p.areas, row.condition.area},
-                  {"view", p.views, row.condition.view}};
     bool levels = true;
-    for (const auto& c : checks)
-      if (!level_ok(c.levels, c.value)) {
-        problems.push_back(at + "unknown " + c.factor + " '" + c.value + "'");
+    for (const Factor& f : p.factors) {
+      const std::string v = get(f.name.c_str());
+      if (!level_ok(f.levels, v)) {
+        problems.push_back(at + "unknown " + f.name + " '" + v + "'");
         levels = false;
       }
-    if (levels && !protocol_has(p, row.condition))
+      row.condition.set(f.name, v);
+    }
+    const auto known = repetitions.find(row.condition.key());
+    if (levels && known == repetitions.end())
       problems.push_back(at + "the condition " + row.condition.describe() + " is not part of the protocol");
-    const std::string rating = get("rating");
     char* end = nullptr;
-    const long v = std::strtol(rating.c_str(), &end, 10);
-    if (rating.empty() || *end != '\0' || !p.valid_rating(int(v)))
-      problems.push_back(at + "rating '" + rating + "' is not on the scale (" + std::to_string(p.min_rating()) + " to " +
-                         std::to_string(p.max_rating()) + ")");
-    row.rating = int(v);
+    if (p.method == Method::Slider) {
+      const std::string value = get("value");
+      const double x = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(x >= p.slider.min && x <= p.slider.max))
+        problems.push_back(at + "value '" + value + "' is not on the slider (" + std::to_string(p.slider.min) + " to " +
+                           std::to_string(p.slider.max) + ")");
+      row.value = x;
+    } else {
+      const std::string rating = get("rating");
+      const long v = std::strtol(rating.c_str(), &end, 10);
+      if (rating.empty() || *end != '\0' || !p.valid_rating(int(v)))
+        problems.push_back(at + "rating '" + rating + "' is not on the scale (" + std::to_string(p.min_rating()) + " to " +
+                           std::to_string(p.max_rating()) + ")");
+      row.rating = int(v);
+    }
     if (col.count("trial") && !get("trial").empty()) {
       const std::string tr = get("trial");
       const long ti = std::strtol(tr.c_str(), &end, 10);
@@ -157,9 +174,10 @@ Result<std::vector<Store::ImportRow>> read_responses(const Protocol& p, const st
       if (*end != '\0' || !(x >= 0)) problems.push_back(at + "rt_ms '" + rt + "' is not a time in milliseconds");
       row.rt_ms = x;
     }
-    if (++cell_count[row.participant + "\n" + row.condition.describe()] > p.repetitions)
+    const int reps = known == repetitions.end() ? p.repetitions : known->second;
+    if (++cell_count[row.participant + "\n" + row.condition.describe()] > reps)
       problems.push_back(at + "participant '" + row.participant + "' rates " + row.condition.describe() +
-                         " more often than the protocol's " + std::to_string(p.repetitions) + " repetition(s)");
+                         " more often than the protocol's " + std::to_string(reps) + " repetition(s)");
     rows.push_back(std::move(row));
   }
   if (!problems.empty()) {

@@ -1,7 +1,8 @@
 // The long format for responses gathered elsewhere (paper forms, another runner) and for
 // headless sessions: one row per rating, with a header naming the columns.
 //
-//   participant,geometry,texture,lighting,area,view,rating[,trial][,timestamp][,rt_ms]
+//   participant,<every factor>,rating (or value, for a slider)[,trial][,timestamp][,rt_ms]
+//   (the 2023 protocol: participant,geometry,texture,lighting,area,view,rating)
 //
 // Every row is checked against the protocol; a file with any bad row is refused whole, with the
 // line number of each problem (up to 20 listed).
@@ -24,7 +25,9 @@ struct CsvTable {
 };
 
 // RFC 4180: commas, double-quoted fields with "" for a quote, CRLF or LF.
+// Header names lose their spaces (and a spreadsheet's byte-order mark).
 Result<CsvTable> read_csv(const std::filesystem::path& path);
+Result<CsvTable> parse_csv(const std::string& text, const std::string& source);
 
 Result<std::vector<Store::ImportRow>> read_responses(const Protocol& protocol, const std::filesystem::path& path);
 

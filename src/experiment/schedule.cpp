@@ -4,10 +4,6 @@
 
 namespace lucent::experiment {
 
-std::string Condition::describe() const {
-  return geometry + " / " + texture + " / " + lighting + " / " + area + " / " + view;
-}
-
 std::vector<std::vector<int>> balanced_latin_square(int n) {
   std::vector<std::vector<int>> rows;
   if (n <= 0) return rows;
@@ -42,16 +38,45 @@ Schedule make_schedule(const Protocol& p, int latin_row, uint64_t seed) {
   s.latin_row = latin_row;
   SplitMix64 rng{seed};
   int block = 0;
+  const Factor* block_factor = p.block_by.empty() ? nullptr : p.factor(p.block_by);
   for (const ConditionGroup& part : p.parts) {
-    const auto square = balanced_latin_square(int(part.lightings.size()));
-    const std::vector<int>& order = square[size_t(latin_row) % square.size()];
-    for (int li : order) {
+    // The part's blocks: the block factor's levels it holds, in their declared order.
+    std::vector<std::string> blocks;
+    if (block_factor) {
+      for (const std::string& l : block_factor->levels)
+        for (const Condition& c : part.conditions)
+          if (c.level(block_factor->name) == l) {
+            blocks.push_back(l);
+            break;
+          }
+    } else {
+      blocks.push_back("");
+    }
+    std::vector<int> order;
+    if (p.counterbalance && blocks.size() > 1) {
+      const auto square = balanced_latin_square(int(blocks.size()));
+      order = square[size_t(latin_row) % square.size()];
+    } else {
+      for (size_t i = 0; i < blocks.size(); ++i) order.push_back(int(i));
+    }
+    for (int bi : order) {
       std::vector<Trial> trials;
-      for (int rep = 0; rep < p.repetitions; ++rep)
-        for (const std::string& g : p.geometries)
-          for (const std::string& t : p.textures)
-            for (const std::string& a : part.areas)
-              trials.push_back({0, block, rep, {g, t, part.lightings[size_t(li)], a, part.view}});
+      for (int rep = 0; rep < part.repetitions; ++rep)
+        for (const Condition& c : part.conditions) {
+          if (block_factor && c.level(block_factor->name) != blocks[size_t(bi)]) continue;
+          Trial t{0, block, rep, c, "", ""};
+          if (p.method == Method::Paired) {
+            const std::string pair = c.level(p.paired.factor);
+            const size_t bar = pair.find('|');
+            t.first = pair.substr(0, bar);
+            t.second = pair.substr(bar + 1);
+            // The side a condition starts on is drawn from the seed and the condition; the
+            // repetitions alternate from there.
+            SplitMix64 side{seed ^ Fnv1a().add(c.key().data(), c.key().size()).h};
+            if ((side.next() & 1u) ^ (unsigned(rep) & 1u)) std::swap(t.first, t.second);
+          }
+          trials.push_back(std::move(t));
+        }
       if (p.shuffle_within_block)
         for (size_t i = trials.size(); i > 1; --i) std::swap(trials[i - 1], trials[rng.below(i)]);  // Fisher-Yates
       for (Trial& t : trials) {

@@ -1,5 +1,7 @@
-// A participant's trial order: blocks by lighting within each part, the block order from a
-// balanced Latin square row, trials shuffled within a block from a recorded seed. The same
+// A participant's trial order: blocks by the protocol's block factor within each part (lighting
+// in the 2023 study), the block order from a balanced Latin square row, trials shuffled within a
+// block from a recorded seed; in a paired comparison, which level is shown first (left)
+// alternates over a condition's repetitions from a side drawn per condition. The same
 // protocol, row and seed give the same schedule on every machine (own RNG, no std::
 // distributions, whose output differs between standard libraries).
 #pragma once
@@ -13,17 +15,13 @@
 
 namespace lucent::experiment {
 
-struct Condition {
-  std::string geometry, texture, lighting, area, view;
-  bool operator==(const Condition&) const = default;
-  std::string describe() const;  // "bunny / texture1 / top / local / fixed"
-};
-
 struct Trial {
   int index = 0;       // 0-based position in the session
   int block = 0;       // 0-based, in presentation order
   int repetition = 0;  // 0-based
   Condition condition;
+  // Paired comparison: the compared factor's level shown first (left) and second (right).
+  std::string first, second;
 };
 
 struct Schedule {

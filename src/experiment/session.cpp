@@ -39,12 +39,14 @@ Status SessionRunner::enter_trial_or_finish() {
     if (Status s = store_.set_status(record_.id, "finished"); !s) return s;
     stage_ = Stage::Finished;
     trial_ = -1;
+    if (log_) log_->event("finished", std::to_string(answered()) + " of " + std::to_string(total()) + " answered");
     return {};
   }
   stage_ = Stage::Trial;
   trial_ = next;
   shown_at_ = utc_now();
   shown_clock_ = std::chrono::steady_clock::now();
+  if (log_) log_->event("trial", std::to_string(next) + " " + record_.schedule.trials[size_t(next)].condition.describe());
   return {};
 }
 
@@ -59,25 +61,81 @@ Status SessionRunner::next() {
 }
 
 Status SessionRunner::rate(int rating, double rt_ms) {
+  Answer a;
+  a.rating = rating;
+  a.rt_ms = rt_ms;
+  return respond(a);
+}
+
+void SessionRunner::mark_onset() {
+  if (stage_ != Stage::Trial) return;
+  shown_at_ = utc_now();
+  shown_clock_ = std::chrono::steady_clock::now();
+  if (log_) log_->event("onset", "trial " + std::to_string(trial_));
+}
+
+Status SessionRunner::respond(const Answer& a) {
   if (stage_ != Stage::Trial || trial_ < 0)
-    return Error::runtime(std::string("session: a rating arrived on the ") + stage_name(stage_) + " screen");
-  if (!protocol_.valid_rating(rating))
-    return Error::bad_input("rating " + std::to_string(rating) + " is not on the scale (" +
-                            std::to_string(protocol_.min_rating()) + " to " + std::to_string(protocol_.max_rating()) + ")");
+    return Error::runtime(std::string("session: an answer arrived on the ") + stage_name(stage_) + " screen");
+  const Trial& trial = record_.schedule.trials[size_t(trial_)];
   Response r;
   r.session_id = record_.id;
   r.trial_index = trial_;
-  r.rating = rating;
-  r.rt_ms = rt_ms >= 0 ? rt_ms
-                       : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - shown_clock_).count();
+  switch (protocol_.method) {
+    case Method::Rating:
+      if (!a.rating) return Error::bad_input("the rating scale needs a rating");
+      if (!protocol_.valid_rating(*a.rating))
+        return Error::bad_input("rating " + std::to_string(*a.rating) + " is not on the scale (" +
+                                std::to_string(protocol_.min_rating()) + " to " + std::to_string(protocol_.max_rating()) + ")");
+      r.rating = a.rating;
+      break;
+    case Method::Slider:
+      if (!a.value || !std::isfinite(*a.value) || *a.value < protocol_.slider.min || *a.value > protocol_.slider.max)
+        return Error::bad_input("the slider's value must lie from " + std::to_string(protocol_.slider.min) + " to " +
+                                std::to_string(protocol_.slider.max));
+      r.value = a.value;
+      break;
+    case Method::Paired:
+      if (a.choice != trial.first && a.choice != trial.second)
+        return Error::bad_input("the choice '" + a.choice + "' is neither of the trial's " + trial.first + " and " + trial.second);
+      r.choice = a.choice;
+      r.value = a.choice == trial.first ? 0.0 : 1.0;  // 0: the first shown (left), 1: the second
+      break;
+    case Method::Matching: {
+      if (a.parameters.size() != protocol_.matching.parameters.size())
+        return Error::bad_input("a match gives every adjusted parameter");
+      for (size_t i = 0; i < a.parameters.size(); ++i) {
+        const MatchParameter& m = protocol_.matching.parameters[i];
+        if (a.parameters[i].first != m.name || !std::isfinite(a.parameters[i].second) || a.parameters[i].second < m.min - 1e-9 ||
+            a.parameters[i].second > m.max + 1e-9)
+          return Error::bad_input("the matched " + m.name + " must be within " + std::to_string(m.min) + " to " +
+                                  std::to_string(m.max));
+      }
+      for (const Response::Step& st : a.trajectory)
+        if (st.values.size() != a.parameters.size() || !std::isfinite(st.t_ms))
+          return Error::bad_input("each adjustment step gives every parameter");
+      r.parameters = a.parameters;
+      r.trajectory = a.trajectory;
+      r.value = a.parameters.front().second;
+      break;
+    }
+  }
+  r.rt_ms = a.rt_ms >= 0 ? a.rt_ms
+                         : std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - shown_clock_).count();
   r.shown_at = shown_at_;
+  r.answered_at = utc_now();
   // Committed before anything else is shown: if this fails, the trial stays on screen.
-  if (Status s = store_.record(r); !s) return s;
+  if (Status s = store_.record(r); !s) {
+    if (log_) log_->event("error", s.error().message);
+    return s;
+  }
+  if (log_) log_->response(trial, r);
   record_.answered.insert(trial_);
   ++since_break_;
   if (protocol_.break_every > 0 && since_break_ >= protocol_.break_every && record_.next_trial() >= 0) {
     stage_ = Stage::Break;
     trial_ = -1;
+    if (log_) log_->event("break", std::to_string(answered()) + " answered");
     return {};
   }
   return enter_trial_or_finish();
@@ -87,18 +145,21 @@ void SessionRunner::pause() {
   if (stage_ == Stage::Paused || stage_ == Stage::Finished || stage_ == Stage::Aborted) return;
   before_pause_ = stage_;
   stage_ = Stage::Paused;
+  if (log_) log_->event("pause", stage_name(before_pause_));
 }
 
 void SessionRunner::resume() {
   if (stage_ != Stage::Paused) return;
   stage_ = before_pause_;
   if (stage_ == Stage::Trial) shown_clock_ = std::chrono::steady_clock::now();  // a pause is not thinking time
+  if (log_) log_->event("resume", stage_name(stage_));
 }
 
 Status SessionRunner::abort() {
   if (stage_ == Stage::Finished) return {};
   stage_ = Stage::Aborted;
   trial_ = -1;
+  if (log_) log_->event("abort", std::to_string(answered()) + " of " + std::to_string(total()) + " answered");
   return store_.set_status(record_.id, "aborted");
 }
 
@@ -120,6 +181,13 @@ Screen SessionRunner::screen() const {
       s.keys = {"Enter: continue"};
       break;
     case Stage::Training: {
+      if (protocol_.method != Method::Rating) {
+        s.title = "Before the trials";
+        s.participant_text = protocol_.definition.empty() ? protocol_.instructions : protocol_.definition;
+        s.experimenter_text = "Answer any questions, then continue.";
+        s.keys = {"Enter: start the trials"};
+        break;
+      }
       s.title = "The rating scale";
       std::string t = protocol_.definition.empty() ? "" : protocol_.definition + "\n";
       for (const ScaleLevel& l : protocol_.scale) {
@@ -136,17 +204,43 @@ Screen SessionRunner::screen() const {
       const Trial& t = *current();
       const Condition& c = t.condition;
       s.title = "Trial " + std::to_string(answered() + 1) + " of " + std::to_string(total());
-      s.participant_text = "How translucent does it look? " + std::to_string(protocol_.min_rating()) + " (" +
-                           protocol_.scale.front().label + ") to " + std::to_string(protocol_.max_rating()) + " (" +
-                           protocol_.scale.back().label + ")" +
-                           (c.area == "local" ? "\nLook at the marked local area." : "\nLook at the whole object.");
-      s.experimenter_text = mode_ == Presentation::Physical
-                                ? "Place sample " + c.geometry + "_" + c.texture + " under " + c.lighting +
-                                      " lighting; observation: " + c.area + ", view " + c.view +
-                                      (c.view == "dynamic" ? " (hand it to the participant)" : "")
-                                : "On screen: " + c.geometry + "_" + c.texture + ", " + c.lighting + ", " + c.area;
-      s.keys = {std::to_string(protocol_.min_rating()) + "-" + std::to_string(protocol_.max_rating()) + ": rate",
-                "Space: pause", "Esc: abort (answers so far are kept)"};
+      const std::string look = c.area == "local" ? "\nLook at the marked local area." : c.area.empty() ? "" : "\nLook at the whole object.";
+      switch (protocol_.method) {
+        case Method::Rating:
+          s.participant_text = "How translucent does it look? " + std::to_string(protocol_.min_rating()) + " (" +
+                               protocol_.scale.front().label + ") to " + std::to_string(protocol_.max_rating()) + " (" +
+                               protocol_.scale.back().label + ")" + look;
+          s.keys = {std::to_string(protocol_.min_rating()) + "-" + std::to_string(protocol_.max_rating()) + ": rate"};
+          break;
+        case Method::Slider:
+          s.participant_text = "How translucent does it look? Set the slider from " +
+                               (protocol_.slider.min_label.empty() ? std::string("the least") : protocol_.slider.min_label) +
+                               " to " + (protocol_.slider.max_label.empty() ? std::string("the most") : protocol_.slider.max_label) + "." + look;
+          s.keys = {"Left/Right or the mouse: move the slider", "Enter: confirm"};
+          break;
+        case Method::Paired:
+          s.participant_text = protocol_.paired.question + look;
+          s.keys = {protocol_.paired.sequential ? "1: the first, 2: the second" : "Left arrow: the left one, Right arrow: the right one"};
+          break;
+        case Method::Matching:
+          s.participant_text = "Change the stimulus until it looks like the target." + look;
+          s.keys = {"Q/A, W/S, E/D: adjust", "Enter: it matches"};
+          break;
+      }
+      s.keys.push_back("Space: pause");
+      s.keys.push_back("Esc: abort (answers so far are kept)");
+      const std::string shown = t.first.empty() ? "" : " (" + protocol_.paired.factor + ": " + t.first + " first/left, " + t.second + " second/right)";
+      if (mode_ == Presentation::Physical && !c.geometry.empty() && !c.texture.empty())
+        s.experimenter_text = "Place sample " + c.geometry + "_" + c.texture + (c.lighting.empty() ? "" : " under " + c.lighting + " lighting") +
+                              (c.area.empty() ? "" : "; observation: " + c.area) + (c.view.empty() ? "" : ", view " + c.view) +
+                              (c.view == "dynamic" ? " (hand it to the participant)" : "") + shown;
+      else
+        s.experimenter_text = (mode_ == Presentation::Physical ? "Condition: " : "On screen: ") + c.describe() + shown;
+      if (protocol_.method == Method::Matching) {
+        const auto it = protocol_.matching.targets.find(c.level(protocol_.matching.target_factor));
+        if (it != protocol_.matching.targets.end() && !it->second.sample.empty())
+          s.experimenter_text += "; target: physical sample " + it->second.sample;
+      }
       break;
     }
     case Stage::Break:
@@ -263,6 +357,71 @@ int simulated_rating(const Protocol& p, const Trial& trial, uint64_t seed) {
   for (const ScaleLevel& l : p.scale)
     if (std::abs(l.value - x) < std::abs(best - x)) best = l.value;
   return best;
+}
+
+namespace {
+
+// The observer's impression of a condition on the paper's 0..6 scale.
+double impression06(const Condition& c) {
+  const double paper = paper_cell_mean(c);
+  return paper >= 0 ? paper : additive_mean(c);
+}
+
+}  // namespace
+
+Answer simulated_answer(const Protocol& p, const Trial& trial, uint64_t seed) {
+  Answer a;
+  a.rt_ms = 800.0 + 50.0 * (trial.index % 7);
+  SplitMix64 participant{seed ^ 0x9e3779b97f4a7c15ull};  // the same bias over the session
+  SplitMix64 rng{seed ^ (kGoldenGamma * uint64_t(trial.index + 1))};
+  switch (p.method) {
+    case Method::Rating:
+      a.rating = simulated_rating(p, trial, seed);
+      break;
+    case Method::Slider: {
+      const double x = std::clamp(impression06(trial.condition) + kParticipantSd * participant.normal() + kTrialSd * rng.normal(), 0.0, 6.0);
+      const SliderSpec& sl = p.slider;
+      const double v = sl.min + (sl.max - sl.min) * x / 6.0;
+      a.value = std::clamp(sl.min + std::round((v - sl.min) / sl.step) * sl.step, sl.min, sl.max);
+      break;
+    }
+    case Method::Paired: {
+      Condition c1 = trial.condition, c2 = trial.condition;
+      c1.set(p.paired.factor, trial.first);
+      c2.set(p.paired.factor, trial.second);
+      const double m1 = impression06(c1) + kTrialSd * rng.normal(), m2 = impression06(c2) + kTrialSd * rng.normal();
+      a.choice = m1 >= m2 ? trial.first : trial.second;
+      break;
+    }
+    case Method::Matching: {
+      const auto it = p.matching.targets.find(trial.condition.level(p.matching.target_factor));
+      std::vector<double> now, goal;
+      for (const MatchParameter& m : p.matching.parameters) {
+        double target = m.start;
+        if (it != p.matching.targets.end() && it->second.simulate.count(m.name)) target = it->second.simulate.at(m.name);
+        const double g = std::clamp(target + m.step * rng.normal(), m.min, m.max);
+        now.push_back(m.start);
+        goal.push_back(g);
+        a.parameters.push_back({m.name, g});
+      }
+      // One key press of `step` every 250 ms towards the goal, one parameter after another; the
+      // last press lands on the goal.
+      double t = 0;
+      a.trajectory.push_back({t, now});
+      for (size_t k = 0; k < now.size(); ++k) {
+        const double step = p.matching.parameters[k].step;
+        while (std::abs(goal[k] - now[k]) > 1e-12) {
+          const double d = goal[k] - now[k];
+          now[k] = std::abs(d) <= step ? goal[k] : now[k] + (d > 0 ? step : -step);
+          t += 250.0;
+          a.trajectory.push_back({t, now});
+        }
+      }
+      a.rt_ms = t + 600.0;
+      break;
+    }
+  }
+  return a;
 }
 
 }  // namespace lucent::experiment

@@ -29,6 +29,25 @@ struct Screen {
   std::vector<std::string> keys;  // "0-6: rate", "Space: pause", ...
 };
 
+// A trial's answer, whatever the method (see Response).
+struct Answer {
+  std::optional<int> rating;
+  std::optional<double> value;
+  std::string choice;
+  std::vector<std::pair<std::string, double>> parameters;
+  std::vector<Response::Step> trajectory;
+  double rt_ms = -1.0;  // < 0: measured from the trial's onset
+};
+
+// Where a session's events and committed responses go besides the database (the per-session
+// CSV and event log, session_files.h). The runner calls it after each commit and stage change.
+class SessionLog {
+ public:
+  virtual ~SessionLog() = default;
+  virtual void response(const Trial& trial, const Response& r) = 0;
+  virtual void event(const std::string& kind, const std::string& detail) = 0;
+};
+
 class SessionRunner {
  public:
   SessionRunner(const Protocol& protocol, Store& store, SessionRecord record, Presentation mode = Presentation::Physical);
@@ -46,6 +65,12 @@ class SessionRunner {
   // Commits the rating of the current trial (durably), then shows the next trial, a break, or
   // the end. rt_ms < 0: measured from when the trial was shown.
   Status rate(int rating, double rt_ms = -1.0);
+  // The same for any method: checked against the protocol's method and the trial.
+  Status respond(const Answer& answer);
+  // The trial's onset is now (the UI calls it after the buffer swap that first showed it).
+  void mark_onset();
+  void set_log(SessionLog* log) { log_ = log; }
+  SessionLog* log() const { return log_; }
   void pause();
   void resume();
   Status abort();
@@ -62,6 +87,7 @@ class SessionRunner {
   int since_break_ = 0;
   std::string shown_at_;
   std::chrono::steady_clock::time_point shown_clock_{};
+  SessionLog* log_ = nullptr;
 };
 
 // A simulated observer (for demos and tests), calibrated to the printing paper: in a condition the
@@ -76,5 +102,14 @@ int simulated_rating(const Protocol& protocol, const Trial& trial, uint64_t seed
 double paper_cell_mean(const Condition& c);
 // The simulated observer's expected rating for a condition, on the protocol's scale.
 double simulated_mean(const Protocol& protocol, const Condition& c);
+// The same observer answering the other methods, from the same latent impression (0..6, the
+// paper's mean or the additive model, with the same participant and trial spreads):
+//   slider: the impression mapped onto the slider's range, snapped to its step;
+//   paired: the level whose condition gives the larger impression on this trial (the two levels'
+//     trial noises independent: P(first) = Phi((m1 - m2) / (0.9 sqrt 2)), Thurstone Case V);
+//   matching: each parameter set to the target's `simulate` value plus N(0, step) noise, reached
+//     by one key press of `step` every 250 ms from the start (the trajectory).
+// The answer for any method from this observer (rt included).
+Answer simulated_answer(const Protocol& protocol, const Trial& trial, uint64_t seed);
 
 }  // namespace lucent::experiment

@@ -3,7 +3,9 @@
 #include <sqlite3.h>
 #include <sys/statvfs.h>
 
+#include <cctype>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -97,6 +99,66 @@ CREATE INDEX response_cell ON response (session_id, condition_id, rating);
     // was stored with (responses never change); the sessions reach the protocol by its id.
     R"(
 UPDATE protocol SET hash = lucent_sha256(text);
+)",
+    // v4: any design and four response methods. A condition keeps every factor (its key,
+    // "name=level;..."; the five role columns stay for the booth and the paper's tables); a
+    // protocol keeps its conditions file; a trial of a paired comparison keeps which level came
+    // first; a response holds a rating, a value (slider, and the rating again) or a choice, with
+    // a matching's final parameters and its adjustment trajectory beside it; participants get
+    // their form's fields. Run with foreign keys off (SQLite's table-rebuild procedure).
+    R"(
+CREATE TABLE condition_v4 (
+  id INTEGER PRIMARY KEY,
+  geometry TEXT NOT NULL, texture TEXT NOT NULL, lighting TEXT NOT NULL, area TEXT NOT NULL, view TEXT NOT NULL,
+  factors TEXT NOT NULL UNIQUE);
+INSERT INTO condition_v4 (id, geometry, texture, lighting, area, view, factors)
+  SELECT id, geometry, texture, lighting, area, view, 'geometry=' || geometry || ';texture=' || texture ||
+    ';lighting=' || lighting || ';area=' || area || ';view=' || view FROM condition;
+DROP TABLE condition;
+ALTER TABLE condition_v4 RENAME TO condition;
+ALTER TABLE protocol ADD COLUMN conditions_csv TEXT NOT NULL DEFAULT '';
+ALTER TABLE trial ADD COLUMN first_level TEXT;
+ALTER TABLE trial ADD COLUMN second_level TEXT;
+DROP TRIGGER response_never_changes;
+DROP TRIGGER response_never_deleted;
+DROP INDEX response_cell;
+CREATE TABLE response_v4 (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL, trial_index INTEGER NOT NULL,
+  rating INTEGER, value REAL, choice TEXT,
+  rt_ms REAL, shown_at TEXT, answered_at TEXT NOT NULL,
+  protocol_hash TEXT NOT NULL, app_version TEXT NOT NULL,
+  condition_id INTEGER REFERENCES condition(id),
+  UNIQUE (session_id, trial_index),
+  FOREIGN KEY (session_id, trial_index) REFERENCES trial(session_id, trial_index),
+  CHECK (rating IS NOT NULL OR value IS NOT NULL OR choice IS NOT NULL));
+INSERT INTO response_v4 (id, session_id, trial_index, rating, value, choice, rt_ms, shown_at, answered_at, protocol_hash,
+  app_version, condition_id)
+  SELECT id, session_id, trial_index, rating, rating, NULL, rt_ms, shown_at, answered_at, protocol_hash, app_version,
+    condition_id FROM response;
+DROP TABLE response;
+ALTER TABLE response_v4 RENAME TO response;
+CREATE TRIGGER response_never_changes BEFORE UPDATE ON response
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
+CREATE TRIGGER response_never_deleted BEFORE DELETE ON response
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never deleted'); END;
+CREATE INDEX response_cell ON response (session_id, condition_id, value);
+CREATE TABLE response_parameter (
+  response_id INTEGER NOT NULL REFERENCES response(id), name TEXT NOT NULL, value REAL NOT NULL,
+  PRIMARY KEY (response_id, name));
+CREATE TABLE adjustment (
+  session_id INTEGER NOT NULL, trial_index INTEGER NOT NULL, step INTEGER NOT NULL, t_ms REAL NOT NULL,
+  parameters TEXT NOT NULL,
+  PRIMARY KEY (session_id, trial_index, step),
+  FOREIGN KEY (session_id, trial_index) REFERENCES trial(session_id, trial_index));
+CREATE TRIGGER response_parameter_never_changes BEFORE UPDATE ON response_parameter
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
+CREATE TRIGGER adjustment_never_changes BEFORE UPDATE ON adjustment
+  BEGIN SELECT RAISE(ABORT, 'a stored response is never changed'); END;
+CREATE TABLE participant_info (
+  participant_id TEXT NOT NULL REFERENCES participant(id), protocol_id INTEGER NOT NULL REFERENCES protocol(id),
+  field TEXT NOT NULL, value TEXT NOT NULL, recorded_at TEXT NOT NULL,
+  PRIMARY KEY (participant_id, protocol_id, field));
 )",
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
@@ -324,7 +386,6 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
   if (statvfs(dir.c_str(), &fs) == 0 && double(fs.f_bavail) * double(fs.f_frsize) < 1024.0 * 1024.0)
     return Error::runtime(path.string() + ": less than 1 MiB free on its disk; free some space before a session");
 
-  if (Status s = impl->exec("PRAGMA foreign_keys = ON", "enable foreign keys"); !s) return s.error();
   {
     Stmt jm(impl->db, "PRAGMA journal_mode = WAL");
     if (!jm.ok() || jm.step() != SQLITE_ROW)
@@ -359,19 +420,53 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
         return s.error();
       }
     }
+    {
+      Stmt fk(impl->db, "PRAGMA foreign_key_check");
+      if (fk.ok() && fk.step() == SQLITE_ROW) {
+        const std::string table = fk.text(0);
+        impl->exec("ROLLBACK", "rollback").ok();
+        return Error::runtime(path.string() + ": the schema migration left a dangling reference in table " + table +
+                              "; the database is unchanged");
+      }
+    }
     if (Status s = impl->exec("COMMIT", "create the schema"); !s) {
       impl->exec("ROLLBACK", "rollback").ok();
       return s.error();
     }
   }
+  // Foreign keys are enforced from here on (the migrations rebuild tables with them off, as SQLite's
+  // procedure asks, and check them before their commit).
+  if (Status s = impl->exec("PRAGMA foreign_keys = ON", "enable foreign keys"); !s) return s.error();
   // A write now proves the database writable (permissions, a read-only medium, a full disk).
   if (Status s = impl->exec("BEGIN IMMEDIATE; CREATE TEMP TABLE IF NOT EXISTS probe(x); ROLLBACK;", "test a write"); !s)
     return s.error();
   return std::unique_ptr<Store>(new Store(std::move(impl), path.string()));
 }
 
+namespace {
+
+// The Latin-square row a participant ID gives: its last digits, counted from 1 ("P07" -> 6).
+std::optional<int> participant_number(const std::string& id) {
+  size_t end = id.size();
+  while (end > 0 && !std::isdigit(static_cast<unsigned char>(id[end - 1]))) --end;
+  size_t begin = end;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(id[begin - 1]))) --begin;
+  if (begin == end || end - begin > 9) return std::nullopt;
+  return std::stoi(id.substr(begin, end - begin));
+}
+
+}  // namespace
+
+Result<int> latin_row_for(const std::string& participant) {
+  std::optional<int> n = participant_number(participant);
+  if (!n || *n < 1)
+    return Error::bad_input("--latin-row participant: the ID '" + participant + "' ends in no participant number (P07 gives row 6)")
+        .with_setting("latin-row");
+  return *n - 1;
+}
+
 Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& participant, const std::string& kind,
-                                          bool rerun, std::optional<uint64_t> seed) {
+                                          const SessionOptions& options) {
   sqlite3* db = impl_->db;
   if (participant.empty()) return Error::bad_input("the participant ID is empty");
   if (Status s = impl_->exec("BEGIN IMMEDIATE", "start a transaction"); !s) return s.error();
@@ -381,8 +476,8 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
   };
   const std::string now = utc_now();
   {
-    Stmt ins(db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at) VALUES (?, ?, ?, ?, ?)");
-    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now);
+    Stmt ins(db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at, conditions_csv) VALUES (?, ?, ?, ?, ?, ?)");
+    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now).bind(6, p.conditions_csv);
     if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("store the protocol"));
     Stmt part(db, "INSERT OR IGNORE INTO participant (id, created_at) VALUES (?, ?)");
     part.bind(1, participant).bind(2, now);
@@ -394,6 +489,16 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
     q.bind(1, p.hash);
     if (q.step() != SQLITE_ROW) return rollback(impl_->fail("find the protocol"));
     protocol_id = q.i64(0);
+  }
+  {
+    // The participant form, kept as first given (a rerun or a resume does not overwrite it).
+    Stmt info(db, "INSERT OR IGNORE INTO participant_info (participant_id, protocol_id, field, value, recorded_at) "
+                  "VALUES (?, ?, ?, ?, ?)");
+    for (const auto& [field, value] : options.info) {
+      info.reset();
+      info.bind(1, participant).bind(2, protocol_id).bind(3, field).bind(4, value).bind(5, now);
+      if (info.step() != SQLITE_DONE) return rollback(impl_->fail("store the participant's information"));
+    }
   }
   SessionRecord rec;
   rec.participant = participant;
@@ -409,7 +514,7 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
       rec.status = q.text(3);
       rec.schedule.seed = std::stoull(q.text(4), nullptr, 16);
       rec.schedule.latin_row = int(q.i64(5));
-      if (rec.status == "finished" && !rerun)
+      if (rec.status == "finished" && !options.rerun)
         return rollback(Error::bad_input("participant '" + participant + "' finished session " +
                                          std::to_string(rec.number) + " of " + p.name + " (started " + q.text(6) +
                                          "); a rerun runs it again as a new session").with_setting("rerun"));
@@ -418,12 +523,15 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
   if (rec.id != 0 && rec.status != "finished") {
     // Resume: the stored schedule, not a recomputed one, so that nothing depends on this build.
     Stmt t(db,
-           "SELECT trial_index, block, repetition, geometry, texture, lighting, area, view FROM trial "
-           "WHERE session_id = ? ORDER BY trial_index");
+           "SELECT t.trial_index, t.block, t.repetition, t.geometry, t.texture, t.lighting, t.area, t.view, c.factors, "
+           "t.first_level, t.second_level FROM trial t LEFT JOIN condition c ON c.id = t.condition_id "
+           "WHERE t.session_id = ? ORDER BY t.trial_index");
     t.bind(1, rec.id);
-    while (t.step() == SQLITE_ROW)
-      rec.schedule.trials.push_back({int(t.i64(0)), int(t.i64(1)), int(t.i64(2)),
-                                     {t.text(3), t.text(4), t.text(5), t.text(6), t.text(7)}});
+    while (t.step() == SQLITE_ROW) {
+      Condition c = t.is_null(8) ? Condition{t.text(3), t.text(4), t.text(5), t.text(6), t.text(7)}
+                                 : Condition::from_key(t.text(8));
+      rec.schedule.trials.push_back({int(t.i64(0)), int(t.i64(1)), int(t.i64(2)), std::move(c), t.text(9), t.text(10)});
+    }
     Stmt a(db, "SELECT trial_index FROM response WHERE session_id = ?");
     a.bind(1, rec.id);
     while (a.step() == SQLITE_ROW) rec.answered.insert(int(a.i64(0)));
@@ -434,16 +542,21 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
       rec.status = "running";
     }
   } else {
-    // New: the next Latin-square row across this protocol's participants.
+    // New: the next Latin-square row across this protocol's participants of the same kind (live
+    // or simulated; imported sessions have none), unless the row is given.
     int row = 0;
     {
-      Stmt c(db, "SELECT COUNT(*) FROM session WHERE protocol_id = ? AND number = 1");
+      const bool simulated = kind == "simulated";
+      Stmt c(db, simulated ? "SELECT COUNT(*) FROM session WHERE protocol_id = ? AND number = 1 AND kind = 'simulated'"
+                           : "SELECT COUNT(*) FROM session WHERE protocol_id = ? AND number = 1 AND kind IN ('gui', 'headless')");
       c.bind(1, protocol_id);
       if (c.step() == SQLITE_ROW) row = int(c.i64(0));
     }
     const int number = rec.id == 0 ? 1 : rec.number + 1;
     if (number > 1) row = rec.schedule.latin_row;  // a rerun keeps the participant's row
-    const uint64_t s = seed.value_or(default_seed(p, participant) + uint64_t(number - 1));
+    if (options.latin_row) row = *options.latin_row;
+    if (row < 0) return rollback(Error::bad_input("--latin-row: " + std::to_string(row) + " is below 0").with_setting("latin-row"));
+    const uint64_t s = options.seed.value_or(default_seed(p, participant) + uint64_t(number - 1));
     rec.schedule = make_schedule(p, row, s);
     rec.number = number;
     rec.kind = kind;
@@ -457,19 +570,23 @@ Result<SessionRecord> Store::open_session(const Protocol& p, const std::string& 
     ins.bind(6, std::string(seed_hex)).bind(7, row).bind(8, now);
     if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("create the session"));
     rec.id = sqlite3_last_insert_rowid(db);
-    Stmt cond(db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view) VALUES (?, ?, ?, ?, ?)");
+    Stmt cond(db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view, factors) VALUES (?, ?, ?, ?, ?, ?)");
     Stmt one(db,
              "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view, "
-             "condition_id) SELECT ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, id FROM condition "
-             "WHERE geometry = ?5 AND texture = ?6 AND lighting = ?7 AND area = ?8 AND view = ?9");
+             "first_level, second_level, condition_id) SELECT ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, id "
+             "FROM condition WHERE factors = ?12");
     for (const Trial& t : rec.schedule.trials) {
+      const std::string key = t.condition.key();
       cond.reset();
       cond.bind(1, t.condition.geometry).bind(2, t.condition.texture).bind(3, t.condition.lighting);
-      cond.bind(4, t.condition.area).bind(5, t.condition.view);
+      cond.bind(4, t.condition.area).bind(5, t.condition.view).bind(6, key);
       if (cond.step() != SQLITE_DONE) return rollback(impl_->fail("store the conditions"));
       one.reset();
       one.bind(1, rec.id).bind(2, t.index).bind(3, t.block).bind(4, t.repetition).bind(5, t.condition.geometry);
       one.bind(6, t.condition.texture).bind(7, t.condition.lighting).bind(8, t.condition.area).bind(9, t.condition.view);
+      if (t.first.empty()) one.bind_null(10).bind_null(11);
+      else one.bind(10, t.first).bind(11, t.second);
+      one.bind(12, key);
       if (one.step() != SQLITE_DONE) return rollback(impl_->fail("store the schedule"));
     }
   }
@@ -492,15 +609,22 @@ Status Store::record(const Response& r) {
     hash = q.text(0);
   }
   Stmt ins(db,
-           "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
-           "app_version, condition_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+           "INSERT INTO response (session_id, trial_index, rating, value, choice, rt_ms, shown_at, answered_at, "
+           "protocol_hash, app_version, condition_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, "
            "(SELECT condition_id FROM trial WHERE session_id = ?1 AND trial_index = ?2))");
-  ins.bind(1, r.session_id).bind(2, r.trial_index).bind(3, r.rating);
-  if (r.rt_ms >= 0) ins.bind(4, r.rt_ms);
+  ins.bind(1, r.session_id).bind(2, r.trial_index);
+  if (r.rating) ins.bind(3, *r.rating);
+  else ins.bind_null(3);
+  if (r.value) ins.bind(4, *r.value);
+  else if (r.rating) ins.bind(4, double(*r.rating));
   else ins.bind_null(4);
-  if (r.shown_at.empty()) ins.bind_null(5);
-  else ins.bind(5, r.shown_at);
-  ins.bind(6, r.answered_at.empty() ? utc_now() : r.answered_at).bind(7, hash).bind(8, std::string(kVersion));
+  if (r.choice.empty()) ins.bind_null(5);
+  else ins.bind(5, r.choice);
+  if (r.rt_ms >= 0) ins.bind(6, r.rt_ms);
+  else ins.bind_null(6);
+  if (r.shown_at.empty()) ins.bind_null(7);
+  else ins.bind(7, r.shown_at);
+  ins.bind(8, r.answered_at.empty() ? utc_now() : r.answered_at).bind(9, hash).bind(10, std::string(kVersion));
   if (ins.step() != SQLITE_DONE) {
     const bool dup = (sqlite3_extended_errcode(db) == SQLITE_CONSTRAINT_UNIQUE);
     Error e = dup ? Error::runtime(impl_->path + ": trial " + std::to_string(r.trial_index) + " of session " +
@@ -508,6 +632,36 @@ Status Store::record(const Response& r) {
                   : impl_->fail("store the response to trial " + std::to_string(r.trial_index));
     impl_->exec("ROLLBACK", "rollback").ok();
     return e;
+  }
+  const int64_t response_id = sqlite3_last_insert_rowid(db);
+  // A matching's final parameters and its trajectory, in the same transaction.
+  if (!r.parameters.empty()) {
+    Stmt par(db, "INSERT INTO response_parameter (response_id, name, value) VALUES (?, ?, ?)");
+    for (const auto& [name, value] : r.parameters) {
+      par.reset();
+      par.bind(1, response_id).bind(2, name).bind(3, value);
+      if (par.step() != SQLITE_DONE) {
+        Error e = impl_->fail("store the matched parameters of trial " + std::to_string(r.trial_index));
+        impl_->exec("ROLLBACK", "rollback").ok();
+        return e;
+      }
+    }
+    Stmt adj(db, "INSERT INTO adjustment (session_id, trial_index, step, t_ms, parameters) VALUES (?, ?, ?, ?, ?)");
+    for (size_t i = 0; i < r.trajectory.size(); ++i) {
+      std::string text;
+      for (size_t k = 0; k < r.parameters.size() && k < r.trajectory[i].values.size(); ++k) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.17g", r.trajectory[i].values[k]);
+        text += (text.empty() ? "" : ";") + r.parameters[k].first + "=" + buf;
+      }
+      adj.reset();
+      adj.bind(1, r.session_id).bind(2, r.trial_index).bind(3, int64_t(i)).bind(4, r.trajectory[i].t_ms).bind(5, text);
+      if (adj.step() != SQLITE_DONE) {
+        Error e = impl_->fail("store the adjustment of trial " + std::to_string(r.trial_index));
+        impl_->exec("ROLLBACK", "rollback").ok();
+        return e;
+      }
+    }
   }
   if (kKillAt > 0 && impl_->records == kKillAt) std::raise(SIGKILL);  // fault injection: uncommitted
   if (Status s = impl_->exec("COMMIT", "commit the response"); !s) {
@@ -550,8 +704,8 @@ Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows,
   };
   const std::string now = utc_now();
   {
-    Stmt ins(impl_->db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at) VALUES (?, ?, ?, ?, ?)");
-    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now);
+    Stmt ins(impl_->db, "INSERT OR IGNORE INTO protocol (hash, name, version, text, added_at, conditions_csv) VALUES (?, ?, ?, ?, ?, ?)");
+    ins.bind(1, p.hash).bind(2, p.name).bind(3, p.version).bind(4, p.text).bind(5, now).bind(6, p.conditions_csv);
     if (ins.step() != SQLITE_DONE) return rollback(impl_->fail("store the protocol"));
   }
   for (const auto& [participant, list] : by_participant) {
@@ -565,35 +719,37 @@ Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows,
     if (ses.step() != SQLITE_DONE) return rollback(impl_->fail("create the imported session"));
     const int64_t sid = sqlite3_last_insert_rowid(impl_->db);
     std::map<std::string, int> reps;  // repetition number per condition
-    Stmt cond(impl_->db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view) VALUES (?, ?, ?, ?, ?)");
+    Stmt cond(impl_->db, "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view, factors) VALUES (?, ?, ?, ?, ?, ?)");
     Stmt tr(impl_->db,
             "INSERT INTO trial (session_id, trial_index, block, repetition, geometry, texture, lighting, area, view, "
-            "condition_id) SELECT ?1, ?2, 0, ?3, ?4, ?5, ?6, ?7, ?8, id FROM condition "
-            "WHERE geometry = ?4 AND texture = ?5 AND lighting = ?6 AND area = ?7 AND view = ?8");
+            "condition_id) SELECT ?1, ?2, 0, ?3, ?4, ?5, ?6, ?7, ?8, id FROM condition WHERE factors = ?9");
     Stmt rs(impl_->db,
-            "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, "
-            "app_version, condition_id) VALUES (?1, ?2, ?3, ?4, NULL, ?5, ?6, ?7, "
+            "INSERT INTO response (session_id, trial_index, rating, value, rt_ms, shown_at, answered_at, protocol_hash, "
+            "app_version, condition_id) VALUES (?1, ?2, ?3, ?4, ?5, NULL, ?6, ?7, ?8, "
             "(SELECT condition_id FROM trial WHERE session_id = ?1 AND trial_index = ?2))");
     for (size_t i = 0; i < list.size(); ++i) {
       const ImportRow& r = *list[i];
       const int index = r.trial ? *r.trial : int(i);
-      const int rep = reps[r.condition.describe()]++;
+      const std::string key = r.condition.key();
+      const int rep = reps[key]++;
       cond.reset();
       cond.bind(1, r.condition.geometry).bind(2, r.condition.texture).bind(3, r.condition.lighting);
-      cond.bind(4, r.condition.area).bind(5, r.condition.view);
+      cond.bind(4, r.condition.area).bind(5, r.condition.view).bind(6, key);
       if (cond.step() != SQLITE_DONE) return rollback(impl_->fail("store the conditions"));
       tr.reset();
       rs.reset();
       tr.bind(1, sid).bind(2, index).bind(3, rep).bind(4, r.condition.geometry).bind(5, r.condition.texture);
-      tr.bind(6, r.condition.lighting).bind(7, r.condition.area).bind(8, r.condition.view);
+      tr.bind(6, r.condition.lighting).bind(7, r.condition.area).bind(8, r.condition.view).bind(9, key);
       if (tr.step() != SQLITE_DONE)
         return rollback(Error::bad_input(source + ": line " + std::to_string(r.line) + ": trial " +
                                          std::to_string(index) + " of participant '" + participant +
                                          "' appears twice (nothing was imported)"));
-      rs.bind(1, sid).bind(2, index).bind(3, r.rating);
-      if (r.rt_ms >= 0) rs.bind(4, r.rt_ms);
-      else rs.bind_null(4);
-      rs.bind(5, r.timestamp.empty() ? now : r.timestamp).bind(6, p.hash).bind(7, std::string(kVersion));
+      rs.bind(1, sid).bind(2, index);
+      if (r.value) rs.bind_null(3).bind(4, *r.value);
+      else rs.bind(3, r.rating).bind(4, double(r.rating));
+      if (r.rt_ms >= 0) rs.bind(5, r.rt_ms);
+      else rs.bind_null(5);
+      rs.bind(6, r.timestamp.empty() ? now : r.timestamp).bind(7, p.hash).bind(8, std::string(kVersion));
       if (rs.step() != SQLITE_DONE) return rollback(impl_->fail("import line " + std::to_string(r.line)));
     }
   }
@@ -603,16 +759,27 @@ Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows,
 
 Result<std::vector<RatingRow>> Store::ratings(const std::string& protocol_hash) const {
   Stmt q(impl_->db,
-         "SELECT s.participant_id, s.status, t.geometry, t.texture, t.lighting, t.area, t.view, t.repetition, r.rating "
-         "FROM response r JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "SELECT s.participant_id, s.status, c.factors, t.repetition, r.rating, r.value, r.choice, t.first_level, "
+         "t.second_level FROM response r JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "JOIN condition c ON c.id = t.condition_id "
          "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id "
          "WHERE ?1 = '' OR p.hash = ?1 ORDER BY r.id");
   if (!q.ok()) return impl_->fail("read the ratings");
   q.bind(1, protocol_hash);
   std::vector<RatingRow> out;
-  while (q.step() == SQLITE_ROW)
-    out.push_back({q.text(0), q.text(1), {q.text(2), q.text(3), q.text(4), q.text(5), q.text(6)}, int(q.i64(7)),
-                   int(q.i64(8))});
+  while (q.step() == SQLITE_ROW) {
+    RatingRow row;
+    row.participant = q.text(0);
+    row.session_status = q.text(1);
+    row.condition = Condition::from_key(q.text(2));
+    row.repetition = int(q.i64(3));
+    row.value = q.num(5);
+    row.rating = q.is_null(4) ? int(std::lround(row.value)) : int(q.i64(4));
+    row.choice = q.text(6);
+    row.first = q.text(7);
+    row.second = q.text(8);
+    out.push_back(std::move(row));
+  }
   return out;
 }
 
@@ -648,17 +815,17 @@ Result<std::unique_ptr<StoreReader>> StoreReader::open(const std::filesystem::pa
 }
 
 Result<std::vector<StoreReader::StoredProtocol>> StoreReader::protocols() const {
-  Stmt q(impl_->db, "SELECT text, name FROM protocol");
+  Stmt q(impl_->db, "SELECT text, name, conditions_csv FROM protocol");
   if (!q.ok()) return impl_->fail("read the protocols");
   std::vector<StoredProtocol> out;
-  while (q.step() == SQLITE_ROW) out.push_back({q.text(0), q.text(1)});
+  while (q.step() == SQLITE_ROW) out.push_back({q.text(0), q.text(1), q.text(2)});
   return out;
 }
 
 Result<std::vector<StoreReader::SessionSummary>> StoreReader::sessions(const std::string& protocol_hash) const {
   Stmt q(impl_->db,
          "SELECT s.id, s.participant_id, s.status, s.number, (SELECT COUNT(*) FROM response r WHERE r.session_id = s.id), "
-         "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id) FROM session s JOIN protocol p ON p.id = s.protocol_id "
+         "(SELECT COUNT(*) FROM trial t WHERE t.session_id = s.id), s.kind, s.latin_row FROM session s JOIN protocol p ON p.id = s.protocol_id "
          "WHERE p.hash = ?1 ORDER BY s.participant_id, s.number");
   if (!q.ok()) return impl_->fail("list the sessions");
   q.bind(1, protocol_hash);
@@ -671,22 +838,24 @@ Result<std::vector<StoreReader::SessionSummary>> StoreReader::sessions(const std
     s.number = q.i64(3);
     s.answered = q.i64(4);
     s.trials = q.i64(5);
+    s.kind = q.text(6);
+    s.latin_row = q.i64(7);
     out.push_back(std::move(s));
   }
   return out;
 }
 
 Result<std::vector<StoreReader::StoredCondition>> StoreReader::conditions() const {
-  Stmt q(impl_->db, "SELECT id, geometry, texture, lighting, area, view FROM condition");
+  Stmt q(impl_->db, "SELECT id, factors FROM condition");
   if (!q.ok()) return impl_->fail("read the conditions");
   std::vector<StoredCondition> out;
-  while (q.step() == SQLITE_ROW) out.push_back({q.i64(0), {q.text(1), q.text(2), q.text(3), q.text(4), q.text(5)}});
+  while (q.step() == SQLITE_ROW) out.push_back({q.i64(0), Condition::from_key(q.text(1))});
   return out;
 }
 
 Result<std::vector<StoreReader::CellSum>> StoreReader::cell_sums(const std::string& protocol_hash, bool finished_only) const {
   Stmt q(impl_->db,
-         "SELECT session_id, condition_id, SUM(rating), COUNT(*) FROM response WHERE session_id IN "
+         "SELECT session_id, condition_id, SUM(value), COUNT(value) FROM response WHERE session_id IN "
          "(SELECT s.id FROM session s JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ?1 AND "
          "(?2 = 0 OR s.status = 'finished')) GROUP BY session_id, condition_id");
   if (!q.ok()) return impl_->fail("sum the ratings");
@@ -703,27 +872,106 @@ Result<std::vector<StoreReader::CellSum>> StoreReader::cell_sums(const std::stri
   return out;
 }
 
-const std::vector<std::string>& StoreReader::response_columns() {
-  static const std::vector<std::string> cols = {"participant_id", "session", "session_kind", "session_status", "trial",
-                                                "block", "repetition", "geometry", "texture", "lighting", "area", "view",
-                                                "rating", "rt_ms", "shown_at", "answered_at"};
+Result<std::vector<StoreReader::Answer>> StoreReader::answers(const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT r.session_id, r.id, r.trial_index, c.factors, r.value, r.choice, t.first_level, t.second_level "
+         "FROM response r JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "JOIN condition c ON c.id = t.condition_id JOIN session s ON s.id = r.session_id "
+         "JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ? ORDER BY r.id");
+  if (!q.ok()) return impl_->fail("read the responses");
+  q.bind(1, protocol_hash);
+  std::vector<Answer> out;
+  while (q.step() == SQLITE_ROW) {
+    Answer a;
+    a.session_id = q.i64(0);
+    a.response_id = q.i64(1);
+    a.trial_index = int(q.i64(2));
+    a.condition = Condition::from_key(q.text(3));
+    if (!q.is_null(4)) a.value = q.num(4);
+    a.choice = q.text(5);
+    a.first = q.text(6);
+    a.second = q.text(7);
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+Result<std::map<int64_t, std::map<std::string, double>>> StoreReader::parameters(const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT rp.response_id, rp.name, rp.value FROM response_parameter rp JOIN response r ON r.id = rp.response_id "
+         "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ?");
+  if (!q.ok()) return impl_->fail("read the matched parameters");
+  q.bind(1, protocol_hash);
+  std::map<int64_t, std::map<std::string, double>> out;
+  while (q.step() == SQLITE_ROW) out[q.i64(0)][q.text(1)] = q.num(2);
+  return out;
+}
+
+Result<std::vector<std::pair<double, std::string>>> StoreReader::adjustment(int64_t session_id, int trial_index) const {
+  Stmt q(impl_->db, "SELECT t_ms, parameters FROM adjustment WHERE session_id = ? AND trial_index = ? ORDER BY step");
+  if (!q.ok()) return impl_->fail("read the adjustment");
+  q.bind(1, session_id).bind(2, trial_index);
+  std::vector<std::pair<double, std::string>> out;
+  while (q.step() == SQLITE_ROW) out.push_back({q.num(0), q.text(1)});
+  return out;
+}
+
+Result<std::map<std::string, std::map<std::string, std::string>>> StoreReader::participant_info(
+    const std::string& protocol_hash) const {
+  Stmt q(impl_->db,
+         "SELECT i.participant_id, i.field, i.value FROM participant_info i JOIN protocol p ON p.id = i.protocol_id "
+         "WHERE p.hash = ?");
+  if (!q.ok()) return impl_->fail("read the participants' information");
+  q.bind(1, protocol_hash);
+  std::map<std::string, std::map<std::string, std::string>> out;
+  while (q.step() == SQLITE_ROW) out[q.text(0)][q.text(1)] = q.text(2);
+  return out;
+}
+
+std::vector<std::string> StoreReader::response_columns(const Protocol& p) {
+  std::vector<std::string> cols = {"participant_id", "session", "session_kind", "session_status", "latin_row", "trial",
+                                   "block", "repetition"};
+  for (const Factor& f : p.factors) cols.push_back(f.name);
+  cols.insert(cols.end(), {"first", "second", "rating", "value", "choice"});
+  for (const MatchParameter& m : p.matching.parameters) cols.push_back("matched_" + m.name);
+  cols.insert(cols.end(), {"rt_ms", "shown_at", "answered_at"});
   return cols;
 }
 
-Result<std::vector<std::vector<std::string>>> StoreReader::response_rows(const std::string& protocol_hash) const {
+Result<std::vector<std::vector<std::string>>> StoreReader::response_rows(const Protocol& p) const {
   Stmt q(impl_->db,
-         "SELECT s.participant_id, s.number, s.kind, s.status, t.trial_index, t.block, t.repetition, t.geometry, t.texture, "
-         "t.lighting, t.area, t.view, r.rating, r.rt_ms, r.shown_at, r.answered_at FROM response r "
-         "JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
-         "JOIN session s ON s.id = r.session_id JOIN protocol p ON p.id = s.protocol_id WHERE p.hash = ? "
+         "SELECT s.participant_id, s.number, s.kind, s.status, s.latin_row, t.trial_index, t.block, t.repetition, "
+         "c.factors, t.first_level, t.second_level, r.rating, r.value, r.choice, r.id, r.rt_ms, r.shown_at, r.answered_at "
+         "FROM response r JOIN trial t ON t.session_id = r.session_id AND t.trial_index = r.trial_index "
+         "JOIN condition c ON c.id = t.condition_id "
+         "JOIN session s ON s.id = r.session_id JOIN protocol pr ON pr.id = s.protocol_id WHERE pr.hash = ? "
          "ORDER BY s.participant_id, s.number, t.trial_index");
   if (!q.ok()) return impl_->fail("read the responses");
-  q.bind(1, protocol_hash);
+  q.bind(1, p.hash);
+  Result<std::map<int64_t, std::map<std::string, double>>> params = parameters(p.hash);
+  if (!params) return params.error();
   std::vector<std::vector<std::string>> out;
-  const size_t n = response_columns().size();
+  auto text = [&](int c) { return q.is_null(c) ? std::string("NA") : q.text(c); };
   while (q.step() == SQLITE_ROW) {
     std::vector<std::string> row;
-    for (size_t i = 0; i < n; ++i) row.push_back(q.is_null(int(i)) ? "NA" : q.text(int(i)));
+    for (int c = 0; c < 8; ++c) row.push_back(text(c));
+    const Condition cond = Condition::from_key(q.text(8));
+    for (const Factor& f : p.factors) {
+      const std::string l = cond.level(f.name);
+      row.push_back(l.empty() ? "NA" : l);
+    }
+    for (int c = 9; c < 14; ++c) row.push_back(text(c));
+    const auto found = params->find(q.i64(14));
+    for (const MatchParameter& m : p.matching.parameters) {
+      if (found == params->end() || !found->second.count(m.name)) {
+        row.push_back("NA");
+        continue;
+      }
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.17g", found->second.at(m.name));
+      row.push_back(buf);
+    }
+    for (int c = 15; c < 18; ++c) row.push_back(text(c));
     out.push_back(std::move(row));
   }
   return out;

@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <map>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/result.h"
@@ -17,7 +19,7 @@
 
 namespace lucent::experiment {
 
-inline constexpr int kSchemaVersion = 3;
+inline constexpr int kSchemaVersion = 4;
 
 // Fault injection for tests, as SQLite's own tests do it: the store's files go through a VFS that
 // counts every write, sync or lock (of the database, its WAL and its shared-memory index, from
@@ -54,20 +56,53 @@ struct SessionRecord {
   int next_trial() const;
 };
 
+// One trial's answer, whatever the method: a rating (the rating scale), a value (a slider's
+// position), a choice (the paired comparison's chosen level), or a matching's final parameters
+// with the adjustment that led to them.
 struct Response {
   int64_t session_id = 0;
   int trial_index = 0;
-  int rating = 0;
+  std::optional<int> rating;
+  std::optional<double> value;  // a rating's value too, when empty
+  std::string choice;
+  std::vector<std::pair<std::string, double>> parameters;
+  struct Step {
+    double t_ms = 0;             // since the trial's onset
+    std::vector<double> values;  // the parameters, in `parameters`' order
+  };
+  std::vector<Step> trajectory;
   double rt_ms = -1.0;          // < 0: not measured (imported paper forms)
   std::string shown_at, answered_at;  // ISO 8601 UTC; empty: now
 };
 
-// One stored rating with its condition, for the tables.
+// A rating's response (the rating scale's).
+inline Response rating_response(int64_t session_id, int trial_index, int rating, double rt_ms = -1.0) {
+  Response r;
+  r.session_id = session_id;
+  r.trial_index = trial_index;
+  r.rating = rating;
+  r.rt_ms = rt_ms;
+  return r;
+}
+
+// One stored response with its condition, for the tables.
 struct RatingRow {
   std::string participant, session_status;
   Condition condition;
   int repetition = 0;
-  int rating = 0;
+  int rating = 0;  // the rating (or the value rounded, for a slider)
+  double value = 0;
+  std::string choice, first, second;
+};
+
+// How a new session is made.
+struct SessionOptions {
+  bool rerun = false;
+  std::optional<uint64_t> seed;
+  // The Latin-square row; default: the number of earlier participants of the same kind (live:
+  // gui and headless; simulated) with a first session of this protocol (imported ones never count).
+  std::optional<int> latin_row;
+  std::map<std::string, std::string> info;  // the participant form's fields (checked by the caller)
 };
 
 class Store {
@@ -85,7 +120,14 @@ class Store {
   // square row and `seed` (or the default seed). Writes the protocol, participant, session and
   // schedule rows in one transaction.
   Result<SessionRecord> open_session(const Protocol& protocol, const std::string& participant, const std::string& kind,
-                                     bool rerun, std::optional<uint64_t> seed = std::nullopt);
+                                     const SessionOptions& options);
+  Result<SessionRecord> open_session(const Protocol& protocol, const std::string& participant, const std::string& kind,
+                                     bool rerun, std::optional<uint64_t> seed = std::nullopt) {
+    SessionOptions o;
+    o.rerun = rerun;
+    o.seed = seed;
+    return open_session(protocol, participant, kind, o);
+  }
 
   // Commits one response (durable when this returns). A second response for the same trial is
   // refused: nothing is overwritten.
@@ -101,6 +143,7 @@ class Store {
     std::string timestamp;
     double rt_ms = -1.0;
     int line = 0;
+    std::optional<double> value = std::nullopt;  // a slider's position (rating unused)
   };
   Status import_rows(const Protocol& protocol, const std::vector<ImportRow>& rows, const std::string& source);
 
@@ -126,12 +169,12 @@ class StoreReader {
   static Result<std::unique_ptr<StoreReader>> open(const std::filesystem::path& path);
 
   struct StoredProtocol {
-    std::string text, name;
+    std::string text, name, conditions_csv;
   };
   Result<std::vector<StoredProtocol>> protocols() const;
   struct SessionSummary {
-    int64_t id = 0, number = 0, answered = 0, trials = 0;
-    std::string participant, status;
+    int64_t id = 0, number = 0, answered = 0, trials = 0, latin_row = 0;
+    std::string participant, status, kind;
   };
   // The protocol's sessions, by participant and number.
   Result<std::vector<SessionSummary>> sessions(const std::string& protocol_hash) const;
@@ -147,9 +190,25 @@ class StoreReader {
   // Ratings summed per session and condition over the covering index (no join, no text keys).
   Result<std::vector<CellSum>> cell_sums(const std::string& protocol_hash, bool finished_only) const;
   // Every response of the protocol with its trial and session, as text ("NA" for NULL), in
-  // participant, session and trial order; the columns are kResponseColumns.
-  static const std::vector<std::string>& response_columns();
-  Result<std::vector<std::vector<std::string>>> response_rows(const std::string& protocol_hash) const;
+  // participant, session and trial order; the columns are response_columns(protocol): the
+  // session's, every factor, the response of each method, the timing.
+  static std::vector<std::string> response_columns(const Protocol& protocol);
+  Result<std::vector<std::vector<std::string>>> response_rows(const Protocol& protocol) const;
+  // The full condition of every response, with its value, choice and order shown (paired).
+  struct Answer {
+    int64_t session_id = 0, response_id = 0;
+    int trial_index = 0;
+    Condition condition;
+    std::optional<double> value;
+    std::string choice, first, second;
+  };
+  Result<std::vector<Answer>> answers(const std::string& protocol_hash) const;
+  // A matching's final parameters by response id.
+  Result<std::map<int64_t, std::map<std::string, double>>> parameters(const std::string& protocol_hash) const;
+  // The adjustment steps of a session's trial, in order (t_ms, "name=value;...").
+  Result<std::vector<std::pair<double, std::string>>> adjustment(int64_t session_id, int trial_index) const;
+  // The participant form's fields: participant -> field -> value.
+  Result<std::map<std::string, std::map<std::string, std::string>>> participant_info(const std::string& protocol_hash) const;
 
   struct Impl;
 
@@ -157,6 +216,9 @@ class StoreReader {
   explicit StoreReader(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+// The Latin-square row of a participant's number (the ID's last digits, from 1: "P07" -> 6).
+Result<int> latin_row_for(const std::string& participant);
 
 // Now, as ISO 8601 UTC with milliseconds.
 std::string utc_now();
