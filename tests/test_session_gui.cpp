@@ -136,8 +136,18 @@ std::vector<std::string> trial_conditions(const std::filesystem::path& db, const
   return out;
 }
 
-// Mean absolute difference over the window's middle (a 200 x 160 box, clear of the participant's
-// panel above and the experimenter's strip below) of two images of the window's size.
+// The window (1024 x 720) gives the stimulus its top 72 %, 1024 x 518: the panels are below it.
+constexpr int kRegionW = 1024, kRegionH = 518;
+Image stimulus_region(const Image& shot) {
+  Image out(kRegionW, kRegionH, shot.channels);
+  for (int y = 0; y < kRegionH && y < shot.height; ++y)
+    for (int x = 0; x < kRegionW && x < shot.width; ++x)
+      for (int c = 0; c < shot.channels; ++c) out.at(x, y, c) = shot.at(x, y, c);
+  return out;
+}
+
+// Mean absolute difference over the stimulus region's middle (a 200 x 160 box) of two images of
+// the region's size.
 double middle_difference(const Image& a, const Image& b) {
   if (a.width != b.width || a.height != b.height || a.width < 400) return 1e9;
   double sum = 0;
@@ -158,12 +168,13 @@ void expect_each_trial_shows_its_condition(const std::filesystem::path& shots, c
     std::snprintf(name, sizeof name, "trial-%03zu.png", i);
     Result<Image> shot = read_image(shots / name);
     ASSERT_TRUE(shot.ok()) << shot.error().message;
-    const double own = middle_difference(*shot, expected.at(trials[i]));
+    const Image region = stimulus_region(*shot);
+    const double own = middle_difference(region, expected.at(trials[i]));
     std::printf("%s (%s): mean difference %.4f from its condition's picture\n", name, trials[i].c_str(), own);
     EXPECT_LT(own, tolerance) << name << " against " << trials[i];
     for (const auto& [condition, image] : expected) {
       if (condition != trials[i]) {
-        EXPECT_LT(own, middle_difference(*shot, image)) << name << " looks like " << condition;
+        EXPECT_LT(own, middle_difference(region, image)) << name << " looks like " << condition;
       }
     }
   }
@@ -268,15 +279,15 @@ TEST(SessionGui, OnScreenTrialsRenderTheStimulus) {
   EXPECT_EQ(s.ratings, (std::vector<int>{4, 5, 6, 2}));
   EXPECT_EQ(s.status, "finished");
   // What each trial showed is the offscreen render of its stimulus under its booth, at the
-  // window's size (the window is 1024 x 720): 8-bit rounding and the two GL paths' blending
-  // of the object's edge stay under 2 % on average.
+  // stimulus region's size (1024 x 518 of the 1024 x 720 window): 8-bit rounding and the two GL
+  // paths' blending of the object's edge stay under 2 % on average.
   std::map<std::string, Image> expected;
   for (const char* texture : {"none", "texture1"})
     for (const char* lighting : {"top", "back"}) {
       const std::string key = std::string(texture) + "_" + lighting;
       const std::filesystem::path out = dir / (key + ".png");
       ASSERT_EQ(test::run_command(std::string("'") + LUCENT_BINARY + "' render '" + file.at(texture) + "' --lighting " +
-                                  lighting + " --width 1024 --height 720 --out '" + out.string() + "'").code, 0);
+                                  lighting + " --width 1024 --height 518 --out '" + out.string() + "'").code, 0);
       Result<Image> img = read_image(out);
       ASSERT_TRUE(img.ok());
       expected[key] = std::move(img).value();
@@ -309,9 +320,9 @@ TEST(SessionGui, OnScreenTrialsShowTheRendersOfABuiltStimulusSet) {
       for (int x = 0; x < 96; ++x)
         for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[k];
     ASSERT_TRUE(write_image(renders / (key + "_whole.png"), img).ok());
-    Image window(1024, 720, 3);  // what the window's middle shows: the render, scaled to fit
-    for (int y = 0; y < 720; ++y)
-      for (int x = 0; x < 1024; ++x)
+    Image window(kRegionW, kRegionH, 3);  // what the stimulus region's middle shows: the render, fitted
+    for (int y = 0; y < kRegionH; ++y)
+      for (int x = 0; x < kRegionW; ++x)
         for (int k = 0; k < 3; ++k) window.at(x, y, k) = std::round(c[k] * 255.0f) / 255.0f;
     expected[key] = std::move(window);
   }

@@ -193,7 +193,7 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
            {"stimuli", {"geometries", "textures", "screen", "set"}},
            {"design", {"repetitions", "shuffle_within_block", "break_every", "block_by", "counterbalance", "conditions"}},
            {"response", {"method", "min", "max", "start", "step", "labels", "factor", "question", "layout", "parameters",
-                         "target_factor", "targets"}},
+                         "target_factor", "targets", "stimulus"}},
            {"display", {"width_cm", "distance_cm", "width_px", "gamma", "lut", "stimulus_deg"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
   }
@@ -424,6 +424,8 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
       return Error::bad_input(r.where(r.node("response.target_factor"), "response.target_factor") + ": '" + tf +
                               "' is not a factor (its levels name the targets to match)");
     p.matching.target_factor = tf;
+    LUCENT_TRY(stim, r.string("response.stimulus", ""));
+    if (!stim.empty()) p.matching.stimulus = std::filesystem::path(stim).is_absolute() ? std::filesystem::path(stim) : base_dir / stim;
     const toml::node* targets = r.node("response.targets");
     const toml::table* tt = targets ? targets->as_table() : nullptr;
     if (!tt) return Error::bad_input(r.where(targets, "response.targets") + ": expected a target per level of " + tf);

@@ -93,6 +93,7 @@ struct MatchTarget {
 };
 struct MatchingSpec {
   std::vector<MatchParameter> parameters;
+  std::filesystem::path stimulus;  // the stimulus file adjusted on screen ("": the trial's screen file, or the default scene)
   std::string target_factor;
   std::map<std::string, MatchTarget> targets;  // by the target factor's level
 };

@@ -682,6 +682,40 @@ Status Store::set_status(int64_t session_id, const std::string& status) {
   return {};
 }
 
+Status Store::record_info(const Protocol& p, const std::string& participant,
+                          const std::map<std::string, std::string>& info) {
+  if (Status s = impl_->exec("BEGIN IMMEDIATE", "start a transaction"); !s) return s;
+  Stmt q(impl_->db,
+         "INSERT OR IGNORE INTO participant_info (participant_id, protocol_id, field, value, recorded_at) "
+         "SELECT ?, id, ?, ?, ? FROM protocol WHERE hash = ?");
+  const std::string now = utc_now();
+  for (const auto& [field, value] : info) {
+    q.reset();
+    q.bind(1, participant).bind(2, field).bind(3, value).bind(4, now).bind(5, p.hash);
+    if (q.step() != SQLITE_DONE) {
+      Error e = impl_->fail("store the participant's information");
+      impl_->exec("ROLLBACK", "rollback").ok();
+      return e;
+    }
+  }
+  if (Status s = impl_->exec("COMMIT", "commit the participant's information"); !s) {
+    impl_->exec("ROLLBACK", "rollback").ok();
+    return s;
+  }
+  return {};
+}
+
+Result<std::map<std::string, std::string>> Store::info(const Protocol& p, const std::string& participant) const {
+  Stmt q(impl_->db,
+         "SELECT i.field, i.value FROM participant_info i JOIN protocol p ON p.id = i.protocol_id "
+         "WHERE i.participant_id = ? AND p.hash = ?");
+  if (!q.ok()) return impl_->fail("read the participant's information");
+  q.bind(1, participant).bind(2, p.hash);
+  std::map<std::string, std::string> out;
+  while (q.step() == SQLITE_ROW) out[q.text(0)] = q.text(1);
+  return out;
+}
+
 Status Store::import_rows(const Protocol& p, const std::vector<ImportRow>& rows, const std::string& source) {
   // One imported session per participant, holding the file's rows as its schedule, all in one
   // transaction: the whole file or nothing.

@@ -133,6 +133,11 @@ class Store {
   // refused: nothing is overwritten.
   Status record(const Response& r);
   Status set_status(int64_t session_id, const std::string& status);  // finished / aborted / running
+  // The participant form's fields, stored once (a field already stored keeps its first value),
+  // and what is stored for this participant and protocol.
+  Status record_info(const Protocol& protocol, const std::string& participant,
+                     const std::map<std::string, std::string>& info);
+  Result<std::map<std::string, std::string>> info(const Protocol& protocol, const std::string& participant) const;
 
   // Imports a whole file's rows for several participants in one transaction (all or nothing).
   struct ImportRow {
