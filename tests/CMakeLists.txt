@@ -70,6 +70,8 @@ target_compile_definitions(test_session_gui PRIVATE LUCENT_SOURCE_DIR="${PROJECT
 add_test(NAME SessionGui COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_session_gui>)
 set_tests_properties(SessionGui PROPERTIES LABELS needs_display TIMEOUT 180)
 lucent_test(test_analysis LABEL quick SOURCES test_analysis.cpp LIBS lucent_analysis lucent_experiment)
+lucent_test(test_design LABEL quick SOURCES test_design.cpp LIBS lucent_analysis lucent_experiment nlohmann_json::nlohmann_json)
+target_compile_definitions(test_design PRIVATE LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lucent_test(test_ao_integrator LABEL quick SOURCES test_ao_integrator.cpp LIBS lucent_bake)
 lucent_test(test_atlas LABEL quick SOURCES test_atlas.cpp LIBS lucent_bake)
 lucent_test(test_shared_bake LABEL full SOURCES test_shared_bake.cpp LIBS lucent_bake lucent_io)

@@ -332,6 +332,67 @@ TEST(Store, MigratesAVersion1DatabaseKeepingItsResponses) {
   sqlite3_close(db);
 }
 
+TEST(Store, MigratesAVersion3DatabaseToAnyDesignKeepingEveryRow) {
+  TempDir dir;
+  const Protocol p = tiny();
+  {
+    // Schema 3 as it was: conditions of five fixed factors, integer ratings.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open((dir / "v3.db").c_str(), &raw), SQLITE_OK);
+    std::string quoted_text;
+    for (char c : p.text) quoted_text += c == '\'' ? std::string("''") : std::string(1, c);
+    std::string sql = std::string(schema_migration(0)) + schema_migration(1) + "PRAGMA user_version = 3;" +
+                      "INSERT INTO protocol VALUES (1, '" + p.hash + "', 'tiny', '2', '" + quoted_text + "', 'then');" +
+                      "INSERT INTO participant VALUES ('p1', 'then');" +
+                      "INSERT INTO session VALUES (1, 'p1', 1, 1, 'gui', 'running', '0.0.9', '0000000000000007', 0, 'then', NULL);";
+    const Schedule sched = make_schedule(p, 0, 7);
+    for (const Trial& t : sched.trials) {
+      const Condition& c = t.condition;
+      sql += "INSERT OR IGNORE INTO condition (geometry, texture, lighting, area, view) VALUES ('" + c.geometry + "', '" +
+             c.texture + "', '" + c.lighting + "', '" + c.area + "', '" + c.view + "');";
+      sql += "INSERT INTO trial SELECT 1, " + std::to_string(t.index) + ", " + std::to_string(t.block) + ", 0, '" + c.geometry +
+             "', '" + c.texture + "', '" + c.lighting + "', '" + c.area + "', '" + c.view + "', id FROM condition WHERE geometry = '" +
+             c.geometry + "' AND texture = '" + c.texture + "' AND lighting = '" + c.lighting + "' AND area = '" + c.area +
+             "' AND view = '" + c.view + "';";
+    }
+    for (int i = 0; i < 3; ++i)
+      sql += "INSERT INTO response (session_id, trial_index, rating, rt_ms, shown_at, answered_at, protocol_hash, app_version, "
+             "condition_id) SELECT 1, " + std::to_string(i) + ", " + std::to_string(i + 2) +
+             ", 700, NULL, 'then', '" + p.hash + "', '0.0.9', condition_id FROM trial WHERE trial_index = " + std::to_string(i) + ";";
+    char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
+    sqlite3_close(raw);
+  }
+  auto st = Store::open(dir / "v3.db");
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  EXPECT_EQ(*(*st)->count_responses(), 3);
+  // Every condition keeps its five factors as its key; the session resumes on the stored schedule.
+  auto rec = (*st)->open_session(p, "p1", "gui", false);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_EQ(rec->answered, (std::set<int>{0, 1, 2}));
+  const Schedule sched = make_schedule(p, 0, 7);
+  ASSERT_EQ(rec->schedule.trials.size(), sched.trials.size());
+  for (size_t i = 0; i < sched.trials.size(); ++i) EXPECT_EQ(rec->schedule.trials[i].condition, sched.trials[i].condition);
+  auto ratings = (*st)->ratings(p.hash);
+  ASSERT_TRUE(ratings.ok());
+  ASSERT_EQ(ratings->size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ((*ratings)[size_t(i)].rating, i + 2);
+    EXPECT_EQ((*ratings)[size_t(i)].value, double(i + 2));  // the rating is the value too
+  }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "v3.db").c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, "SELECT factors FROM condition c JOIN trial t ON t.condition_id = c.id WHERE t.trial_index = 0", -1, &s,
+                     nullptr);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)), sched.trials[0].condition.key());
+  sqlite3_finalize(s);
+  EXPECT_NE(sqlite3_exec(db, "DELETE FROM response", nullptr, nullptr, nullptr), SQLITE_OK);  // still guarded
+  EXPECT_NE(sqlite3_exec(db, "UPDATE response SET value = 0", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+}
+
 TEST(Store, AFullDatabaseIsReportedBeforeTheFirstTrial) {
   // The smallest database that holds the schema: the session and its schedule cannot fit.
   TempDir dir;

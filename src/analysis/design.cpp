@@ -66,8 +66,9 @@ Status factor_means(const Protocol& P, const std::vector<experiment::StoreReader
   Table t = make_table("by_" + f1.name + (f2 ? "_" + f2->name : ""),
                        "Mean " + what + " by " + f1.name + (f2 ? " and " + f2->name : ""), f1.levels,
                        f2 ? f2->levels : std::vector<std::string>{"mean"});
-  t.note = "Each participant's answers in a cell are averaged first; a cell is the mean over participants (n, SD and "
-           "95 % t interval in the CSV)." + std::string(f2 ? " The largest of each row is marked (ties all)." : "");
+  t.intervals = true;
+  t.note = "Each participant's answers in a cell are averaged first; a cell is the mean over participants, with its "
+           "95 % t interval (n and SD in the CSV)." + std::string(f2 ? " The largest of each row is marked (ties all)." : "");
   for (size_t r = 0; r < f1.levels.size(); ++r)
     for (size_t c = 0; c < t.columns.size(); ++c)
       fill(t.cells[r][c], cells.means(f1.levels[r] + "\n" + (f2 ? f2->levels[c] : "")));
@@ -118,6 +119,19 @@ void paired_tables(const Protocol& P, const std::vector<experiment::StoreReader:
     ++shown;
     second_chosen += a.choice == a.second ? 1 : 0;
   }
+  // Rows in the protocol's order of conditions.
+  std::vector<std::string> sorted;
+  for (const experiment::ConditionGroup& part : P.parts)
+    for (const Condition& c : part.conditions) {
+      const std::string pair = c.level(f.name);
+      const size_t bar = pair.find('|');
+      std::string g;
+      for (const auto& [k, v] : c.all())
+        if (k != f.name) g += (g.empty() ? "" : " / ") + v;
+      const std::string row = (groups.size() > 1 ? g + ": " : "") + pair.substr(0, bar) + " vs " + pair.substr(bar + 1);
+      if (by_row.count(row) && std::find(sorted.begin(), sorted.end(), row) == sorted.end()) sorted.push_back(row);
+    }
+  order = sorted;
   std::vector<std::string> rows = order;
   rows.push_back("position: the second (right) chosen");
   Table props = make_table("paired_proportions", "Paired comparison: how often the first-named level was chosen", rows,
@@ -126,6 +140,7 @@ void paired_tables(const Protocol& P, const std::vector<experiment::StoreReader:
                "interval is the exact (Clopper-Pearson) 95 % binomial interval. The last row is the position bias "
                "(0.5: none).";
   props.decimals = 3;
+  props.intervals = true;
   auto put = [&](Cell& c, size_t k, size_t total) {
     if (!total) return;
     c.value = double(k) / double(total);
@@ -141,8 +156,14 @@ void paired_tables(const Protocol& P, const std::vector<experiment::StoreReader:
 
   bool smoothed = false;
   const std::vector<double> thurstone = thurstone_case_v(wins), bt = bradley_terry(wins, &smoothed);
-  Table scale = make_table("paired_scale", "Paired comparison: scale values per level of " + f.name, f.levels,
-                           {"Thurstone Case V", "Bradley-Terry log worth", "chosen", "shown"});
+  std::vector<std::string> level_rows;
+  for (size_t i = 0; i < n; ++i) {
+    double chosen = 0, total = 0;
+    for (size_t j = 0; j < n; ++j) chosen += wins[i][j], total += wins[i][j] + wins[j][i];
+    level_rows.push_back(f.levels[i] + " (chosen " + std::to_string(long(chosen)) + " of " + std::to_string(long(total)) + ")");
+  }
+  Table scale = make_table("paired_scale", "Paired comparison: scale values per level of " + f.name, level_rows,
+                           {"Thurstone Case V", "Bradley-Terry log worth"});
   scale.note = "Pooled over participants and conditions. Thurstone Case V in units of the SD of a difference "
                "(proportions of 0 or 1 clamped to 1/(2n)); Bradley-Terry maximum-likelihood log worths; both of mean 0." +
                std::string(smoothed ? " A level was never (or always) chosen: 0.5 was added to each pair's wins each way "
@@ -151,10 +172,9 @@ void paired_tables(const Protocol& P, const std::vector<experiment::StoreReader:
     double chosen = 0, total = 0;
     for (size_t j = 0; j < n; ++j) chosen += wins[i][j], total += wins[i][j] + wins[j][i];
     if (total <= 0) continue;
+    (void)chosen;
     scale.cells[i][0].value = thurstone[i];
     scale.cells[i][1].value = bt[i];
-    scale.cells[i][2].value = chosen;
-    scale.cells[i][3].value = total;
   }
   scale.decimals = 3;
   an.design_tables.push_back(std::move(scale));
@@ -177,8 +197,9 @@ void matching_tables(const Protocol& P, const std::vector<experiment::StoreReade
     for (const auto& [name, v] : found->second) per_param[name].add(a.condition.describe(), p->second, v);
   }
   Table t = make_table("matching", "Method of adjustment: the mean matched parameters per condition", rows, cols);
+  t.intervals = true;
   t.note = "Each participant's matches of a condition are averaged first; a cell is the mean over participants with "
-           "its 95 % t interval (in the CSV).";
+           "its 95 % t interval.";
   t.decimals = 3;
   for (size_t r = 0; r < rows.size(); ++r)
     for (size_t c = 0; c < cols.size(); ++c) fill(t.cells[r][c], per_param[cols[c]].means(rows[r]));

@@ -111,7 +111,10 @@ std::string tables_markdown(const Analysis& a) {
       o << "| " << t.rows[r] << " |";
       for (const Cell& c : t.cells[r]) {
         const std::string v = c.value ? format_value(*c.value, t.decimals) : "–";
-        o << " " << (c.marked ? "**" + v + "**" : v) << " |";
+        const std::string iv = t.intervals && c.value && c.stats.n
+                                   ? " [" + format_value(c.stats.ci_lo, t.decimals) + ", " + format_value(c.stats.ci_hi, t.decimals) + "]"
+                                   : "";
+        o << " " << (c.marked ? "**" + v + "**" : v) << iv << " |";
       }
       o << "\n";
     }

@@ -29,6 +29,7 @@ struct Table {
   std::vector<std::string> rows, columns;
   std::vector<std::vector<Cell>> cells;  // [row][column]
   int decimals = 2;                      // in print; CSV has full precision
+  bool intervals = false;                // print each cell's 95 % interval beside it
 };
 
 struct TestRow {
