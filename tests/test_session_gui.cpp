@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -349,6 +350,239 @@ TEST(SessionGui, OnScreenTrialsShowTheRendersOfABuiltStimulusSet) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("lacks 1 render(s)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("texture1_back_whole.png"), std::string::npos) << r.output;
+}
+
+// A solid-coloured render for a stimulus set's layout.
+void solid_png(const std::filesystem::path& f, glm::vec3 c, int w = 96, int h = 72) {
+  Image img(w, h, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[k];
+  ASSERT_TRUE(write_image(f, img).ok());
+}
+
+// The mean colour of a box of a screenshot.
+glm::vec3 mean_colour(const Image& img, int x0, int y0, int w, int h) {
+  glm::vec3 sum(0.0f);
+  for (int y = y0; y < y0 + h; ++y)
+    for (int x = x0; x < x0 + w; ++x) sum += glm::vec3(img.at(x, y, 0), img.at(x, y, 1), img.at(x, y, 2));
+  return sum / float(w * h);
+}
+
+TEST(SessionGui, TheParticipantFormIsAskedFirstThenASliderIsSetByKeys) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  test::write_file(dir / "p.toml", R"([study]
+name = "slider-gui"
+[factors]
+medium = ["wax", "milk"]
+[response]
+method = "slider"
+min = 0
+max = 10
+start = 5
+step = 1
+labels = ["opaque", "transparent"]
+[participant_info]
+age = { label = "Age", type = "integer", min = 18, max = 99 }
+vision = { label = "Vision", type = "choice", options = ["normal", "corrected"] }
+[design]
+shuffle_within_block = false
+)");
+  const pid_t pid = start(dir / "p.toml", "f1", dir / "s.db");
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(800ms);
+  keys("Return");  // an empty form is refused: the session stays on its first screen
+  ASSERT_EQ(sh("xdotool type --delay 120 17"), 0);  // under the minimum age, refused too
+  keys("Return");
+  keys("BackSpace BackSpace");
+  ASSERT_EQ(sh("xdotool type --delay 120 34"), 0);
+  keys("Tab");
+  ASSERT_EQ(sh("xdotool type --delay 120 normal"), 0);
+  keys("Return");  // stored; on to the instructions
+  keys("Return Return");
+  keys("Right Right Return");  // 5 + 2
+  keys("Left Left Left Return");  // 5 - 3
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const auto values = rows_of(dir / "s.db",
+                              "SELECT r.value, r.rating IS NULL FROM response r JOIN session s ON s.id = r.session_id "
+                              "WHERE s.participant_id = ? ORDER BY r.trial_index",
+                              "f1");
+  ASSERT_EQ(values.size(), 2u);
+  EXPECT_EQ(std::stod(values[0][0]), 7.0);
+  EXPECT_EQ(std::stod(values[1][0]), 2.0);
+  EXPECT_EQ(values[0][1], "1");  // a slider has no rating
+  const auto info = rows_of(dir / "s.db", "SELECT field, value FROM participant_info WHERE participant_id = ? ORDER BY field", "f1");
+  ASSERT_EQ(info.size(), 2u);
+  EXPECT_EQ(info[0], (std::vector<std::string>{"age", "34"}));
+  EXPECT_EQ(info[1], (std::vector<std::string>{"vision", "normal"}));
+  // The session's CSV beside the database, a row per trial; the event log has the refusals.
+  const std::string csv = test::read_file(dir / "s-sessions" / "study-sliderGui_subject-f1_session-1_data.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  const std::string events = test::read_file(dir / "s-sessions" / "study-sliderGui_subject-f1_session-1_events.tsv");
+  EXPECT_NE(events.find("form\trefused: slider-gui: participant_info.age (Age): required, and left empty"), std::string::npos);
+  EXPECT_NE(events.find("17 is outside 18 to 99"), std::string::npos);
+  EXPECT_NE(events.find("\tkey\tRight"), std::string::npos);
+  EXPECT_NE(events.find("\tonset\t"), std::string::npos);
+}
+
+TEST(SessionGui, APairedComparisonShowsBothSideBySideInBothPositions) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
+  std::filesystem::create_directories(renders);
+  const glm::vec3 red{0.8f, 0.1f, 0.1f}, blue{0.1f, 0.2f, 0.9f};
+  solid_png(renders / "none_top_whole.png", red);
+  solid_png(renders / "texture1_top_whole.png", blue);
+  test::write_file(dir / "p.toml", R"([study]
+name = "paired-gui"
+[stimuli]
+geometries = ["bunny"]
+textures = ["none", "texture1"]
+set = "set"
+[factors]
+lighting = ["top"]
+area = ["whole"]
+[response]
+method = "paired"
+factor = "texture"
+[design]
+repetitions = 2
+)");
+  const pid_t pid = start(dir / "p.toml", "c1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return Left Right");  // the left one, then the right one
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const auto rows = rows_of(dir / "s.db",
+                            "SELECT t.first_level, t.second_level, r.choice FROM response r JOIN trial t ON t.session_id = "
+                            "r.session_id AND t.trial_index = r.trial_index JOIN session s ON s.id = r.session_id WHERE "
+                            "s.participant_id = ? ORDER BY r.trial_index",
+                            "c1");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0][2], rows[0][0]);  // Left: the first shown
+  EXPECT_EQ(rows[1][2], rows[1][1]);  // Right: the second
+  EXPECT_NE(rows[0][0], rows[1][0]);  // the pair in both positions
+  // Each screenshot: the first level's render on the left half, the second's on the right.
+  for (int i = 0; i < 2; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "trial-%03d.png", i);
+    Result<Image> shot = read_image(dir / "shots" / name);
+    ASSERT_TRUE(shot.ok());
+    const glm::vec3 left = mean_colour(*shot, 206, 209, 100, 100), right = mean_colour(*shot, 718, 209, 100, 100);
+    const glm::vec3 want_left = rows[size_t(i)][0] == "none" ? red : blue, want_right = rows[size_t(i)][1] == "none" ? red : blue;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(left[k], want_left[k], 2.0 / 255) << name;
+      EXPECT_NEAR(right[k], want_right[k], 2.0 / 255) << name;
+    }
+  }
+}
+
+TEST(SessionGui, AMatchAdjustsTheLiveShaderAndStoresItsTrajectory) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const glm::vec3 green{0.1f, 0.7f, 0.2f};
+  solid_png(dir / "target.png", green, 80, 80);
+  test::write_file(dir / "p.toml", R"([study]
+name = "match-gui"
+[factors]
+reference = ["t1"]
+[response]
+method = "matching"
+target_factor = "reference"
+parameters.rho_d = { min = 0, max = 1, start = 0.5, step = 0.05 }
+parameters.alpha = { min = 0.02, max = 0.5, start = 0.2, step = 0.02 }
+targets.t1 = { image = "target.png" }
+[design]
+repetitions = 2
+shuffle_within_block = false
+)");
+  const pid_t pid = start(dir / "p.toml", "m1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return");
+  std::this_thread::sleep_for(500ms);
+  keys("q q q e Return");  // rho_d 0.5 -> 0.65, alpha 0.2 -> 0.22
+  std::this_thread::sleep_for(500ms);
+  keys("a Return");  // rho_d 0.45
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const auto params = rows_of(dir / "s.db",
+                              "SELECT r.trial_index, p.name, p.value FROM response_parameter p JOIN response r ON r.id = "
+                              "p.response_id JOIN session s ON s.id = r.session_id WHERE s.participant_id = ? "
+                              "ORDER BY r.trial_index, p.name",
+                              "m1");
+  ASSERT_EQ(params.size(), 4u);
+  EXPECT_EQ(params[0][1], "alpha");
+  EXPECT_NEAR(std::stod(params[0][2]), 0.22, 1e-9);
+  EXPECT_NEAR(std::stod(params[1][2]), 0.65, 1e-9);
+  EXPECT_NEAR(std::stod(params[2][2]), 0.2, 1e-9);
+  EXPECT_NEAR(std::stod(params[3][2]), 0.45, 1e-9);
+  // The trajectory: the start and one step per key press, timed from the onset.
+  const auto steps = rows_of(dir / "s.db",
+                             "SELECT a.trial_index, a.parameters, a.t_ms FROM adjustment a JOIN session s ON s.id = "
+                             "a.session_id WHERE s.participant_id = ? ORDER BY a.trial_index, a.step",
+                             "m1");
+  ASSERT_EQ(steps.size(), 5u + 2u);
+  EXPECT_EQ(steps[0][1], "rho_d=0.5;alpha=0.20000000000000001");
+  EXPECT_EQ(std::stod(steps[0][2]), 0.0);
+  for (int i = 1; i < 5; ++i) EXPECT_GT(std::stod(steps[size_t(i)][2]), std::stod(steps[size_t(i - 1)][2]));
+  // The target is shown beside the live stimulus, not over it.
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  const glm::vec3 target = mean_colour(*shot, 718, 209, 100, 100);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(target[k], green[k], 2.0 / 255);
+  const glm::vec3 live = mean_colour(*shot, 206, 209, 100, 100);
+  EXPECT_GT(std::abs(live[1] - green[1]) + std::abs(live[0] - green[0]), 0.05f);  // the live render, not the target
+}
+
+TEST(SessionGui, ADisplayProfileDrawsTheStimulusAtItsVisualAngle) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
+  std::filesystem::create_directories(renders);
+  solid_png(renders / "none_top_whole.png", {0.9f, 0.9f, 0.9f}, 96, 96);
+  // 1024 px over 40 cm at 50 cm: 5 degrees are 2 x 50 x tan(2.5 deg) = 4.366 cm = 111.8 px.
+  test::write_file(dir / "p.toml", R"([study]
+name = "display-gui"
+[scale]
+values = [0, 1]
+[stimuli]
+geometries = ["bunny"]
+textures = ["none"]
+set = "set"
+[factors]
+lighting = ["top"]
+area = ["whole"]
+[display]
+width_cm = 40
+width_px = 1024
+distance_cm = 50
+stimulus_deg = 5
+gamma = 2.2
+)");
+  const pid_t pid = start(dir / "p.toml", "d1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 1");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  // The stimulus spans 112 px about the region's centre (512, 259): in at +-50, out at +-62.
+  const float px = float(2 * 50 * std::tan(2.5 * M_PI / 180) / 40 * 1024);
+  EXPECT_NEAR(px, 111.8f, 0.1f);
+  // The image's drive value: sRGB 0.9 decoded to linear, then through the 2.2 gamma's inverse.
+  const float lin = std::pow((0.9f + 0.055f) / 1.055f, 2.4f), drive = std::pow(lin, 1.0f / 2.2f);
+  for (int dx : {-50, 0, 50}) EXPECT_NEAR(shot->at(512 + dx, 259, 0), drive, 2.0 / 255) << dx;
+  for (int dx : {-62, 62}) EXPECT_LT(shot->at(512 + dx, 259, 0), 0.3f) << dx;
+  for (int dy : {-62, 62}) EXPECT_LT(shot->at(512, 259 + dy, 0), 0.3f) << dy;
 }
 
 }  // namespace

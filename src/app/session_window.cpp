@@ -305,7 +305,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
   std::vector<std::array<char, 128>> form(P.participant_info.size());
   for (auto& f : form) f.fill('\0');
   std::string form_error;
-  bool focus_form = true;
+  int focus_field = 0;  // the form field to give the keyboard next frame (-1: none)
   // The trial's response state.
   int state_trial = -1;
   float slider = float(P.slider.start);
@@ -386,6 +386,10 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
           if (!checked) {
             form_error = checked.error().message;
             log.event("form", "refused: " + form_error);
+            // Enter left the field: the keyboard goes back to the field that was refused.
+            focus_field = 0;
+            for (size_t i = 0; i < P.participant_info.size(); ++i)
+              if (form_error.find("participant_info." + P.participant_info[i].name + " ") != std::string::npos) focus_field = int(i);
           } else if (Status r = store.record_info(P, participant, *checked); !r) {
             form_error = r.error().message;
           } else {
@@ -596,9 +600,9 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
           for (const std::string& o : f.options) opts += (opts.empty() ? "" : " / ") + o;
           label += " (" + opts + ")";
         }
-        if (i == 0 && focus_form) {
+        if (int(i) == focus_field) {
           ImGui::SetKeyboardFocusHere();
-          focus_form = false;
+          focus_field = -1;
         }
         ImGui::InputText((label + "##" + f.name).c_str(), form[i].data(), form[i].size());
       }
