@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <sqlite3.h>
+#include <algorithm>
 #include <map>
 
 #include "experiment/protocol.h"
@@ -205,6 +206,48 @@ TEST(SessionHeadless, AnswersComeFromTheCsvByCondition) {
                          "' --headless --responses '" + (dir / "short.csv").string() + "'");
   EXPECT_EQ(part.code, 2);
   EXPECT_NE(part.output.find("no rating for trial"), std::string::npos) << part.output;
+}
+
+TEST(SessionHeadless, EveryShippedProtocolRunsSimulatedAndTheFormAndRowComeFromTheCommandLine) {
+  TempDir dir;
+  const std::string protocols = std::string(LUCENT_SOURCE_DIR) + "/protocols/";
+  for (const char* name : {"slider-translucency", "paired-texture", "matching-shader", "conditions-example"}) {
+    test::ProcessRun r = run("", "session '" + protocols + name + ".toml' --participant s1 --db '" +
+                                     (dir / (std::string(name) + ".db")).string() + "' --simulate 5");
+    EXPECT_EQ(r.code, 0) << name << ": " << r.output;
+    EXPECT_NE(r.output.find("finished:"), std::string::npos) << r.output;
+    test::ProcessRun t = run("", "tables --db '" + (dir / (std::string(name) + ".db")).string() + "' --out '" +
+                                     (dir / name).string() + "' --format csv,md,psychds");
+    EXPECT_EQ(t.code, 0) << name << ": " << t.output;
+  }
+  // A required field left empty is refused before the first trial, naming the field; nothing is stored.
+  const std::string slider = protocols + "slider-translucency.toml";
+  test::ProcessRun bad = run("", "session '" + slider + "' --participant P07 --db '" + (dir / "f.db").string() +
+                                     "' --headless --responses x.csv --info vision=normal");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("participant_info.age (Age (years)): required, and left empty"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "f-sessions"));
+  // --info and --latin-row participant: P07 takes row 6 (of the 2 rows the lighting blocks have: 0).
+  std::string csv = "participant,geometry,texture,lighting,value\n";
+  for (const char* g : {"dragon", "bunny", "buddha", "armadillo"})
+    for (const char* t : {"none", "texture1", "texture2"})
+      for (const char* l : {"diffused", "back"})
+        for (int rep = 0; rep < 2; ++rep) csv += std::string("P07,") + g + "," + t + "," + l + ",42.5\n";
+  test::write_file(dir / "v.csv", csv);
+  test::ProcessRun ok = run("", "session '" + slider + "' --participant P07 --db '" + (dir / "f.db").string() +
+                                    "' --headless --responses '" + (dir / "v.csv").string() +
+                                    "' --info age=41,vision=corrected --latin-row participant");
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("Latin-square row 6"), std::string::npos) << ok.output;
+  const std::string data = test::read_file(dir / "f-sessions" / "study-sliderTranslucency_subject-P07_session-1_data.csv");
+  EXPECT_EQ(std::count(data.begin(), data.end(), '\n'), 49);
+  EXPECT_NE(data.find(",42.5,"), std::string::npos);
+  test::ProcessRun t = run("", "tables --db '" + (dir / "f.db").string() + "' --out '" + (dir / "ft").string() + "' --format csv");
+  ASSERT_EQ(t.code, 0) << t.output;
+  EXPECT_EQ(test::read_file(dir / "ft" / "participants.tsv"), "participant_id\tage\tvision\thandedness\nP07\t41\tcorrected\tn/a\n");
+  EXPECT_NE(t.output.find("1 live participant(s) on 2 Latin-square rows (1, 0): the block order is unbalanced"),
+            std::string::npos)
+      << t.output;
 }
 
 TEST(ImportCli, RefusesABadFileWholeAndImportsAGoodOne) {

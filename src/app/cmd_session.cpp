@@ -2,6 +2,7 @@
 // The headless driver here and the window (session_window.cpp) call the same SessionRunner.
 #include <cstdio>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "app/cli.h"
@@ -113,7 +114,7 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
   std::fflush(stdout);  // progress is visible even if the process is killed
   for (int i = 0; i < 3; ++i)
     if (Status s = runner.next(); !s) return report(s.error());  // welcome, instructions, training
-  std::map<std::string, size_t> used;
+  std::map<std::string, std::set<size_t>> used;
   while (runner.stage() != Stage::Finished) {
     if (runner.stage() == Stage::Break) {
       if (Status s = runner.next(); !s) return report(s.error());
@@ -126,18 +127,21 @@ int run_headless(const Args& args, Opened& o, const std::string& participant) {
       answer = simulated_answer(o.protocol, t, mix64(uint64_t(*sim_seed)) ^ Fnv1a().add(participant.data(), participant.size()).h);
     } else {
       auto& list = answers[t.condition.describe()];
-      size_t& k = used[t.condition.describe()];
-      // Repetitions of a condition take the file's rows for it in order.
+      std::set<size_t>& taken = used[t.condition.describe()];
+      // Repetition r of a condition takes the file's r-th row for it, or its first row not yet
+      // taken (repetitions are shuffled within their block).
       size_t skip = size_t(t.repetition);
-      if (skip >= list.size() || k > skip) skip = k;
+      if (skip >= list.size() || taken.count(skip))
+        for (skip = 0; skip < list.size() && taken.count(skip); ++skip) {
+        }
       if (skip >= list.size())
         return report(Error::bad_input(*args.value("responses") + (o.protocol.method == Method::Slider ? ": no value for trial " : ": no rating for trial ") + std::to_string(t.index) +
                                        " (" + t.condition.describe() + ", repetition " +
                                        std::to_string(t.repetition + 1) + "); the session stops here and resumes later"));
+      taken.insert(skip);
       if (list[skip].value) answer.value = list[skip].value;
       else answer.rating = list[skip].rating;
       answer.rt_ms = list[skip].rt_ms;
-      k = skip + 1;
     }
     if (Status s = runner.respond(answer); !s) return report(s.error());
     if (runner.answered() % 20 == 0 || runner.stage() == Stage::Finished)
