@@ -585,5 +585,45 @@ gamma = 2.2
   for (int dy : {-62, 62}) EXPECT_LT(shot->at(512, 259 + dy, 0), 0.3f) << dy;
 }
 
+TEST(SessionGui, ALocalTrialShowsTheWholeObjectWithTheAreaMarked) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
+  std::filesystem::create_directories(renders);
+  const glm::vec3 whole{0.2f, 0.3f, 0.8f}, zoom{0.8f, 0.2f, 0.2f};
+  solid_png(renders / "none_top_whole.png", whole);
+  solid_png(renders / "none_top_local.png", zoom);
+  test::write_file(renders / "local_mark.json", R"({"u": 0.5, "v": 0.5, "radius": 0.25})");
+  test::write_file(dir / "p.toml", R"([study]
+name = "local-gui"
+[scale]
+values = [0, 1]
+[stimuli]
+geometries = ["bunny"]
+textures = ["none"]
+set = "set"
+[factors]
+lighting = ["top"]
+area = ["local"]
+)");
+  const pid_t pid = start(dir / "p.toml", "l1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 1");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  // The whole render fills the region's height (518 px) about its centre (512, 259), not the zoom;
+  // the ring (radius 0.25 of the height, 129.5 px) is yellow.
+  const glm::vec3 centre = mean_colour(*shot, 482, 229, 60, 60);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(centre[k], whole[k], 2.0 / 255);
+  const glm::vec3 ring = mean_colour(*shot, 510, 129, 4, 2);
+  EXPECT_GT(ring[0], 0.85f);
+  EXPECT_GT(ring[1], 0.75f);
+  EXPECT_LT(ring[2], 0.3f);
+}
+
 }  // namespace
 }  // namespace lucent

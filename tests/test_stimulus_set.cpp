@@ -68,6 +68,15 @@ TEST(StimulusSet, BuildsOnceRebuildsOnlyWhatChangedAndIsolatesFailures) {
                         "scene/export/scene_texture1/scene_texture1.3mf", "scene/export/scene_none/scene_none.3mf",
                         "scene/renders/texture1_back_local.png", "scene/renders/none_diffused_whole.png"})
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  // The local area marked on the whole renders: the target (0.5, 0.8, 0.5) of the box is above
+  // the middle (v < 0.5, from the top); the ring's radius is the local view's share of the whole
+  // view's height, 0.5 x margin 0.5 / 1.1.
+  const auto mark = nlohmann::json::parse(test::read_file(out / "scene/renders/local_mark.json"));
+  EXPECT_NEAR(mark["radius"].get<double>(), 0.5 * 0.5 / 1.1, 1e-6);
+  EXPECT_GT(mark["u"].get<double>(), 0.3);
+  EXPECT_LT(mark["u"].get<double>(), 0.7);
+  EXPECT_LT(mark["v"].get<double>(), 0.45);
+  EXPECT_GT(mark["v"].get<double>(), 0.0);
   const auto m = nlohmann::json::parse(test::read_file(out / "manifest.json"));
   ASSERT_EQ(m["geometries"].size(), 2u);
   EXPECT_EQ(m["geometries"][0]["stages"]["bake"]["status"], "built");

@@ -14,6 +14,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <tuple>
 
@@ -287,6 +288,32 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
   for (const auto& [level, target] : P.matching.targets)
     if (!target.image.empty())
       if (Status s = preload(target.image); !s) return report(s.error());
+  // A set's local area, marked on its whole renders (local_mark.json, written by lucent stimuli
+  // build): a local trial shows the whole object with the area ringed, not a zoom.
+  struct Mark {
+    float u = 0, v = 0, radius = 0;
+  };
+  std::map<std::string, Mark> marks;
+  if (from_set)
+    for (const std::string& g : P.geometries) {
+      const std::filesystem::path f = *P.screen_set / g / "renders" / "local_mark.json";
+      if (!std::filesystem::is_regular_file(f)) continue;
+      std::ifstream in(f);
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.contains("u") || !j.contains("v") || !j.contains("radius"))
+        return report(Error::bad_input(f.string() + ": not a local-area mark (u, v, radius)"));
+      marks[g] = {j["u"].get<float>(), j["v"].get<float>(), j["radius"].get<float>()};
+      for (const Trial& t : runner.record().schedule.trials)
+        if (t.condition.geometry == g && t.condition.area == "local") {
+          Condition whole = t.condition;
+          whole.set("area", "whole");
+          const auto [a, b] = split_pair(whole.texture);
+          for (const std::string& tex : P.method == Method::Paired && P.paired.factor == "texture"
+                                            ? std::vector<std::string>{a, b}
+                                            : std::vector<std::string>{whole.texture})
+            if (Status s = preload(set_image(whole, tex)); !s) return report(s.error());
+        }
+    }
 
   bool confirm_close = false;
   std::string error, size_note;
@@ -536,10 +563,16 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
           continue;
         }
         if (from_set && level != "match") {
-          const Texture& tx = textures[set_image(shown, shown.texture).string()];
+          const auto mark = shown.area == "local" ? marks.find(shown.geometry) : marks.end();
+          Condition drawn = shown;
+          if (mark != marks.end()) drawn.set("area", "whole");
+          const Texture& tx = textures[set_image(drawn, drawn.texture).string()];
           const Box b = place(region, tx.w, tx.h, P.display, screen_px, size_note);
-          ImGui::GetBackgroundDrawList()->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(tx.id)),
-                                                   ImVec2(b.x, b.y), ImVec2(b.x + b.w, b.y + b.h));
+          ImDrawList* dl = ImGui::GetBackgroundDrawList();
+          dl->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(tx.id)), ImVec2(b.x, b.y), ImVec2(b.x + b.w, b.y + b.h));
+          if (mark != marks.end())
+            dl->AddCircle(ImVec2(b.x + mark->second.u * b.w, b.y + mark->second.v * b.h), mark->second.radius * b.h,
+                          IM_COL32(255, 230, 0, 255), 64, std::max(2.0f, b.h / 160.0f));
           continue;
         }
         LoadedStimulus* stim = nullptr;

@@ -4,6 +4,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -13,6 +14,8 @@
 #include <mutex>
 #include <thread>
 
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
 #include <nlohmann/json.hpp>
 
 #include "render/stimulus_file.h"
@@ -563,6 +566,26 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
         Result<LoadedStimulus> loaded = load_stimulus_files(base);
         if (!loaded) return loaded.error();
         LoadedStimulus stim = std::move(loaded).value();
+        if (kind == set.make.front() &&
+            std::find(set.areas.begin(), set.areas.end(), "local") != set.areas.end()) {
+          // Where the local view looks, marked on the whole view (an on-screen session shows the
+          // whole object with the area marked): the local target projected by the whole view's
+          // camera, the ring's radius the local view's share of the whole view's height.
+          StimulusSpec whole = base;
+          whole.width = set.width;
+          whole.height = set.height;
+          stim.spec = whole;
+          const StimulusScene sc = stim.scene();
+          const Bounds bb = compute_bounds(*stim.mesh);
+          const glm::vec3 p = bb.lo + g.local_target * bb.extent();
+          const glm::vec4 clip = sc.camera.projection(float(whole.width) / float(whole.height)) * sc.camera.view() * glm::vec4(p, 1.0f);
+          const float u = 0.5f * (clip.x / clip.w + 1.0f), v = 0.5f * (1.0f - clip.y / clip.w);
+          const float radius = 0.5f * g.local_margin / whole.margin;
+          const nlohmann::json mark = {{"u", u}, {"v", v}, {"radius", radius},
+                                       {"about", "the local area on the whole renders: u, v and radius as fractions of the "
+                                                 "image's width, height (from the top) and height"}};
+          if (Status st = write_text_file(dir / "local_mark.json", mark.dump(2) + "\n"); !st) return st;
+        }
         for (LightingPreset light : set.lightings)
           for (const std::string& area : set.areas) {
             StimulusSpec spec = base;
