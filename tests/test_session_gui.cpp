@@ -625,5 +625,91 @@ area = ["local"]
   EXPECT_LT(ring[2], 0.3f);
 }
 
+TEST(SessionGui, DynamicViewOnScreenIsTurnedByTheParticipant) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/default-opaque-diffused.toml";
+  test::write_file(dir / "p.toml", R"([study]
+name = "dynamic-gui"
+[scale]
+values = [0, 1, 2]
+[stimuli]
+geometries = ["scene"]
+textures = ["none"]
+[stimuli.screen]
+scene.none = ")" + ex + R"("
+[factors]
+lighting = ["top"]
+view = ["dynamic"]
+)");
+  const pid_t pid = start(dir / "p.toml", "v1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return");
+  std::this_thread::sleep_for(600ms);
+  keys("Right Right Right");  // 30 degrees about the object
+  std::this_thread::sleep_for(600ms);
+  keys("2");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  EXPECT_EQ(stored(dir / "s.db", "v1").ratings, (std::vector<int>{2}));
+  const std::string events = test::read_file(dir / "s-sessions" / "study-dynamicGui_subject-v1_session-1_events.tsv");
+  EXPECT_NE(events.find("\tview\tazimuth +30 elevation +0"), std::string::npos) << events;
+  Result<Image> first = read_image(dir / "shots" / "trial-000.png");
+  Result<Image> turned = read_image(dir / "shots" / "trial-000-view03.png");
+  ASSERT_TRUE(first.ok() && turned.ok());
+  // The object turned: its picture in the stimulus region changed.
+  EXPECT_GT(middle_difference(stimulus_region(*first), stimulus_region(*turned)), 0.01);
+}
+
+TEST(SessionGui, APairedComparisonInSequenceAnswersOnlyAfterBothWereShown) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::filesystem::path renders = dir / "set" / "bunny" / "renders";
+  std::filesystem::create_directories(renders);
+  const glm::vec3 red{0.8f, 0.1f, 0.1f}, blue{0.1f, 0.2f, 0.9f};
+  solid_png(renders / "none_top_whole.png", red);
+  solid_png(renders / "texture1_top_whole.png", blue);
+  test::write_file(dir / "p.toml", R"([study]
+name = "sequence-gui"
+[stimuli]
+geometries = ["bunny"]
+textures = ["none", "texture1"]
+set = "set"
+[factors]
+lighting = ["top"]
+area = ["whole"]
+[response]
+method = "paired"
+factor = "texture"
+layout = "sequence"
+)");
+  const pid_t pid = start(dir / "p.toml", "q1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return");
+  std::this_thread::sleep_for(300ms);
+  keys("1");  // while the first is still on screen: not an answer yet
+  std::this_thread::sleep_for(3000ms);
+  keys("2");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  const auto rows = rows_of(dir / "s.db",
+                            "SELECT t.first_level, t.second_level, r.choice, r.rt_ms FROM response r JOIN trial t ON "
+                            "t.session_id = r.session_id AND t.trial_index = r.trial_index JOIN session s ON s.id = "
+                            "r.session_id WHERE s.participant_id = ?",
+                            "q1");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][2], rows[0][1]);  // 2: the second shown
+  EXPECT_GT(std::stod(rows[0][3]), 2500.0);  // answered after both were shown
+  // The first frame shows the first level alone, over the whole region.
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  const glm::vec3 c = mean_colour(*shot, 462, 209, 100, 100), want = rows[0][0] == "none" ? red : blue;
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[k], want[k], 2.0 / 255);
+}
+
 }  // namespace
 }  // namespace lucent

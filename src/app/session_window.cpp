@@ -339,6 +339,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
   std::vector<double> params;
   std::vector<Response::Step> trajectory;
   float azimuth = 0, elevation = 0;  // the participant's rotation (dynamic view, live renders)
+  int view_changes = 0, shot_views = 0;  // rotations of this trial, and how many have a screenshot
   double onset_time = 0, last_frame = glfwGetTime();
   int frames = 0, dropped = 0;
 
@@ -349,6 +350,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
     trajectory.clear();
     trajectory.push_back({0.0, params});
     azimuth = elevation = 0;
+    view_changes = shot_views = 0;
     frames = dropped = 0;
   };
   auto since_onset_ms = [&]() { return (glfwGetTime() - onset_time) * 1000.0; };
@@ -485,11 +487,19 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
           }
         }
         // A participant-controlled rotation in dynamic view (live renders).
-        if (t.condition.view == "dynamic" && P.method != Method::Slider && P.method != Method::Paired) {
+        if (t.condition.view == "dynamic" && present == Presentation::Screen && !from_set && P.method != Method::Slider &&
+            P.method != Method::Paired) {
+          const float a0 = azimuth, e0 = elevation;
           if (key == GLFW_KEY_LEFT) azimuth -= 10;
           if (key == GLFW_KEY_RIGHT) azimuth += 10;
           if (key == GLFW_KEY_UP) elevation = std::min(80.0f, elevation + 10);
           if (key == GLFW_KEY_DOWN) elevation = std::max(-80.0f, elevation - 10);
+          if (azimuth != a0 || elevation != e0) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "azimuth %+.0f elevation %+.0f", double(azimuth), double(elevation));
+            log.event("view", buf);
+            ++view_changes;
+          }
         }
       }
       if (!s) {
@@ -702,6 +712,13 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
       if (Status s = write_image(std::filesystem::path(*shot_dir) / name, read_framebuffer(fw, fh)); !s)
         std::cerr << "lucent session: " << s.error().message << "\n";
       shot_trial = t->index;
+    } else if (t && shot_dir && shot_views < view_changes && error.empty()) {
+      // A rotated view is recorded too: trial-NNN-viewKK.png.
+      char name[40];
+      std::snprintf(name, sizeof name, "trial-%03d-view%02d.png", t->index, view_changes);
+      if (Status s = write_image(std::filesystem::path(*shot_dir) / name, read_framebuffer(fw, fh)); !s)
+        std::cerr << "lucent session: " << s.error().message << "\n";
+      shot_views = view_changes;
     }
     window.swap_buffers();
     // The onset is the swap that first showed the trial; frame intervals over two refresh

@@ -297,6 +297,11 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
     if (conditions_csv) {
       csv_text = *conditions_csv;
     } else {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(fp, ec))
+        return Error::bad_input(r.where(cf, "design.conditions") + ": " + fp.string() + " is not a file");
+      if (std::filesystem::file_size(fp, ec) > (16u << 20))
+        return Error::bad_input(r.where(cf, "design.conditions") + ": " + fp.string() + " is over 16 MiB (a conditions file lists conditions, not trials)");
       std::ifstream in(fp, std::ios::binary);
       if (!in) return Error::bad_input(r.where(cf, "design.conditions") + ": cannot open " + fp.string());
       std::ostringstream ss;
