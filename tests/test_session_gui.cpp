@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <csignal>
 #include <thread>
@@ -709,6 +710,73 @@ layout = "sequence"
   ASSERT_TRUE(shot.ok());
   const glm::vec3 c = mean_colour(*shot, 462, 209, 100, 100), want = rows[0][0] == "none" ? red : blue;
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[k], want[k], 2.0 / 255);
+}
+
+TEST(SessionGui, ACalibratedLiveRenderIsDrivenThroughTheScreensInverseResponse) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/default-opaque-diffused.toml";
+  // 300 px on a 40 cm, 1024-pixel screen at 50 cm: 2 atan(5.859 / 50) = 13.366 degrees.
+  const double deg = 2 * std::atan(300.0 / 1024 * 40 / 2 / 50) * 180 / M_PI;
+  test::write_file(dir / "p.toml", R"([study]
+name = "calibrated-gui"
+[scale]
+values = [0, 1]
+[stimuli]
+geometries = ["scene"]
+textures = ["none"]
+[stimuli.screen]
+scene.none = ")" + ex + R"("
+[factors]
+lighting = ["top"]
+[display]
+width_cm = 40
+width_px = 1024
+distance_cm = 50
+gamma = 1.6
+stimulus_deg = )" + std::to_string(deg) + "\n");
+  const pid_t pid = start(dir / "p.toml", "g1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 1");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  // The offline render at the stimulus's 300 px, decoded from sRGB and driven through gamma 1.6.
+  int w = 0, h = 0;
+  {
+    const std::string spec = test::read_file(ex);
+    auto value = [&](const char* key, int fallback) {
+      const size_t at = spec.find(std::string("\n") + key + " = ");
+      return at == std::string::npos ? fallback : std::stoi(spec.substr(at + std::strlen(key) + 4));
+    };
+    w = value("width", 800);
+    h = value("height", 600);
+  }
+  const int rw = 300, rh = int(300.0 * h / w);
+  const std::filesystem::path out = dir / "offline.png";
+  ASSERT_EQ(test::run_command(std::string("'") + LUCENT_BINARY + "' render '" + ex + "' --lighting top --width " +
+                              std::to_string(rw) + " --height " + std::to_string(rh) + " --out '" + out.string() + "'").code, 0);
+  Result<Image> ref = read_image(out);
+  ASSERT_TRUE(ref.ok());
+  const int x0 = int(0.5f * (1024 - rw)), y0 = int(0.5f * (518 - rh));
+  double diff = 0;
+  int n = 0;
+  for (int y = rh / 2 - 30; y < rh / 2 + 30; ++y)
+    for (int x = rw / 2 - 40; x < rw / 2 + 40; ++x)
+      for (int c = 0; c < 3; ++c, ++n) {
+        const float lin = ref->at(x, y, c) <= 0.04045f ? ref->at(x, y, c) / 12.92f : std::pow((ref->at(x, y, c) + 0.055f) / 1.055f, 2.4f);
+        diff += std::abs(shot->at(x0 + x, y0 + y, c) - std::pow(lin, 1.0f / 1.6f));
+      }
+  EXPECT_LT(diff / n, 3.0 / 255) << "mean difference " << diff / n;
+  // And not the uncorrected sRGB picture: gamma 1.6 drives mid-greys visibly higher.
+  double srgb = 0;
+  for (int y = rh / 2 - 30; y < rh / 2 + 30; ++y)
+    for (int x = rw / 2 - 40; x < rw / 2 + 40; ++x)
+      for (int c = 0; c < 3; ++c) srgb += std::abs(shot->at(x0 + x, y0 + y, c) - ref->at(x, y, c));
+  EXPECT_GT(srgb / n, 4.0 * diff / n);
 }
 
 }  // namespace

@@ -87,26 +87,28 @@ Layout layout(int fw, int fh, bool trial, bool strip) {
   return l;
 }
 
+// The drive value (0..1) that gives linear luminance `lin` (0..1 of the screen's range): the
+// inverse of the display profile's gamma, or of its measured, rising LUT.
+float drive_of(float lin, const DisplayProfile& d) {
+  lin = std::clamp(lin, 0.0f, 1.0f);
+  if (d.lut.size() >= 2) {
+    const std::vector<double>& lut = d.lut;
+    const double target = lut.front() + double(lin) * (lut.back() - lut.front());
+    size_t k = 1;
+    while (k + 1 < lut.size() && lut[k] < target) ++k;
+    const double t = std::clamp((target - lut[k - 1]) / (lut[k] - lut[k - 1]), 0.0, 1.0);
+    return float((double(k - 1) + t) / double(lut.size() - 1));
+  }
+  return std::pow(lin, float(1.0 / d.gamma));
+}
+
 // An image's drive values for the display profile: the sRGB-encoded picture decoded to linear
-// light, then through the inverse of the screen's response (its gamma, or the measured LUT).
+// light, then through the screen's inverse response.
 Image for_display(Image img, const DisplayProfile& d) {
   if (!d.set) return img;
   for (size_t i = 0; i < img.pixels.size(); ++i) {
     if (img.channels == 4 && i % 4 == 3) continue;
-    const float lin = srgb_decode(std::clamp(img.pixels[i], 0.0f, 1.0f));
-    float drive = 0;
-    if (d.lut.size() >= 2) {
-      // Luminance rises with the input level: invert the piecewise-linear response.
-      const std::vector<double>& lut = d.lut;
-      const double target = lut.front() + double(lin) * (lut.back() - lut.front());
-      size_t k = 1;
-      while (k + 1 < lut.size() && lut[k] < target) ++k;
-      const double t = std::clamp((target - lut[k - 1]) / (lut[k] - lut[k - 1]), 0.0, 1.0);
-      drive = float((double(k - 1) + t) / double(lut.size() - 1));
-    } else {
-      drive = std::pow(lin, float(1.0 / d.gamma));
-    }
-    img.pixels[i] = drive;
+    img.pixels[i] = drive_of(srgb_decode(std::clamp(img.pixels[i], 0.0f, 1.0f)), d);
   }
   return img;
 }
@@ -260,6 +262,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
   // Every image a trial can show, preloaded (and corrected for the display profile) before the
   // first trial, so that no trial waits on a file.
   std::map<std::string, Texture> textures;
+  GLuint live_texture = 0;  // a calibrated live render's drive values
   auto preload = [&](const std::filesystem::path& f) -> Status {
     if (textures.count(f.string())) return {};
     Result<Image> img = read_image(f);
@@ -609,6 +612,28 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
         stim->spec.azimuth_deg += azimuth;
         stim->spec.elevation_deg = std::clamp(stim->spec.elevation_deg + elevation, -85.0f, 85.0f);
         const int gx = int(b.x), gy = fh - int(b.y + b.h);
+        if (P.display.set) {
+          // Calibrated: rendered offscreen in linear light, then each pixel through the screen's
+          // inverse response (its gamma or LUT), as the images are.
+          const StimulusScene scene = stim->scene();
+          Result<RenderOutput> out = renderer.render(scene, {stim->spec.width, stim->spec.height});
+          glBindFramebuffer(GL_FRAMEBUFFER, 0);
+          glViewport(0, 0, fw, fh);
+          if (!out) {
+            error = out.error().message;
+          } else {
+            const float k = std::exp2(stim->spec.exposure);
+            Image drive(out->color.width, out->color.height, 3);
+            for (int y = 0; y < drive.height; ++y)
+              for (int x = 0; x < drive.width; ++x)
+                for (int ch = 0; ch < 3; ++ch) drive.at(x, y, ch) = drive_of(out->color.at(x, y, ch) * k, P.display);
+            live_texture = upload_image(drive, live_texture);
+            ImGui::GetBackgroundDrawList()->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(live_texture)),
+                                                     ImVec2(b.x, b.y), ImVec2(b.x + b.w, b.y + b.h));
+          }
+          stim->spec = base;
+          continue;
+        }
         glEnable(GL_SCISSOR_TEST);
         glScissor(gx, gy, stim->spec.width, stim->spec.height);
         const StimulusScene scene = stim->scene();
