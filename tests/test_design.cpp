@@ -203,7 +203,9 @@ TEST(ParticipantInfo, TheFormIsCheckedFieldByField) {
     auto r = check_participant_info(*p, given);
     return r.ok() ? std::string() : r.error().message;
   };
-  EXPECT_NE(err({{"vision", "normal"}}).find("participant_info.age (Age (years)): required, and left empty"), std::string::npos);
+  EXPECT_NE(err({{"vision", "normal"}}).find("slider-translucency.toml:31: participant_info.age (Age (years)): required, and left empty"),
+            std::string::npos)
+      << err({{"vision", "normal"}});
   EXPECT_NE(err({{"age", "17"}, {"vision", "normal"}}).find("17 is outside 18 to 99"), std::string::npos);
   EXPECT_NE(err({{"age", "3x"}, {"vision", "normal"}}).find("'3x' is not a whole number"), std::string::npos);
   EXPECT_NE(err({{"age", "30"}, {"vision", "blurry"}}).find("'blurry' is not one of normal, corrected, other"),

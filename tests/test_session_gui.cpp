@@ -423,7 +423,7 @@ shuffle_within_block = false
   const std::string csv = test::read_file(dir / "s-sessions" / "study-sliderGui_subject-f1_session-1_data.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
   const std::string events = test::read_file(dir / "s-sessions" / "study-sliderGui_subject-f1_session-1_events.tsv");
-  EXPECT_NE(events.find("form\trefused: slider-gui: participant_info.age (Age): required, and left empty"), std::string::npos);
+  EXPECT_NE(events.find("p.toml:13: participant_info.age (Age): required, and left empty"), std::string::npos) << events;
   EXPECT_NE(events.find("17 is outside 18 to 99"), std::string::npos);
   EXPECT_NE(events.find("\tkey\tRight"), std::string::npos);
   EXPECT_NE(events.find("\tonset\t"), std::string::npos);

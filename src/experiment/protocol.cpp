@@ -604,6 +604,7 @@ Result<Protocol> parse_protocol(const std::string& text, const std::string& sour
       InfoField field;
       field.name = fname;
       field.label = fname;
+      field.where = r.where(node, key);
       if (std::optional<std::string> text_label = node->value<std::string>()) {
         field.label = *text_label;
       } else if (const toml::table* t = node->as_table()) {
@@ -713,7 +714,7 @@ Result<std::map<std::string, std::string>> check_participant_info(const Protocol
   for (const InfoField& f : p.participant_info) {
     auto it = given.find(f.name);
     const std::string v = it == given.end() ? "" : it->second;
-    const std::string at = p.name + ": participant_info." + f.name + " (" + f.label + ")";
+    const std::string at = (f.where.empty() ? p.name + ": participant_info." + f.name : f.where) + " (" + f.label + ")";
     if (v.empty()) {
       if (f.required) return Error::bad_input(at + ": required, and left empty").with_setting("info");
       out[f.name] = "";

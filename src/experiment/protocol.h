@@ -105,6 +105,7 @@ struct InfoField {
   std::vector<std::string> options;
   double min = -1e300, max = 1e300;
   bool required = true;
+  std::string where;  // "file:line: participant_info.NAME", for messages
 };
 
 // The screen's geometry and response, for stimuli of a stated size.
