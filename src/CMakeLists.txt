@@ -2,7 +2,7 @@ configure_file(core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/vers
 
 # Layer targets. Each links only what it needs; third-party types stay in .cpp files.
 add_library(lucent_core STATIC
-  core/atomic_file.cpp core/default_scene.cpp core/memory.cpp core/mesh.cpp core/parallel.cpp core/sha256.cpp core/topology.cpp)
+  core/atomic_file.cpp core/default_scene.cpp core/memory.cpp core/mesh.cpp core/parallel.cpp core/repair.cpp core/sha256.cpp core/topology.cpp)
 target_include_directories(lucent_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(lucent_core PUBLIC glm::glm Threads::Threads PRIVATE OpenSSL::Crypto lucent_warnings lucent_sanitizers)
@@ -10,7 +10,7 @@ target_link_libraries(lucent_core INTERFACE lucent_sanitizers)
 
 add_library(lucent_io STATIC
   io/assimp_import.cpp io/gltf_import.cpp io/image_io.cpp io/mesh_import.cpp io/mesh_report.cpp io/obj_import.cpp
-  io/tinygltf_impl.cpp io/toml_fields.cpp)
+  io/mesh_write.cpp io/tinygltf_impl.cpp io/toml_fields.cpp)
 target_link_libraries(lucent_io PUBLIC lucent_core PkgConfig::TOMLPP
   PRIVATE assimp::assimp nlohmann_json::nlohmann_json PkgConfig::OIIO ${STB_LIBRARY}
   lucent_warnings lucent_sanitizers)
@@ -53,7 +53,7 @@ target_link_libraries(lucent_pathtrace PUBLIC lucent_core lucent_render
   PRIVATE lucent_bake lucent_textures embree PkgConfig::NLOPT Threads::Threads lucent_warnings lucent_sanitizers)
 target_link_libraries(lucent_pathtrace INTERFACE lucent_sanitizers)
 
-add_library(lucent_print STATIC print/calibration.cpp print/package.cpp print/preflight.cpp print/threemf.cpp)
+add_library(lucent_print STATIC print/calibration.cpp print/package.cpp print/preflight.cpp print/thicken.cpp print/threemf.cpp)
 target_link_libraries(lucent_print PUBLIC lucent_core lucent_bake
   PRIVATE lucent_io embree ${LIB3MF_LIBRARY} nlohmann_json::nlohmann_json lucent_warnings lucent_sanitizers)
 target_include_directories(lucent_print PRIVATE ${LIB3MF_INCLUDE_DIR})
@@ -81,7 +81,7 @@ target_link_libraries(lucent_study INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/workspaces/workspace.cpp app/workspaces/stimulus.cpp app/workspaces/bake.cpp app/workspaces/export.cpp app/workspaces/sessions.cpp app/workspaces/results.cpp app/key_queue.cpp app/session_window.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp)
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/workspaces/workspace.cpp app/workspaces/stimulus.cpp app/workspaces/bake.cpp app/workspaces/export.cpp app/workspaces/sessions.cpp app/workspaces/results.cpp app/key_queue.cpp app/session_window.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp app/cmd_repair.cpp)
 target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_study lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

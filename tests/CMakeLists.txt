@@ -19,6 +19,7 @@ function(lucent_test name)
 endfunction()
 
 lucent_test(test_mesh_core LABEL quick SOURCES test_mesh_core.cpp LIBS lucent_core)
+lucent_test(test_repair LABEL quick SOURCES test_repair.cpp LIBS lucent_core lucent_io lucent_print)
 lucent_test(test_import_gltf LABEL quick SOURCES test_import_gltf.cpp LIBS lucent_io nlohmann_json::nlohmann_json)
 lucent_test(test_import_assimp LABEL quick SOURCES test_import_assimp.cpp LIBS lucent_io)
 lucent_test(test_image_io LABEL quick SOURCES test_image_io.cpp LIBS lucent_io)

@@ -2,9 +2,13 @@
 // watertight bunny exported in every format and read back. Label full: needs ../shared/data.
 #include <gtest/gtest.h>
 
+#include "core/repair.h"
+#include "print/thicken.h"
+
 #include "bake/baker.h"
 #include "io/mesh_import.h"
 #include "print/package.h"
+#include "print/preflight.h"
 #include "test_support.h"
 
 namespace lucent::print {
@@ -63,6 +67,53 @@ TEST(ExportShared, BuddhasPinchPointsAreNonManifoldOnceWelded) {
   Result<ExportResult> r = export_package(baked(data / "meshes/buddha/happy_buddha_54k.obj", 1024), {}, dir.path());
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("non-manifold edges"), std::string::npos) << r.error().message;
+}
+
+TEST(RepairShared, TheStanfordBunnyAndTheBuddhaCloseAndTheBunnyPassesThePreflight) {
+  LUCENT_NEED_DATA(data);
+  auto repaired = [](const Mesh& m, RepairReport& r) {
+    Result<Mesh> out = repair_mesh(m, {}, r);
+    EXPECT_TRUE(out.ok()) << out.error().message;
+    return out.ok() ? out.value() : Mesh{};
+  };
+  Result<ImportedMesh> bunny = import_mesh(data / "meshes/bunny/stanford-bunny.obj", {.generate_normals = false});
+  ASSERT_TRUE(bunny.ok()) << bunny.error().message;
+  RepairReport r;
+  Mesh fixed = repaired(bunny->mesh, r);
+  EXPECT_EQ(r.before.boundary_loops, 5u);  // the scan's five holes, two in the base
+  EXPECT_EQ(r.holes_filled, 5u);
+  EXPECT_TRUE(r.after.watertight());
+  EXPECT_EQ(r.after.genus(), 0);
+  EXPECT_GT(r.after.signed_volume, 0.0);
+  // Not printable as the scan is (open); at 100 mm the scan also has a fold thinner than 0.5 mm:
+  // pushed apart, the pre-flight passes.
+  {
+    Solid raw = weld(bunny->mesh);
+    EXPECT_FALSE(preflight(raw, {}).printable());
+  }
+  const glm::vec3 e = compute_bounds(fixed).extent();
+  const double mm = 100.0 / std::max({double(e.x), double(e.y), double(e.z)});
+  Result<ThickenReport> t = thicken_thin_walls(fixed, mm, 0.5);
+  ASSERT_TRUE(t.ok());
+  EXPECT_GT(t->thin_before, 0u);
+  EXPECT_EQ(t->thin_after, 0u);
+  for (glm::vec3& p : fixed.positions) p *= float(mm);
+  Solid solid = weld(fixed);
+  const PreflightReport pre = preflight(solid, {});
+  std::string problems;
+  for (const std::string& p : pre.problems()) problems += p + "\n";
+  EXPECT_TRUE(pre.printable()) << problems;
+
+  // The Buddha: its 32 duplicated positions, once welded, pinch and open the surface; split and
+  // closed again it is watertight, with no non-manifold edge.
+  Result<ImportedMesh> buddha = import_mesh(data / "meshes/buddha/happy_buddha_54k.obj", {.generate_normals = false});
+  ASSERT_TRUE(buddha.ok()) << buddha.error().message;
+  RepairReport b;
+  repaired(buddha->mesh, b);
+  EXPECT_EQ(b.welded, 32u);
+  EXPECT_GT(b.pinch_vertices_split, 0u);
+  EXPECT_TRUE(b.after.watertight());
+  EXPECT_EQ(b.after.nonmanifold_edges, 0u);
 }
 
 }  // namespace

@@ -180,6 +180,26 @@ const std::vector<Command>& commands() {
         {"width", "W", "stimulus width in pixels", "640"},
         {"height", "H", "stimulus height in pixels", "480"}},
        0, 0, run_demo},
+      {"repair", "make a scan printable: weld, slivers, duplicate faces, pinch points, holes, orientation",
+       "lucent repair MESH --out FIXED.obj|.ply|.glb [--max-hole N] [--weld-tolerance F] [--keep-pinches] [--report FILE.json]",
+       "Welds coincident vertices (and those within --weld-tolerance of the diagonal), collapses\n"
+       "slivers, drops degenerate and duplicate faces (and face pairs wound both ways), splits pinch\n"
+       "points (surfaces that meet at one vertex) and moves the copies apart, fills holes of up to\n"
+       "--max-hole boundary edges (ear clipping in the hole's plane; a centroid fan where the outline\n"
+       "crosses itself), makes the winding consistent and outward, and says what it changed (text,\n"
+       "and FIXED.repair.json). Normals are dropped; a baked mesh keeps its UVs per corner (a filled\n"
+       "hole takes its rim's). Walls thinner than --min-wall-mm at --size-mm (the print's size) are\n"
+       "pushed apart along their normals. `lucent bake --repair` and `lucent export --repair` repair\n"
+       "first (the export also thickens, at its own size).",
+       {{"out", "FILE", "the repaired mesh (.obj, .ply or .glb)", ""},
+        {"max-hole", "N", "the largest hole filled, in boundary edges", "1000"},
+        {"weld-tolerance", "F", "weld vertices closer than F x the diagonal", "0"},
+        {"keep-pinches", "", "leave pinch points as they are", ""},
+        {"size-mm", "L", "the print's longest side, for the thin walls", "100"},
+        {"min-wall-mm", "T", "walls thinner than this at the print size are pushed apart", "0.5"},
+        {"no-thicken", "", "leave thin walls as they are", ""},
+        {"report", "FILE", "the JSON report", "FIXED.repair.json"}},
+       1, 1, run_repair},
       {"info", "report a mesh's size, topology and defects",
        "lucent info MESH [--json FILE] [--flip-inward]",
        "Prints what a person preparing a print or a stimulus needs: vertices, triangles, bounding box\n"
@@ -207,6 +227,10 @@ const std::vector<Command>& commands() {
          num(bake_defaults.denoise)},
         {"max-distance", "D", "ray length relative to the bounding-box diagonal (0: unlimited)", num(bake_defaults.max_distance)},
         {"seed", "S", "sample seed", std::to_string(bake_defaults.seed)},
+        {"repair", "", "repair the mesh first, as lucent repair does", ""},
+        {"max-hole", "N", "with --repair: the largest hole filled, in boundary edges", "1000"},
+        {"weld-tolerance", "F", "with --repair: weld vertices closer than F x the diagonal", "0"},
+        {"keep-pinches", "", "with --repair: leave pinch points as they are", ""},
         {"ignore-backfaces", "", "rays pass through faces seen from behind", ""},
         {"thickness", "", "also thickness.exr: the distance through the object behind each texel (mesh units)", ""},
         {"dilate", "N", "texels of dilation into the gutters", std::to_string(bake_defaults.dilation)},
@@ -275,6 +299,10 @@ const std::vector<Command>& commands() {
         {"title", "TEXT", "3MF Title metadata (default: the sample folder's name)", ""},
         {"designer", "TEXT", "3MF Designer metadata", "Lucent"},
         {"calibration", "FILE", "the printer's correction (lucent calibrate-print --measured): applied to the texture, recorded in preflight.json", ""},
+        {"repair", "", "repair the mesh first, as lucent repair does", ""},
+        {"max-hole", "N", "with --repair: the largest hole filled, in boundary edges", "1000"},
+        {"weld-tolerance", "F", "with --repair: weld vertices closer than F x the diagonal", "0"},
+        {"keep-pinches", "", "with --repair: leave pinch points as they are", ""},
         {"force", "", "write even when the pre-flight fails", ""},
         {"overwrite", "", "replace an existing sample folder", ""}},
        1, 1, run_export},

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/repair.h"
 #include "core/result.h"
 
 namespace lucent::cli {
@@ -73,6 +74,11 @@ int report(const Error& error);
 int run_demo(const Args&);
 int run_bake(const Args&);
 int run_info(const Args&);
+int run_repair(const Args&);
+// The repair's options from --max-hole, --weld-tolerance and --keep-pinches (cmd_repair.cpp).
+Result<RepairOptions> repair_options(const Args& args);
+// Thickens the walls thinner than --min-wall-mm at --size-mm (cmd_repair.cpp); what it did, as text.
+Result<std::string> thicken_for_print(const Args& args, Mesh& mesh);
 int run_render(const Args&);
 int run_view(const Args&);
 int run_bench(const Args&);

@@ -43,6 +43,11 @@ int run_bake(const Args& args) {
     return report(Error::bad_input("--adaptive works on point samples only: add --ao-sampling point"));
   study::MeshSource mesh_source;
   if (!args.positional.empty()) mesh_source.mesh = args.positional[0];
+  if (args.flag("repair")) {
+    Result<RepairOptions> ro = repair_options(args);
+    if (!ro) return report(ro.error());
+    mesh_source.repair = *ro;
+  }
   const std::string source = mesh_source.name();
   Result<study::LoadedMesh> mesh = study::load_mesh(mesh_source);
   if (!mesh) return report(mesh.error());

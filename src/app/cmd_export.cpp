@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "app/cli.h"
+#include "core/repair.h"
 #include "core/atomic_file.h"
 #include "print/calibration.h"
 #include "print/package.h"
@@ -47,6 +48,20 @@ int run_export(const Args& args) {
   for (const std::string& t : files) {
     Result<print::ExportInput> in = print::load_export_input(args.positional[0], t);
     if (!in) return report(in.error());
+    if (args.flag("repair")) {
+      // The baked mesh repaired with its atlas kept per corner; a filled hole takes its rim's UVs.
+      Result<RepairOptions> ro = repair_options(args);
+      if (!ro) return report(ro.error());
+      ro->keep_uvs = true;
+      RepairReport rr;
+      Result<Mesh> fixed = repair_mesh(in->mesh, *ro, rr);
+      if (!fixed) return report(Error::bad_input(in->mesh_source + ": " + fixed.error().message));
+      in->mesh = std::move(fixed).value();
+      std::fputs(format_repair_text(rr, in->mesh_source).c_str(), stdout);
+      Result<std::string> thick = thicken_for_print(args, in->mesh);
+      if (!thick) return report(Error::bad_input(in->mesh_source + ": " + thick.error().message));
+      std::fputs(thick->c_str(), stdout);
+    }
     Result<print::ExportResult> r = print::export_package(*in, o, *out);
     if (!r) return report(r.error());
     std::printf("exported %s: %.1f x %.1f x %.1f mm, %.1f texels/mm, %s%s\n", r->folder.c_str(), double(r->size_mm.x),

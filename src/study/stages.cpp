@@ -17,6 +17,23 @@ Result<LoadedMesh> load_mesh(const MeshSource& source) {
   } else {
     out.mesh = make_default_scene();
   }
+  if (source.repair) {
+    RepairReport rr;
+    Result<Mesh> fixed = repair_mesh(out.mesh, *source.repair, rr);
+    if (!fixed) return Error::bad_input(source.name() + ": " + fixed.error().message);
+    out.mesh = std::move(fixed).value();
+    compute_smooth_normals(out.mesh);
+    std::string text = format_repair_text(rr, source.name());
+    for (size_t at = 0; at < text.size();) {
+      const size_t nl = text.find('\n', at);
+      std::string line = text.substr(at, nl == std::string::npos ? std::string::npos : nl - at);
+      while (!line.empty() && line.front() == ' ') line.erase(0, 1);
+      if (line.rfind("note: ", 0) == 0) line.erase(0, 6);
+      if (!line.empty()) out.notes.push_back(line);
+      if (nl == std::string::npos) break;
+      at = nl + 1;
+    }
+  }
   if (source.up == 'z') {
     for (glm::vec3& p : out.mesh.positions) p = glm::vec3(p.x, p.z, -p.y);
     for (glm::vec3& n : out.mesh.normals) n = glm::vec3(n.x, n.z, -n.y);

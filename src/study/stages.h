@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bake/baker.h"
+#include "core/repair.h"
 #include "core/result.h"
 #include "textures/package.h"
 
@@ -28,6 +29,8 @@ struct StageControl {
 struct MeshSource {
   std::optional<std::filesystem::path> mesh;
   char up = 'y';
+  // Repaired after import (core/repair.h): what changed goes into the notes.
+  std::optional<RepairOptions> repair;
   std::string name() const { return mesh ? mesh->string() : "default scene"; }
 };
 

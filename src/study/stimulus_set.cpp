@@ -448,7 +448,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
     };
     const StageControl stage_control{show, control.cancel};
     const bool baked = stage("bake", keys->bake, [&](const std::filesystem::path& dir) -> Status {
-      const MeshSource source{g.mesh, g.up};
+      const MeshSource source{g.mesh, g.up, std::nullopt};
       Result<LoadedMesh> mesh = load_mesh(source);
       if (!mesh) return mesh.error();
       bake::BakeOptions bo;
