@@ -589,6 +589,55 @@ TEST(Cli, ExportWritesOneFolderPerTextureAndRefusesBadInput) {
   EXPECT_TRUE(has(r, "missing.png")) << r.output;
 }
 
+TEST(Cli, RepairClosesAHoleReportsItAndBakeAndExportRepairToo) {
+  TempDir dir;
+  // A sphere with a few faces cut out: one hole.
+  Mesh m = test::icosphere(1.0f, 3);
+  m.indices.erase(m.indices.begin(), m.indices.begin() + 3 * 4);
+  std::string obj;
+  for (const glm::vec3& v : m.positions) obj += "v " + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
+  for (size_t t = 0; t < m.triangle_count(); ++t)
+    obj += "f " + std::to_string(m.indices[3 * t] + 1) + " " + std::to_string(m.indices[3 * t + 1] + 1) + " " +
+           std::to_string(m.indices[3 * t + 2] + 1) + "\n";
+  test::write_file(dir / "holey.obj", obj);
+  const std::string holey = (dir / "holey.obj").string();
+  CliRun r = lucent("repair '" + holey + "' --out '" + (dir / "fixed.obj").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, ": watertight")) << r.output;
+  EXPECT_TRUE(has(r, "filled 1 holes")) << r.output;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "fixed.obj.repair.json"));
+  EXPECT_EQ(j["holes_filled"], 1);
+  EXPECT_EQ(j["before"]["holes"], 1);
+  EXPECT_EQ(j["after"]["watertight"], true);
+  EXPECT_TRUE(has(lucent("info '" + (dir / "fixed.obj").string() + "'"), "watertight      yes"));
+  // Refusals name the file, and nothing is written.
+  r = lucent("repair '" + holey + "' --out '" + (dir / "fixed.stl").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "fixed.stl")) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "fixed.stl"));
+  test::write_file(dir / "broken.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
+  r = lucent("repair '" + (dir / "broken.obj").string() + "' --out '" + (dir / "b.obj").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "broken.obj")) << r.output;
+  // The bake repairs first when asked; the export of that bake passes its pre-flight.
+  const std::string b = (dir / "b").string(), plain = (dir / "plain").string();
+  r = lucent("bake '" + holey + "' --repair --out '" + b + "' --res 128 --samples 4");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "filled 1 holes")) << r.output;
+  r = lucent("export '" + b + "' --texture '" + b + "/ao.png' --out '" + (dir / "p").string() + "' --size-mm 60 --format 3mf");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "pre-flight passed")) << r.output;
+  // Without: the export refuses the open mesh; with --repair it mends the baked mesh, atlas kept.
+  ASSERT_EQ(lucent("bake '" + holey + "' --out '" + plain + "' --res 128 --samples 4").code, 0);
+  r = lucent("export '" + plain + "' --texture '" + plain + "/ao.png' --out '" + (dir / "q").string() + "' --size-mm 60 --format 3mf");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r, "boundary edges in 1 holes")) << r.output;
+  r = lucent("export '" + plain + "' --texture '" + plain + "/ao.png' --out '" + (dir / "q").string() +
+             "' --size-mm 60 --format 3mf --repair");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(has(r, "pre-flight passed")) << r.output;
+}
+
 TEST(Cli, TablesFromASessionDatabase) {
   TempDir dir;
   const std::string protocol = std::string(LUCENT_SOURCE_DIR) + "/protocols/printed-texture-study.toml";
