@@ -8,7 +8,6 @@
 
 #include <cmath>
 #include <map>
-#include <regex>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -576,8 +575,28 @@ TEST(PsychDs, FileNamesPassTheKeywordRuleAndEveryColumnIsDescribed) {
   auto files = analysis::write_psych_ds(dir / "s.db", *a, dir / "ds");
   ASSERT_TRUE(files.ok()) << files.error().message;
   const std::string name = files->at(1).filename().string();
-  // Psych-DS: keyword-value pairs, keywords lowercase letters, values letters and digits.
-  EXPECT_TRUE(std::regex_match(name, std::regex("^([a-z]+-[a-zA-Z0-9]+_)+data\\.csv$"))) << name;
+  // Psych-DS: keyword-value pairs (keywords lowercase letters, values letters and digits), "_",
+  // then "data.csv".
+  auto psychds = [](const std::string& n) {
+    const std::string tail = "data.csv";
+    if (n.size() <= tail.size() || n.compare(n.size() - tail.size(), tail.size(), tail) != 0) return false;
+    const std::string pairs = n.substr(0, n.size() - tail.size());
+    size_t at = 0;
+    int count = 0;
+    while (at < pairs.size()) {
+      const size_t dash = pairs.find('-', at), end = pairs.find('_', at);
+      if (dash == std::string::npos || end == std::string::npos || dash > end || dash == at || end == dash + 1) return false;
+      for (size_t i = at; i < dash; ++i)
+        if (!std::islower(static_cast<unsigned char>(pairs[i]))) return false;
+      for (size_t i = dash + 1; i < end; ++i)
+        if (!std::isalnum(static_cast<unsigned char>(pairs[i]))) return false;
+      at = end + 1;
+      ++count;
+    }
+    return count > 0;
+  };
+  EXPECT_TRUE(psychds(name)) << name;
+  EXPECT_FALSE(psychds("study-printed-texture-study_data.csv"));  // the old name: hyphens in a value
   EXPECT_EQ(name, "study-printedTextureStudy_data.csv");
   const nlohmann::json d = nlohmann::json::parse(test::read_file(dir / "ds" / "dataset_description.json"));
   const std::vector<std::string> cols = StoreReader::response_columns(*p);
