@@ -779,5 +779,44 @@ stimulus_deg = )" + std::to_string(deg) + "\n");
   EXPECT_GT(srgb / n, 4.0 * diff / n);
 }
 
+TEST(SessionGui, ALocalTrialOfALiveStimulusRingsItsLocalArea) {
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no DISPLAY (CTest runs this under xvfb-run)";
+  test::TempDir dir;
+  // The default scene with its local area at the bounding box's centre (which the whole view
+  // looks at: the ring is centred in the region) and a local view half as wide as the whole one.
+  test::write_file(dir / "stim.toml", test::read_file(std::string(LUCENT_SOURCE_DIR) +
+                                                      "/stimuli/examples/default-opaque-diffused.toml") +
+                                          "\n[camera]\nlocal_target = [0.5, 0.5, 0.5]\nlocal_margin = 0.55\n");
+  test::write_file(dir / "p.toml", R"([study]
+name = "local-live-gui"
+[scale]
+values = [0, 1]
+[stimuli]
+geometries = ["scene"]
+textures = ["none"]
+[stimuli.screen]
+scene.none = "stim.toml"
+[factors]
+lighting = ["top"]
+area = ["local"]
+)");
+  const pid_t pid = start(dir / "p.toml", "r1", dir / "s.db", "screen", {"--screenshot-dir", (dir / "shots").string()});
+  ASSERT_EQ(sh("timeout 20 xdotool search --sync --onlyvisible --name 'Lucent session' windowfocus --sync"), 0);
+  std::this_thread::sleep_for(500ms);
+  keys("Return Return Return 1");
+  std::this_thread::sleep_for(800ms);
+  keys("Escape");
+  EXPECT_EQ(wait_exit(pid), 0);
+  Result<Image> shot = read_image(dir / "shots" / "trial-000.png");
+  ASSERT_TRUE(shot.ok());
+  // Radius 0.5 x 0.55 / 1.1 of the region's 518 px = 129.5 px about (512, 259): yellow there.
+  const glm::vec3 ring = mean_colour(*shot, 510, 129, 4, 2);
+  EXPECT_GT(ring[0], 0.85f);
+  EXPECT_GT(ring[1], 0.75f);
+  EXPECT_LT(ring[2], 0.3f);
+  const glm::vec3 inside = mean_colour(*shot, 490, 200, 40, 20);  // the object, not the ring
+  EXPECT_LT(std::abs(inside[0] - inside[2]), 0.2f);
+}
+
 }  // namespace
 }  // namespace lucent

@@ -18,6 +18,8 @@
 #include <iostream>
 #include <tuple>
 
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
 #include <nlohmann/json.hpp>
 
 #include "app/gl_image.h"
@@ -612,6 +614,22 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
         stim->spec.azimuth_deg += azimuth;
         stim->spec.elevation_deg = std::clamp(stim->spec.elevation_deg + elevation, -85.0f, 85.0f);
         const int gx = int(b.x), gy = fh - int(b.y + b.h);
+        // A local trial shows the whole object with the stimulus file's local area ringed.
+        auto ring_local_area = [&](const StimulusScene& drawn_scene) {
+          if (shown.area != "local") return;
+          if (!stim->spec.local_target) {
+            size_note = "no local area in this stimulus file ([camera] local_target): the whole object is shown unmarked";
+            return;
+          }
+          const Bounds bb = compute_bounds(*stim->mesh);
+          const glm::vec3 pt = bb.lo + *stim->spec.local_target * bb.extent();
+          const glm::vec4 clip = drawn_scene.camera.projection(b.w / std::max(1.0f, b.h)) * drawn_scene.camera.view() * glm::vec4(pt, 1.0f);
+          if (!(clip.w > 0)) return;
+          const float u = 0.5f * (clip.x / clip.w + 1.0f), v = 0.5f * (1.0f - clip.y / clip.w);
+          ImGui::GetBackgroundDrawList()->AddCircle(ImVec2(b.x + u * b.w, b.y + v * b.h),
+                                                    0.5f * stim->spec.local_margin / stim->spec.margin * b.h,
+                                                    IM_COL32(255, 230, 0, 255), 64, std::max(2.0f, b.h / 160.0f));
+        };
         if (P.display.set) {
           // Calibrated: rendered offscreen in linear light, then each pixel through the screen's
           // inverse response (its gamma or LUT), as the images are.
@@ -630,6 +648,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
             live_texture = upload_image(drive, live_texture);
             ImGui::GetBackgroundDrawList()->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(live_texture)),
                                                      ImVec2(b.x, b.y), ImVec2(b.x + b.w, b.y + b.h));
+            ring_local_area(scene);
           }
           stim->spec = base;
           continue;
@@ -643,6 +662,7 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
         glViewport(gx, gy, stim->spec.width, stim->spec.height);
         if (Status s = renderer.draw(scene, {stim->spec.width, stim->spec.height}, stim->spec.exposure); !s) error = s.error().message;
         glViewport(0, 0, fw, fh);
+        ring_local_area(scene);
         stim->spec = base;
       }
     }

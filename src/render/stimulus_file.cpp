@@ -34,7 +34,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
            {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
            {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows", "occlusion"}},
            {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
-           {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target"}},
+           {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target", "local_target", "local_margin"}},
            {"image", {"width", "height", "exposure", "background"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
   }
@@ -118,6 +118,12 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   LUCENT_TRY(margin, r.number("camera.margin", s.margin, 0.1, 10.0));
   LUCENT_TRY(target, r.numbers("camera.target", {0.5, 0.5, 0.5}, 3, -1.0, 2.0));
   s.target = {float(target[0]), float(target[1]), float(target[2])};
+  if (r.node("camera.local_target")) {
+    LUCENT_TRY(lt, r.numbers("camera.local_target", {0.5, 0.5, 0.5}, 3, -1.0, 2.0));
+    s.local_target = glm::vec3(float(lt[0]), float(lt[1]), float(lt[2]));
+  }
+  LUCENT_TRY(lm, r.number("camera.local_margin", s.local_margin, 0.05, 10.0));
+  s.local_margin = float(lm);
   s.azimuth_deg = float(az);
   s.elevation_deg = float(el);
   s.fov_deg = float(fov);
@@ -182,6 +188,7 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
   if (s.environment) t += "environment = " + quoted(std::filesystem::absolute(*s.environment).string()) + "\n";
   t += "\n[camera]\nazimuth_deg = " + num(s.azimuth_deg) + "\nelevation_deg = " + num(s.elevation_deg) +
        "\nfov_deg = " + num(s.fov_deg) + "\nmargin = " + num(s.margin) + "\ntarget = " + vec(s.target) + "\n";
+  if (s.local_target) t += "local_target = " + vec(*s.local_target) + "\nlocal_margin = " + num(s.local_margin) + "\n";
   t += "\n[image]\nwidth = " + std::to_string(s.width) + "\nheight = " + std::to_string(s.height) +
        "\nexposure = " + num(s.exposure) + "\nbackground = " + vec(s.background) + "\n";
   if (s.medium) {

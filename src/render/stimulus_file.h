@@ -27,6 +27,11 @@ struct StimulusSpec {
   std::optional<std::filesystem::path> environment;  // empty: procedural
   float azimuth_deg = 20.0f, elevation_deg = 15.0f, fov_deg = 30.0f, margin = 1.1f;
   glm::vec3 target{0.5f};  // where the camera looks, as a fraction of the bounding box (local views)
+  // The local area of a rating's "local" observation ([camera] local_target, a fraction of the
+  // bounding box, and local_margin, the local view's margin): a session shows the whole object
+  // with this area ringed.
+  std::optional<glm::vec3> local_target;
+  float local_margin = 0.5f;
   int width = 800, height = 600;
   float exposure = 0.0f;
   glm::vec3 background{0.0f};
