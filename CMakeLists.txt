@@ -71,7 +71,32 @@ find_library(STB_LIBRARY stb REQUIRED)
 set(LUCENT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
   "Folder with the shared test meshes and environment maps")
 
+include(GNUInstallDirs)
+set(LUCENT_INSTALL_DATADIR "${CMAKE_INSTALL_FULL_DATADIR}/lucent")
+
 add_subdirectory(src)
+
+# Install: the program, the shipped protocols and stimulus sets (found from any directory through
+# core/resources.h), the documents; and a .deb of it (cpack -G DEB in the build folder).
+install(DIRECTORY protocols/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lucent/protocols)
+install(DIRECTORY stimuli/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lucent/stimuli PATTERN "build" EXCLUDE)
+install(FILES README.md LICENSE CITATION.cff THIRD_PARTY_NOTICES.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+set(CPACK_GENERATOR "DEB")
+set(CPACK_PACKAGE_NAME "lucent")
+set(CPACK_PACKAGE_VENDOR "Lucent")
+set(CPACK_PACKAGE_CONTACT "Lucent developers <lucent@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Workbench for perceived translucency: stimuli, print textures, sessions")
+set(CPACK_PACKAGE_DESCRIPTION "Renders stimuli with the contrast-reversing translucency shader and a volumetric path tracer, bakes print textures (AO, Eq. 2), exports textured meshes for full-colour 3D printers, and runs psychophysics sessions stored in SQLite.")
+set(CPACK_DEBIAN_PACKAGE_SECTION "science")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# Run-time needs beyond the linked libraries: Mesa's EGL/GL for offscreen rendering; Blender's
+# OpenColorIO configuration for --view-transform filmic.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libegl1, libgl1-mesa-dri")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "blender-data, xvfb")
+set(CPACK_STRIP_FILES ON)
+include(CPack)
+
 if(LUCENT_FUZZ)
   add_subdirectory(tests/fuzz)  # the fuzz targets alone; the suite runs their inputs in other builds
 elseif(LUCENT_BUILD_TESTS)

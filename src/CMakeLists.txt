@@ -2,7 +2,7 @@ configure_file(core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/vers
 
 # Layer targets. Each links only what it needs; third-party types stay in .cpp files.
 add_library(lucent_core STATIC
-  core/atomic_file.cpp core/default_scene.cpp core/memory.cpp core/mesh.cpp core/parallel.cpp core/repair.cpp core/sha256.cpp core/topology.cpp)
+  core/atomic_file.cpp core/default_scene.cpp core/memory.cpp core/mesh.cpp core/parallel.cpp core/platform.cpp core/repair.cpp core/resources.cpp core/sha256.cpp core/topology.cpp)
 target_include_directories(lucent_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(lucent_core PUBLIC glm::glm Threads::Threads PRIVATE OpenSSL::Crypto lucent_warnings lucent_sanitizers)
@@ -85,3 +85,4 @@ add_executable(lucent
 target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_study lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)
+install(TARGETS lucent RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

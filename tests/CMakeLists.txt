@@ -97,5 +97,9 @@ add_dependencies(test_app_e2e lucent)
 add_test(NAME AppE2E COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:test_app_e2e>)
 set_tests_properties(AppE2E PROPERTIES LABELS needs_display TIMEOUT 600)
 
+# The installed tree (cmake --install into a fresh prefix) run from an empty folder.
+add_test(NAME InstallTree COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_COMMAND})
+set_tests_properties(InstallTree PROPERTIES LABELS integration TIMEOUT 300)
+
 # Every fuzz target's seeds and found crashes, through its entry point (tests/fuzz/).
 add_subdirectory(fuzz)

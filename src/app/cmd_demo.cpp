@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app/cli.h"
+#include "core/resources.h"
 #include "core/check.h"
 #include "app/scene_input.h"
 #include "app/progress.h"
@@ -156,7 +157,7 @@ int run_demo(const Args& args) {
               stages, seconds_since(t0));
   // Sessions: the shipped 2023 protocol run by simulated observers (stored as simulated).
   t0 = std::chrono::steady_clock::now();
-  const std::filesystem::path protocol_file = args.text("protocol");
+  const std::filesystem::path protocol_file = find_resource(args.text("protocol"));
   Result<experiment::Protocol> protocol = experiment::load_protocol(protocol_file);
   if (!protocol) return report(protocol.error());
   const std::filesystem::path db = out / "sessions.db";
@@ -188,7 +189,7 @@ int run_demo(const Args& args) {
   // The same stages as a stimulus set (stimuli/default.toml): hashed, rebuilt only where changed.
   t0 = std::chrono::steady_clock::now();
   {
-    const std::filesystem::path set_file = args.text("set");
+    const std::filesystem::path set_file = find_resource(args.text("set"));
     Result<study::SetSpec> set = study::load_set(set_file, std::nullopt);
     if (!set) return report(set.error());
     std::printf("  [7/%d] set       %s -> %s/set:\n", stages, set_file.c_str(), out.c_str());

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "core/platform.h"
 #include "app/progress.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
@@ -79,8 +80,7 @@ int run_reference(const Args& args) {
   Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, source);
   if (!pt) return report(pt.error());
 
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  platform::on_interrupt(on_interrupt);
   ProgressBar bar;
   nlohmann::json effects_json;
   if (effects == "auto" || effects == "report") {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "app/cli.h"
+#include "core/resources.h"
 #include "app/session_window.h"
 #include "core/hash.h"
 #include "experiment/responses_csv.h"
@@ -24,7 +25,7 @@ struct Opened {
 };
 
 Result<Opened> open_protocol_and_db(const Args& args) {
-  Result<Protocol> p = load_protocol(args.positional[0]);
+  Result<Protocol> p = load_protocol(find_resource(args.positional[0]));
   if (!p) return p.error();
   auto db = args.value("db");
   if (!db) return Error::bad_input("--db DB is required (the SQLite file that keeps every response)");

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "app/cli.h"
+#include "core/resources.h"
 #include "app/progress.h"
 #include "study/stimulus_set.h"
 
@@ -18,9 +19,15 @@ int run_stimuli(const Args& args) {
   if (auto r = args.value("mesh-root")) root = *r;
   std::optional<std::filesystem::path> env_root;
   if (auto r = args.value("env-root")) env_root = *r;
-  Result<study::SetSpec> set = study::load_set(args.positional[1], root, env_root);
+  // A set shipped with an installed Lucent is found from any folder; it then builds here (its own
+  // folder is the system's), in stimuli/build/<set>.
+  const std::filesystem::path set_file = find_resource(args.positional[1]);
+  Result<study::SetSpec> set = study::load_set(set_file, root, env_root);
   if (!set) return report(set.error());
-  const std::filesystem::path dir = args.value("out") ? std::filesystem::path(*args.value("out")) : study::default_build_dir(*set);
+  const bool installed = set_file != std::filesystem::path(args.positional[1]);
+  const std::filesystem::path dir = args.value("out")      ? std::filesystem::path(*args.value("out"))
+                                    : installed            ? std::filesystem::path("stimuli") / "build" / set->name
+                                                           : study::default_build_dir(*set);
   if (args.positional[0] == "status") {
     size_t stale = 0;
     std::printf("stimulus set %s (%zu geometries) in %s\n", set->name.c_str(), set->geometries.size(), dir.c_str());

@@ -1,7 +1,8 @@
 // The command line's progress display, shared by the long-running commands.
 #pragma once
 
-#include <unistd.h>
+#include "core/platform.h"
+
 
 #include <chrono>
 #include <cstdio>
@@ -11,7 +12,7 @@ namespace lucent::cli {
 
 // A progress bar with ETA on a terminal; a line per phase otherwise (logs, CI).
 struct ProgressBar {
-  bool tty = isatty(STDERR_FILENO) != 0;
+  bool tty = platform::stderr_is_terminal();
   std::string last_phase;
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), phase_start = start;
   void operator()(const char* phase, double f) {

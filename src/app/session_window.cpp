@@ -1,4 +1,5 @@
 #include "app/session_window.h"
+#include "core/platform.h"
 
 #include "render/gl.h"
 #define GLFW_INCLUDE_NONE
@@ -330,8 +331,8 @@ int run_session_window(const Args& args, const Protocol& protocol, Store& store,
   const bool strip = !args.flag("participant-only");
   std::tuple<int, Stage, const Trial*> last_status{-1, Stage::Welcome, nullptr};
   if (status_file) {
-    std::signal(SIGUSR1, on_pause_signal);
-    std::signal(SIGTERM, on_stop_signal);
+    platform::on_pause_request(on_pause_signal);
+    platform::on_stop_request(on_stop_signal);
   }
   // The participant form's text fields.
   std::vector<std::array<char, 128>> form(P.participant_info.size());

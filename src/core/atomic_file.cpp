@@ -1,18 +1,18 @@
 #include "core/atomic_file.h"
+#include "core/platform.h"
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <system_error>
 
-#include <unistd.h>
 
 namespace lucent {
 
 std::filesystem::path partial_path(const std::filesystem::path& target) {
   // Built with append: GCC 12 warns falsely (-Wrestrict) on `"." + std::string`.
   std::string name(".");
-  name.append(target.stem().string()).append(".partial-").append(std::to_string(::getpid()));
+  name.append(target.stem().string()).append(".partial-").append(std::to_string(platform::process_id()));
   name.append(target.extension().string());
   return target.parent_path() / name;
 }
@@ -40,7 +40,7 @@ Status write_text_file(const std::filesystem::path& target, const std::string& t
     if (!f) return Error::runtime(target.string() + ": cannot create (" + std::strerror(errno) + ")");
     const size_t n = std::fwrite(text.data(), 1, text.size(), f);
     const int flush_err = std::fflush(f);
-    const int sync_err = ::fsync(::fileno(f));
+    const int sync_err = platform::sync_file(f) ? 0 : -1;
     const int close_err = std::fclose(f);
     if (n != text.size() || flush_err || sync_err || close_err)
       return Error::runtime(target.string() + ": write failed (" + std::strerror(errno) +
@@ -53,7 +53,7 @@ Result<StagedFiles> StagedFiles::begin(const std::filesystem::path& dir) {
   if (Status s = ensure_directory(dir); !s) return s.error();
   StagedFiles f;
   f.dir_ = dir;
-  f.staging_ = dir / (".staging-" + std::to_string(::getpid()));
+  f.staging_ = dir / (".staging-" + std::to_string(platform::process_id()));
   std::error_code ec;
   std::filesystem::remove_all(f.staging_, ec);
   std::filesystem::create_directory(f.staging_, ec);
@@ -111,7 +111,7 @@ Result<StagedFolder> StagedFolder::begin(const std::filesystem::path& target, bo
   f.target_ = target;
   f.overwrite_ = overwrite;
   std::string name(".");
-  name.append(target.filename().string()).append(".partial-").append(std::to_string(::getpid()));
+  name.append(target.filename().string()).append(".partial-").append(std::to_string(platform::process_id()));
   f.staging_ = parent / name;
   std::filesystem::remove_all(f.staging_, ec);
   std::filesystem::create_directory(f.staging_, ec);
@@ -143,7 +143,7 @@ Status StagedFolder::commit() {
   if (std::filesystem::exists(target_, ec)) {
     if (!overwrite_) return Error::bad_input(target_.string() + ": appeared while it was being written; not replaced");
     std::string name(".");
-    name.append(target_.filename().string()).append(".old-").append(std::to_string(::getpid()));
+    name.append(target_.filename().string()).append(".old-").append(std::to_string(platform::process_id()));
     old = target_.parent_path() / name;
     std::filesystem::remove_all(old, ec);
     std::filesystem::rename(target_, old, ec);

@@ -1,4 +1,5 @@
 #include "core/memory.h"
+#include "core/platform.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -20,15 +21,7 @@ uint64_t parse_size(const char* text) {
   return uint64_t(v * scale);
 }
 
-uint64_t available_memory() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  uint64_t kib = 0;
-  std::string unit;
-  while (in >> key >> kib >> unit)
-    if (key == "MemAvailable:") return kib * 1024;
-  return 0;
-}
+uint64_t available_memory() { return platform::available_memory_bytes(); }
 
 }  // namespace
 

@@ -1,6 +1,6 @@
 #include "experiment/session_files.h"
+#include "core/platform.h"
 
-#include <unistd.h>
 
 #include <cctype>
 #include <cstdio>
@@ -98,7 +98,7 @@ SessionFiles::~SessionFiles() {
 
 void SessionFiles::write(std::FILE* f, const std::string& line, const std::filesystem::path& path) {
   // Each line synced, as the database's commit is: a crash loses nothing the database kept.
-  if (std::fwrite(line.data(), 1, line.size(), f) != line.size() || std::fflush(f) != 0 || fsync(fileno(f)) != 0) {
+  if (std::fwrite(line.data(), 1, line.size(), f) != line.size() || !platform::sync_file(f)) {
     if (error_.empty()) error_ = path.string() + ": a write failed (the database keeps every response)";
   }
 }

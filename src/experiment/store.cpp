@@ -1,7 +1,7 @@
 #include "experiment/store.h"
+#include "core/platform.h"
 
 #include <sqlite3.h>
-#include <sys/statvfs.h>
 
 #include <cctype>
 #include <chrono>
@@ -381,9 +381,8 @@ Result<std::unique_ptr<Store>> Store::open(const std::filesystem::path& path, co
   if (sqlite3_db_readonly(impl->db, "main") == 1)
     return Error::runtime(path.string() + ": the database is read-only; sessions need to write their responses");
   // Refuse an almost full disk now rather than at trial 57.
-  struct statvfs fs{};
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  if (statvfs(dir.c_str(), &fs) == 0 && double(fs.f_bavail) * double(fs.f_frsize) < 1024.0 * 1024.0)
+  if (const std::optional<double> free = platform::free_disk_bytes(dir); free && *free < 1024.0 * 1024.0)
     return Error::runtime(path.string() + ": less than 1 MiB free on its disk; free some space before a session");
 
   {
@@ -663,12 +662,12 @@ Status Store::record(const Response& r) {
       }
     }
   }
-  if (kKillAt > 0 && impl_->records == kKillAt) std::raise(SIGKILL);  // fault injection: uncommitted
+  if (kKillAt > 0 && impl_->records == kKillAt) platform::kill_self();  // fault injection: uncommitted
   if (Status s = impl_->exec("COMMIT", "commit the response"); !s) {
     impl_->exec("ROLLBACK", "rollback").ok();
     return s;
   }
-  if (kKillAfter > 0 && impl_->records == kKillAfter) std::raise(SIGKILL);  // fault injection: committed
+  if (kKillAfter > 0 && impl_->records == kKillAfter) platform::kill_self();  // fault injection: committed
   return {};
 }
 

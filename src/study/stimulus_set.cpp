@@ -1,8 +1,8 @@
 #include "study/stimulus_set.h"
+#include "core/platform.h"
 #include "core/check.h"
 #include "core/hash.h"
 
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -326,8 +326,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   const auto cancelled = [&] { return control.cancel && control.cancel->load(); };
   BuildSummary sum;
   const auto t_start = Clock::now();
-  rusage ru0{};
-  getrusage(RUSAGE_SELF, &ru0);
+  const double cpu0 = platform::process_cpu_seconds();
   if (Status s = ensure_directory(build_dir); !s) {
     sum.failures.push_back(s.error().message);
     sum.exit_code = s.error().exit_code();
@@ -681,10 +680,7 @@ BuildSummary build_set(const SetSpec& set, const std::filesystem::path& build_di
   summary_failure(write_image(build_dir / "overview.png", overview));
   summary_failure(write_text_file(build_dir / "index.html", html.str()));
 
-  rusage ru1{};
-  getrusage(RUSAGE_SELF, &ru1);
-  auto secs = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
-  const double cpu = secs(ru1.ru_utime) - secs(ru0.ru_utime) + secs(ru1.ru_stime) - secs(ru0.ru_stime);
+  const double cpu = platform::process_cpu_seconds() - cpu0;
   sum.seconds = since(t_start);
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   sum.cpu_utilisation = sum.seconds > 0 ? cpu / (sum.seconds * cores) : 0;

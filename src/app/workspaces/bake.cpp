@@ -1,6 +1,7 @@
 // The Bake & textures workspace: the AO bake, the 28 candidates with texture 1 and 2, a stimulus
 // set, and the experimenter's override of the metric's choice (textures/override.h).
 #include "app/workspaces/workspace.h"
+#include "core/resources.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -21,7 +22,7 @@ class BakeWorkspace final : public Workspace {
  public:
   BakeWorkspace(Shared& s, const Args& args, int resolution, int samples) : s_(s), res_(resolution), samples_(samples) {
     std::snprintf(mesh_path_, sizeof mesh_path_, "%s", args.value_or("mesh", "").c_str());
-    std::snprintf(set_path_, sizeof set_path_, "%s", args.text("set").c_str());
+    std::snprintf(set_path_, sizeof set_path_, "%s", find_resource(args.text("set")).c_str());
   }
   const char* name() const override { return "Bake & textures"; }
 

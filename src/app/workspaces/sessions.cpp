@@ -1,14 +1,14 @@
 // The Sessions workspace: a session runs in a process and window of its own (the participant's
 // view); this one is the experimenter's, from the session's status file, with pause and stop.
 #include "app/workspaces/workspace.h"
+#include "core/resources.h"
+#include "core/platform.h"
 
 #include <csignal>
 #include <cstdio>
 
 #include <GLFW/glfw3.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace lucent::cli::app {
 
@@ -18,30 +18,26 @@ class SessionsWorkspace final : public Workspace {
  public:
   SessionsWorkspace(Shared& s, const Args& args) : s_(s), status_path_(s.out / "session-status.json") {
     std::snprintf(protocol_path_, sizeof protocol_path_, "%s",
-                  args.text("protocol").c_str());
+                  find_resource(args.text("protocol")).c_str());
     std::snprintf(participant_, sizeof participant_, "%s", args.text("participant").c_str());
   }
   const char* name() const override { return "Sessions"; }
 
   bool key(int key) override {
-    if (key == GLFW_KEY_S && pid_ < 0) start_session();
-    else if (key == GLFW_KEY_SPACE && pid_ > 0) kill(pid_, SIGUSR1);
-    else if (key == GLFW_KEY_X && pid_ > 0) kill(pid_, SIGTERM);
+    if (key == GLFW_KEY_S && !child_.running()) start_session();
+    else if (key == GLFW_KEY_SPACE && child_.running()) platform::request_pause(child_);
+    else if (key == GLFW_KEY_X && child_.running()) platform::request_stop(child_);
     else return false;
     return true;
   }
 
   void tick() override {
-    if (pid_ <= 0) return;
-    int st = 0;
-    if (waitpid(pid_, &st, WNOHANG) == pid_) {
-      status_ = std::string("session ended (") + (WIFEXITED(st) && WEXITSTATUS(st) == 0 ? "saved" : "failed") + ")";
-      pid_ = -1;
-    }
+    if (const std::optional<int> code = platform::poll_exit(child_))
+      status_ = std::string("session ended (") + (*code == 0 ? "saved" : "failed") + ")";
   }
 
   std::string closing_note() const override {
-    if (pid_ <= 0) return {};
+    if (!child_.running()) return {};
     return "A session is running in the participant's window. Every answer given is already stored,\n"
            "and the session goes on in its own window; it resumes where it stopped if closed later.";
   }
@@ -51,7 +47,7 @@ class SessionsWorkspace final : public Workspace {
     ImGui::InputText("database", s_.db_path, sizeof s_.db_path);
     ImGui::InputText("participant", participant_, sizeof participant_);
     ImGui::Checkbox("participant's view full screen on the last monitor", &fullscreen_);
-    if (pid_ < 0 && ImGui::Button("Start the session (S)")) start_session();
+    if (!child_.running() && ImGui::Button("Start the session (S)")) start_session();
     ImGui::TextWrapped("%s", status_.c_str());
     std::error_code ec;
     if (std::filesystem::exists(status_path_, ec) && std::filesystem::last_write_time(status_path_, ec) != status_stamp_) {
@@ -69,10 +65,10 @@ class SessionsWorkspace final : public Workspace {
       const std::string next = view_.value("next", std::string());
       if (!next.empty()) ImGui::TextWrapped("Next sample to place: %s", next.c_str());
     }
-    if (pid_ > 0) {
-      if (ImGui::Button("Pause / resume (Space)")) kill(pid_, SIGUSR1);
+    if (child_.running()) {
+      if (ImGui::Button("Pause / resume (Space)")) platform::request_pause(child_);
       ImGui::SameLine();
-      if (ImGui::Button("Stop the session (X); every answer given is kept")) kill(pid_, SIGTERM);
+      if (ImGui::Button("Stop the session (X); every answer given is kept")) platform::request_stop(child_);
     }
     ImGui::TextWrapped("The participant's window shows one thing at a time; keys 0-6 rate, Space pauses, Esc asks "
                        "before stopping, and every answer is stored before the next trial.");
@@ -81,8 +77,8 @@ class SessionsWorkspace final : public Workspace {
  private:
   void start_session() {
     std::error_code ec;
-    const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (ec) return;
+    const std::filesystem::path self = platform::executable_path();
+    if (self.empty()) return;
     std::filesystem::remove(status_path_, ec);
     // Full screen, the participant's window shows nothing else.
     std::vector<std::string> argv_s = {self.string(), "session", protocol_path_, "--participant", participant_,
@@ -91,15 +87,7 @@ class SessionsWorkspace final : public Workspace {
       argv_s.push_back("--fullscreen");
       argv_s.push_back("--participant-only");
     }
-    std::vector<char*> argv;
-    for (std::string& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const pid_t pid = fork();
-    if (pid == 0) {
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    pid_ = pid;
+    child_ = platform::spawn(argv_s);
     status_ = std::string("session of ") + participant_ + " running in its own window (the participant's view)";
   }
 
@@ -107,7 +95,7 @@ class SessionsWorkspace final : public Workspace {
   const std::filesystem::path status_path_;
   char protocol_path_[1024] = {0}, participant_[128] = {0};
   bool fullscreen_ = false;
-  pid_t pid_ = -1;
+  platform::Child child_;
   std::string status_;
   nlohmann::json view_;  // the session's last status
   std::filesystem::file_time_type status_stamp_{};

@@ -1,13 +1,11 @@
 #include "app/workspaces/workspace.h"
+#include "core/platform.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include "app/gl_image.h"
 #include "io/image_io.h"
@@ -28,7 +26,7 @@ void Job::start(const std::string& name, std::function<Status()> work) {
   thread = std::thread([this, name, work = std::move(work)] {
     // Below the UI thread: the threads this one starts (the AO and candidate workers) inherit the
     // nice value, so the window keeps its frames while the work takes the rest of the cores.
-    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+    platform::lower_thread_priority(10);
     const auto t0 = std::chrono::steady_clock::now();
     Status s = work();
     std::lock_guard<std::mutex> lock(m);
