@@ -42,7 +42,7 @@ TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: app, demo, info, bake, textures, export, calibrate-print, stimuli, render, reference, fit, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: app, demo, info, repair, bake, textures, export, calibrate-print, stimuli, render, reference, fit, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {

@@ -180,6 +180,15 @@ const std::vector<Command>& commands() {
         {"width", "W", "stimulus width in pixels", "640"},
         {"height", "H", "stimulus height in pixels", "480"}},
        0, 0, run_demo},
+      {"info", "report a mesh's size, topology and defects",
+       "lucent info MESH [--json FILE] [--flip-inward]",
+       "Prints what a person preparing a print or a stimulus needs: vertices, triangles, bounding box\n"
+       "and a units guess, normals and UVs present, boundary edges and holes, non-manifold edges,\n"
+       "connected components, genus where closed, and orientation (signed volume). Reads .gltf, .glb,\n"
+       ".ply, .obj and .stl. With --json FILE the same report is written as JSON ('-' for stdout).",
+       {{"json", "FILE", "also write the report as JSON to FILE ('-': standard output)", ""},
+        {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
+       1, 1, run_info},
       {"repair", "make a scan printable: weld, slivers, duplicate faces, pinch points, holes, orientation",
        "lucent repair MESH --out FIXED.obj|.ply|.glb [--max-hole N] [--weld-tolerance F] [--keep-pinches] [--report FILE.json]",
        "Welds coincident vertices (and those within --weld-tolerance of the diagonal), collapses\n"
@@ -200,15 +209,6 @@ const std::vector<Command>& commands() {
         {"no-thicken", "", "leave thin walls as they are", ""},
         {"report", "FILE", "the JSON report", "FIXED.repair.json"}},
        1, 1, run_repair},
-      {"info", "report a mesh's size, topology and defects",
-       "lucent info MESH [--json FILE] [--flip-inward]",
-       "Prints what a person preparing a print or a stimulus needs: vertices, triangles, bounding box\n"
-       "and a units guess, normals and UVs present, boundary edges and holes, non-manifold edges,\n"
-       "connected components, genus where closed, and orientation (signed volume). Reads .gltf, .glb,\n"
-       ".ply, .obj and .stl. With --json FILE the same report is written as JSON ('-' for stdout).",
-       {{"json", "FILE", "also write the report as JSON to FILE ('-': standard output)", ""},
-        {"flip-inward", "", "flip an inward-wound closed mesh before reporting", ""}},
-       1, 1, run_info},
       {"bake", "bake an ambient-occlusion texture (Eq. 1) over a UV atlas",
        "lucent bake [MESH] --out DIR [--res " + std::to_string(bake_defaults.resolution) + "] [--samples " +
            std::to_string(bake_defaults.samples) + "] [--denoise S] [--max-distance D] [--seed S]",
