@@ -1,7 +1,6 @@
 // `lucent reference`: the path-traced reference of a stimulus file.
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <iostream>
 
 #include <nlohmann/json.hpp>

@@ -4,7 +4,6 @@
 #include "core/resources.h"
 #include "core/platform.h"
 
-#include <csignal>
 #include <cstdio>
 
 #include <GLFW/glfw3.h>
