@@ -16,9 +16,9 @@ done
 [ ! -e "$prefix/usr/share/lucent/stimuli/build" ] || { echo "a build folder was installed"; exit 1; }
 cd "$work"
 out=$("$prefix/usr/bin/lucent" session protocols/printed-texture-study.toml --participant p1 --db s.db --simulate 1)
-echo "$out" | grep -q "finished: 120 responses" || { echo "$out"; exit 1; }
+grep -q "finished: 120 responses" <<<"$out" || { echo "$out"; exit 1; }
 out=$("$prefix/usr/bin/lucent" stimuli status stimuli/default.toml)
-echo "$out" | grep -q "stimuli/build/default" || { echo "$out"; exit 1; }
+grep -q "stimuli/build/default" <<<"$out" || { echo "$out"; exit 1; }
 # A path that exists nowhere is named as given.
 if "$prefix/usr/bin/lucent" session protocols/none.toml --participant p1 --db s.db --simulate 1 2>err.txt; then
   echo "a missing protocol was accepted"; exit 1
