@@ -382,12 +382,15 @@ const std::vector<Command>& commands() {
                               {"write", "FILE.toml", "the fitted stimulus", ""},
                               {"json", "FILE", "the fits as JSON", ""}}),
        0, 1, run_fit},
-      {"bench", "measure speed and accuracy (render, ao, textures, translucency, app)",
-       "lucent bench render|ao|textures|translucency|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
+      {"bench", "measure speed and accuracy (render, ao, textures, translucency, vertex, app)",
+       "lucent bench render|ao|textures|translucency|vertex|app [MESH | STIMULUS.toml ...] [--frames N] [--json FILE] [options]",
        "render: milliseconds per frame of the translucency shader in opaque and reversed mode at\n"
        "1920 x 1080 offscreen (frames alternate between the two, so their ratio is fair on a busy\n"
        "machine), the C++ twin's time for the same pixels, and frames per second. One row per mesh\n"
        "(the default scene when none is given), e.g. lucent bench render ../shared/data/meshes/*/*.obj\n"
+       "vertex: the translucent mode's per-vertex thickness (4..1024 directions) and AO (16..1024)\n"
+       "against a sphere's analytic thickness 4R/3 and converged (4096-direction) references on the\n"
+       "default scene and each MESH: RMS and largest error and seconds per count, in one run.\n"
        "ao: per sample count 16..--max-samples, the RMSE of the AO bake against a converged reference\n"
        "on a fixed subset of texels, seconds and rays/s of the whole bake, and the ratio to Embree's raw\n"
        "occlusion throughput on the same mesh in the same run; and where RMSE reaches 1/255.\n"

@@ -93,5 +93,6 @@ int run_app(const Args&);
 int run_reference(const Args&);
 int run_fit(const Args&);
 int bench_translucency(const Args&);
+int bench_vertex(const Args&);
 
 }  // namespace lucent::cli

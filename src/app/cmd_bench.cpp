@@ -465,7 +465,7 @@ int bench_textures(const Args& args) {
 
 int run_bench(const Args& args) {
   if (args.positional.empty()) {
-    std::cerr << "lucent bench: name a benchmark: render, ao, textures, translucency or app\n";
+    std::cerr << "lucent bench: name a benchmark: render, ao, textures, translucency, vertex or app\n";
     return kBadUsage;
   }
   const std::string what = args.positional[0];
@@ -475,6 +475,7 @@ int run_bench(const Args& args) {
   if (what == "ao") return bench_ao(rest);
   if (what == "textures") return bench_textures(rest);
   if (what == "translucency") return bench_translucency(rest);
+  if (what == "vertex") return bench_vertex(rest);
   if (what == "app") {
     // The application's frame times while a bake runs on its job thread: needs a display.
     const char* display = std::getenv("DISPLAY");
