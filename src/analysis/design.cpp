@@ -13,16 +13,6 @@ using experiment::Condition;
 using experiment::Method;
 using experiment::Protocol;
 
-Table make_table(std::string id, std::string title, std::vector<std::string> rows, std::vector<std::string> cols) {
-  Table t;
-  t.id = std::move(id);
-  t.title = std::move(title);
-  t.rows = std::move(rows);
-  t.columns = std::move(cols);
-  t.cells.assign(t.rows.size(), std::vector<Cell>(t.columns.size()));
-  return t;
-}
-
 void fill(Cell& c, const std::vector<double>& per_participant) {
   if (per_participant.empty()) return;
   c.stats = describe(per_participant);

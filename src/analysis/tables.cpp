@@ -16,7 +16,10 @@ size_t index_of(const std::vector<std::string>& v, const std::string& s) {
   return size_t(std::find(v.begin(), v.end(), s) - v.begin());
 }
 
-Table empty_table(std::string id, std::string title, std::vector<std::string> rows, std::vector<std::string> cols) {
+
+}  // namespace
+
+Table make_table(std::string id, std::string title, std::vector<std::string> rows, std::vector<std::string> cols) {
   Table t;
   t.id = std::move(id);
   t.title = std::move(title);
@@ -25,8 +28,6 @@ Table empty_table(std::string id, std::string title, std::vector<std::string> ro
   t.cells.assign(t.rows.size(), std::vector<Cell>(t.columns.size()));
   return t;
 }
-
-}  // namespace
 
 void mark_row_max(Table& t) {
   // A tie is what a reader sees as one: equal at the printed decimals (the sums behind two means
@@ -127,7 +128,7 @@ Status paper_tables(const experiment::StoreReader& db, Analysis& an,
     for (const auto& x : P.textures) rows1.push_back(g + " / " + x);
   for (const auto& l : P.lightings)
     for (const auto& a : P.areas) cols1.push_back(l + " / " + a);
-  an.table1 = empty_table("table1", "Table 1. Mean rating per sample, lighting and area (fixed view)", rows1, cols1);
+  an.table1 = make_table("table1", "Table 1. Mean rating per sample, lighting and area (fixed view)", rows1, cols1);
   an.table1.note = "A texture's cell is marked when it is higher than the same geometry's no-texture cell.";
   bool one_decimal = true;
   for (size_t g = 0; g < P.geometries.size(); ++g)
@@ -163,11 +164,11 @@ Status paper_tables(const experiment::StoreReader& db, Analysis& an,
     if (!n) return std::nullopt;
     return t / n;
   };
-  an.table2 = empty_table("table2", "Table 2. Mean rating per area (fixed view; over lightings and textures)",
+  an.table2 = make_table("table2", "Table 2. Mean rating per area (fixed view; over lightings and textures)",
                           P.geometries, P.areas);
-  an.table3 = empty_table("table3", "Table 3. Mean rating per lighting (fixed view; over areas and textures)",
+  an.table3 = make_table("table3", "Table 3. Mean rating per lighting (fixed view; over areas and textures)",
                           P.geometries, P.lightings);
-  an.table4 = empty_table("table4", "Table 4. Mean rating per view (diffused lighting; over areas and textures)",
+  an.table4 = make_table("table4", "Table 4. Mean rating per view (diffused lighting; over areas and textures)",
                           P.geometries, P.views);
   const size_t diffused = index_of(P.lightings, "diffused");
   for (size_t g0 = 0; g0 < P.geometries.size(); ++g0) {

@@ -72,6 +72,9 @@ struct AnalysisOptions {
 
 Result<Analysis> analyze(const std::filesystem::path& db, const AnalysisOptions& options = {});
 
+// An empty table of rows x columns.
+Table make_table(std::string id, std::string title, std::vector<std::string> rows, std::vector<std::string> cols);
+
 // Marks the largest value of each row where the row has more than one value; values equal at the
 // table's printed precision are ties and are all marked.
 void mark_row_max(Table& t);

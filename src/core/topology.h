@@ -47,6 +47,23 @@ Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options = {})
 // Vertices of exactly equal position (-0 equal to +0) welded: each vertex's welded index, the
 // welded vertices numbered in the order their first vertex appears. `first`, when given, gets the
 // first vertex of each welded one.
+// Disjoint sets over 0..n-1 with path halving; a set's root is its smallest member.
+struct UnionFind {
+  std::vector<uint32_t> parent;
+  explicit UnionFind(size_t n) : parent(n) {
+    for (size_t i = 0; i < n; ++i) parent[i] = uint32_t(i);
+  }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[a < b ? b : a] = a < b ? a : b;
+  }
+};
+
 std::vector<uint32_t> weld_positions(const std::vector<glm::vec3>& positions, std::vector<uint32_t>* first = nullptr);
 
 }  // namespace lucent
