@@ -81,7 +81,7 @@ target_link_libraries(lucent_study INTERFACE lucent_sanitizers)
 
 add_executable(lucent
   app/main.cpp app/cli.cpp app/cmd_demo.cpp app/cmd_info.cpp app/cmd_render.cpp app/cmd_view.cpp
-  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/workspaces/workspace.cpp app/workspaces/stimulus.cpp app/workspaces/bake.cpp app/workspaces/export.cpp app/workspaces/sessions.cpp app/workspaces/results.cpp app/key_queue.cpp app/session_window.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp app/cmd_repair.cpp app/cmd_bench_vertex.cpp)
+  app/cmd_bake.cpp app/cmd_bench.cpp app/cmd_session.cpp app/cmd_tables.cpp app/cmd_textures.cpp app/cmd_export.cpp app/cmd_stimuli.cpp app/cmd_app.cpp app/workspaces/workspace.cpp app/workspaces/stimulus.cpp app/workspaces/bake.cpp app/workspaces/export.cpp app/workspaces/sessions.cpp app/workspaces/results.cpp app/key_queue.cpp app/session_window.cpp app/cmd_reference.cpp app/cmd_bench_translucency.cpp app/cmd_fit.cpp app/cmd_repair.cpp app/cmd_bench_vertex.cpp app/cmd_compare.cpp)
 target_link_libraries(lucent PRIVATE lucent_io lucent_render lucent_pathtrace lucent_study lucent_experiment lucent_analysis lucent_bake lucent_textures lucent_print nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
   OpenGL::OpenGL ${CMAKE_DL_LIBS}
   lucent_warnings lucent_sanitizers)

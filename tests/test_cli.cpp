@@ -42,11 +42,11 @@ TEST(Cli, UnknownCommandListsTheValidOnes) {
   CliRun r = lucent("bake-it");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(has(r, "unknown command 'bake-it'"));
-  EXPECT_TRUE(has(r, "valid commands: app, demo, info, repair, bake, textures, export, calibrate-print, stimuli, render, reference, fit, bench, session, import, tables, view")) << r.output;
+  EXPECT_TRUE(has(r, "valid commands: app, demo, info, repair, bake, textures, export, calibrate-print, stimuli, render, reference, compare, fit, bench, session, import, tables, view")) << r.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* c : {"app", "demo", "info", "bake", "textures", "export", "calibrate-print", "stimuli", "render", "bench", "session", "import", "tables", "view"}) {
+  for (const char* c : {"app", "demo", "info", "bake", "textures", "export", "calibrate-print", "stimuli", "render", "reference", "compare", "fit", "bench", "session", "import", "tables", "view"}) {
     CliRun r = lucent(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_TRUE(has(r, std::string("usage: lucent ") + c)) << r.output;
@@ -852,6 +852,78 @@ TEST(CliReference, EffectsAutoRecordsWhatItLeftOut) {
   EXPECT_EQ(lucent_run("reference --effects no-gravity --out '" + (dir / "x.exr").string() + "'").code, 2);
 }
 
+// --export-scene writes what the tracer traced, for another renderer (scripts/cycles_reference.py):
+// the mesh with its normals, the camera, the lamp, the medium per mesh unit; lucent compare
+// measures two renders against each other.
+TEST(CliReference, ExportsTheSceneAsTracedAndCompareMeasuresIt) {
+  TempDir dir;
+  const std::string base = "reference --lighting back --medium skin1 --spp 4 --width 40 --height 30";
+  CliRun r = lucent_run(base + " --seed 1 --out '" + (dir / "a.exr").string() + "' --export-scene '" +
+                        (dir / "scene.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json sc = nlohmann::json::parse(test::read_file(dir / "scene.json"));
+  const nlohmann::json side = nlohmann::json::parse(test::read_file(dir / "a.json"));
+  EXPECT_EQ(sc["width"], 40);
+  EXPECT_EQ(sc["height"], 30);
+  EXPECT_EQ(sc["mesh"], "scene.obj");
+  Result<ImportedMesh> m = import_mesh(dir / "scene.obj");
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  EXPECT_TRUE(m->report.normals_from_file);
+  const glm::vec3 ext = compute_bounds(m->mesh).extent();
+  const double mm = side["medium"]["size_mm"].get<double>() / std::max({ext.x, ext.y, ext.z});
+  EXPECT_NEAR(sc["medium"]["mm_per_unit"].get<double>(), mm, 1e-4 * mm);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(sc["medium"]["sigma_s_per_unit"][c].get<double>(), side["medium"]["sigma_s_per_mm"][c].get<double>() * mm,
+                1e-4 * mm);
+    EXPECT_NEAR(sc["medium"]["sigma_a_per_unit"][c].get<double>(), side["medium"]["sigma_a_per_mm"][c].get<double>() * mm,
+                1e-4 * mm);
+  }
+  // The back lamp: unit, behind the object as the camera sees it, irradiance pi L_i.
+  glm::vec3 l, eye, target;
+  for (int c = 0; c < 3; ++c) {
+    l[c] = sc["light"]["direction"][c].get<float>();
+    eye[c] = sc["camera"]["eye"][c].get<float>();
+    target[c] = sc["camera"]["target"][c].get<float>();
+  }
+  EXPECT_NEAR(glm::length(l), 1.0f, 1e-5f);
+  EXPECT_NEAR(glm::dot(l, glm::normalize(eye - target)), -0.8660254f, 1e-4f);
+  EXPECT_NEAR(sc["light"]["irradiance"][1].get<double>(), 3.14159265, 1e-5);
+
+  // An image against itself: scale 1, no error; two seeds: some noise, the same silhouette.
+  ASSERT_EQ(lucent_run(base + " --seed 2 --out '" + (dir / "b.exr").string() + "'").code, 0);
+  const std::string a = " '" + (dir / "a.exr").string() + "'", b = " '" + (dir / "b.exr").string() + "'";
+  ASSERT_EQ(lucent_run("compare" + a + a + " --json '" + (dir / "same.json").string() + "'").code, 0);
+  const nlohmann::json same = nlohmann::json::parse(test::read_file(dir / "same.json"));
+  EXPECT_NEAR(same["scale"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(same["relative_rmse"].get<double>(), 0.0, 1e-9);
+  CliRun ab = lucent_run("compare" + a + b + " --json '" + (dir / "ab.json").string() + "' --sheet '" +
+                         (dir / "ab.png").string() + "'");
+  ASSERT_EQ(ab.code, 0) << ab.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "ab.json"));
+  EXPECT_GT(j["relative_rmse"].get<double>(), 0.0);
+  EXPECT_LT(j["relative_rmse"].get<double>(), 2.0);
+  EXPECT_NEAR(j["scale"].get<double>(), 1.0, 0.5);
+  EXPECT_GT(j["silhouette_iou"].get<double>(), 0.85);  // 4 spp: the edge pixels' coverage is itself sampled
+  Result<Image> sheet = read_image(dir / "ab.png");
+  ASSERT_TRUE(sheet.ok());
+  EXPECT_EQ(sheet->width, 120);
+
+  // Refused, naming the file: a different size, an image without alpha, an environment to export.
+  ASSERT_EQ(lucent_run("render --width 20 --height 20 --out '" + (dir / "small.exr").string() + "'").code, 0);
+  CliRun size = lucent_run("compare" + a + " '" + (dir / "small.exr").string() + "'");
+  EXPECT_EQ(size.code, 2);
+  EXPECT_TRUE(has(size, "small.exr")) << size.output;
+  Image rgb(40, 30, 3, 0.5f);
+  ASSERT_TRUE(write_image(dir / "rgb.png", rgb).ok());
+  CliRun ch = lucent_run("compare" + a + " '" + (dir / "rgb.png").string() + "'");
+  EXPECT_EQ(ch.code, 2);
+  EXPECT_TRUE(has(ch, "rgb.png: 3 channels")) << ch.output;
+  CliRun env = lucent_run("reference --spp 1 --width 20 --height 20 --out '" + (dir / "e.exr").string() +
+                          "' --export-scene '" + (dir / "e.json").string() + "'");
+  EXPECT_EQ(env.code, 2);
+  EXPECT_TRUE(has(env, "environment")) << env.output;
+}
+
 TEST(CliFit, FitsBothModesAndWritesALoadableStimulus) {
   TempDir dir;
   CliRun r = lucent_run("fit --lighting top --medium skin1 --spp 8 --width 48 --height 36 --max-evaluations 120 --write '" +
@@ -911,6 +983,7 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
             row["path tracer 16 spp"]["relative_rmse"].get<double>());
   EXPECT_TRUE(row.count("without environment detail"));
   EXPECT_FALSE(row.count("without anisotropic phase"));  // the preset is isotropic: nothing to leave out
+  EXPECT_FALSE(row.count("translucent, depth map 256"));  // no lamp, so no depth map to size
 }
 
 }  // namespace

@@ -365,8 +365,20 @@ const std::vector<Command>& commands() {
                               {"threads", "N", "threads (0: all cores)", "0"},
                               {"effects", "WHAT", "all; report (measure each effect's contribution); auto (leave out those under --tolerance); or orders=N,no-boundary,no-anisotropy,no-shadows,no-interreflection,no-environment-detail", "all"},
                               {"tolerance", "E", "relative RMSE an effect may contribute (noise taken out) to be left out (auto)", "0.01"},
-                              {"pilot-spp", "N", "spp of the effect measurements (at a quarter of the size)", "64"}}),
+                              {"pilot-spp", "N", "spp of the effect measurements (at a quarter of the size)", "64"},
+                              {"export-scene", "FILE.json", "also write the scene as traced (FILE.json, FILE.obj) for another "
+                               "renderer: scripts/cycles_reference.py renders it in Blender's Cycles", ""}}),
        0, 1, run_reference},
+      {"compare", "one image against a reference: best scale, relative RMSE, the translucency cues",
+       "lucent compare REFERENCE.exr IMAGE.exr [--sheet OUT.png] [--json FILE]",
+       "Measures IMAGE against REFERENCE (both linear RGBA of one size, alpha the object's coverage) as\n"
+       "bench translucency does: the exposure scale that fits IMAGE best over the reference's object,\n"
+       "the relative linear RMSE after it, the sub-band Michelson contrast and shading-pattern index of\n"
+       "both, the silhouette-edge profile, and how well the silhouettes agree (IoU). Two renders of one\n"
+       "scene with different seeds give sqrt(2) x each one's relative noise. --sheet writes the\n"
+       "reference, IMAGE at its scale and the error map side by side.",
+       {{"sheet", "OUT.png", "reference | image | error map", ""}, {"json", "FILE", "the numbers as JSON", ""}},
+       2, 2, run_compare},
       {"fit", "fit the shader's parameters to the path-traced reference",
        "lucent fit [STIMULUS.toml | MESH] [--spp N | --reference IMG.exr] [--fit-mode both|reversed|opaque] [--write FITTED.toml]",
        "Renders the stimulus's path-traced reference (or reads one written by lucent reference), then\n"

@@ -80,6 +80,7 @@ Result<RepairOptions> repair_options(const Args& args);
 // Thickens the walls thinner than --min-wall-mm at --size-mm (cmd_repair.cpp); what it did, as text.
 Result<std::string> thicken_for_print(const Args& args, Mesh& mesh);
 int run_render(const Args&);
+int run_compare(const Args&);
 int run_view(const Args&);
 int run_bench(const Args&);
 int run_session(const Args&);

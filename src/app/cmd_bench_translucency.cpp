@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.h"
+#include "app/contact_sheet.h"
 #include "core/check.h"
 #include "app/progress.h"
 #include "app/scene_input.h"
@@ -35,11 +36,6 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-// The image at its best scale s through the display transform at the reference's exposure.
-Image scaled_display(const Image& rgba, double s, float exposure_stops) {
-  return display_rgb(rgba, exposure_stops + float(std::log2(s > 0.0 ? s : 1.0)));
-}
-
 double mask_iou(const Image& a, const Image& b) {
   double inter = 0, uni = 0;
   for (size_t i = 3; i < a.pixels.size(); i += 4) {
@@ -48,12 +44,6 @@ double mask_iou(const Image& a, const Image& b) {
     uni += x || y;
   }
   return uni > 0 ? inter / uni : 1.0;
-}
-
-void paste(Image& sheet, const Image& tile, int x0, int y0) {
-  for (int y = 0; y < tile.height; ++y)
-    for (int x = 0; x < tile.width; ++x)
-      for (int c = 0; c < 3; ++c) sheet.at(x0 + x, y0 + y, c) = tile.at(x, y, c);
 }
 
 }  // namespace
@@ -148,17 +138,26 @@ int bench_translucency(const Args& args) {
           ward::Mode mode;
           bool specular;
           bool thickness = true, phase = true;
+          int map = kShadowMapSize;  // the depth map's side (lamps only)
         } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
                         {"shader reversed (Eq. 3/7)", ward::Mode::Reversed, true},
                         {"shader translucent", ward::Mode::Translucent, true},
                         {"translucent, no attenuation", ward::Mode::Translucent, true, false, true},
                         {"translucent, isotropic", ward::Mode::Translucent, true, true, false},
                         {"shader opaque, no specular", ward::Mode::Opaque, false},
-                        {"shader reversed, no spec.", ward::Mode::Reversed, false}};
+                        {"shader reversed, no spec.", ward::Mode::Reversed, false},
+                        // The depth map's size against its time (the translucent mode's default is
+                        // kShadowMapSize, the row "shader translucent").
+                        {"translucent, depth map 256", ward::Mode::Translucent, true, true, true, 256},
+                        {"translucent, depth map 512", ward::Mode::Translucent, true, true, true, 512},
+                        {"translucent, depth map 2048", ward::Mode::Translucent, true, true, true, 2048},
+                        {"translucent, depth map 4096", ward::Mode::Translucent, true, true, true, 4096}};
         const RenderSize size{spec.width, spec.height};
         Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
         if (Status s = fb.check(); !s) return report(s.error());
         for (const Variant& v : variants) {
+          if (v.map != kShadowMapSize && lname == "diffused") continue;  // no depth map under the environment
+          renderer.set_shadow_map_size(v.map);
           LoadedStimulus moded = *stim;
           moded.spec.material.mode = v.mode;
           StimulusScene sc = moded.scene();

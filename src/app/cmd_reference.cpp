@@ -10,6 +10,7 @@
 #include "app/progress.h"
 #include "app/scene_input.h"
 #include "core/atomic_file.h"
+#include "io/mesh_write.h"
 #include "pathtrace/effects.h"
 #include "pathtrace/stimulus_reference.h"
 
@@ -30,6 +31,41 @@ nlohmann::json physics_json(const pathtrace::Physics& p) {
 nlohmann::json medium_json(const Medium& m) {
   return {{"preset", m.preset}, {"sigma_s_per_mm", vec_json(m.sigma_s)}, {"sigma_a_per_mm", vec_json(m.sigma_a)},
           {"g", m.g}, {"ior", m.ior}, {"roughness", m.roughness}, {"size_mm", m.size_mm}};
+}
+
+// The scene as the tracer sees it, for another renderer (scripts/cycles_reference.py): the mesh in
+// its own units with the normals the tracer shades with (FILE.obj beside FILE.json), the camera,
+// the lamp, and the medium's coefficients per mesh unit. Only directional booths: the
+// environment's mapping is Lucent's own.
+Status export_scene(const std::filesystem::path& json_path, const pathtrace::ReferenceScene& scene,
+                    const pathtrace::ReferenceOptions& options, const std::string& source) {
+  if (scene.light.kind != pathtrace::Light::Kind::Directional)
+    return Error::bad_input("--export-scene: " + source + " is lit by the environment; only a lamp (front, back, top, "
+                            "directional) can be exported");
+  if (scene.texture) return Error::bad_input("--export-scene: " + source + " is textured; only a plain medium can be exported");
+  Mesh mesh = *scene.mesh;
+  if (!mesh.has_normals()) compute_smooth_normals(mesh);
+  mesh.uvs.clear();
+  std::filesystem::path obj = json_path;
+  obj.replace_extension(".obj");
+  if (Status s = write_mesh_file(obj, mesh); !s) return s;
+  const Medium& m = scene.medium;
+  const float mm = pathtrace::mm_per_unit(mesh, m.size_mm);
+  const Camera& c = scene.camera;
+  nlohmann::json j = {
+      {"source", source},
+      {"mesh", obj.filename().string()},
+      {"width", options.width},
+      {"height", options.height},
+      {"camera", {{"eye", vec_json(c.eye)}, {"target", vec_json(c.target)}, {"up", vec_json(c.up)},
+                  {"vertical_fov_deg", c.vertical_fov_deg}}},
+      {"light", {{"kind", "directional"}, {"direction", vec_json(scene.light.direction)},
+                 {"radius_deg", scene.light.radius_deg}, {"irradiance", vec_json(scene.light.irradiance)}}},
+      {"background", vec_json(scene.background)},
+      {"medium", {{"sigma_s_per_unit", vec_json(m.sigma_s * mm)}, {"sigma_a_per_unit", vec_json(m.sigma_a * mm)},
+                  {"g", m.g}, {"ior", m.ior}, {"ggx_alpha", m.roughness}, {"mm_per_unit", mm},
+                  {"preset", m.preset}}}};
+  return write_text_file(json_path, j.dump(2) + "\n");
 }
 
 }  // namespace
@@ -78,6 +114,12 @@ int run_reference(const Args& args) {
   }
   Result<std::unique_ptr<pathtrace::PathTracer>> pt = pathtrace::PathTracer::build(ref->scene, ref->options, source);
   if (!pt) return report(pt.error());
+  if (auto ex = args.value("export-scene")) {
+    if (std::filesystem::path(*ex).extension() != ".json")
+      return report(Error::bad_input("--export-scene: " + *ex + " must end in .json"));
+    if (Status s = export_scene(*ex, ref->scene, ref->options, source); !s) return report(s.error());
+    std::printf("wrote %s and its mesh\n", ex->c_str());
+  }
 
   platform::on_interrupt(on_interrupt);
   ProgressBar bar;

@@ -21,12 +21,16 @@ Status write_obj(const std::filesystem::path& tmp, const std::filesystem::path& 
   if (!f) return Error::runtime(shown.string() + ": cannot write");
   std::fprintf(f, "# written by Lucent: %zu vertices, %zu triangles\n", m.positions.size(), m.triangle_count());
   for (const glm::vec3& v : m.positions) std::fprintf(f, "v %.9g %.9g %.9g\n", double(v.x), double(v.y), double(v.z));
-  const bool uv = m.has_uvs();
+  const bool uv = m.has_uvs(), vn = m.has_normals();
   if (uv)
     for (const glm::vec2& t : m.uvs) std::fprintf(f, "vt %.9g %.9g\n", double(t.x), double(t.y));
+  if (vn)
+    for (const glm::vec3& n : m.normals) std::fprintf(f, "vn %.7g %.7g %.7g\n", double(n.x), double(n.y), double(n.z));
   for (size_t t = 0; t < m.triangle_count(); ++t) {
     const uint32_t a = m.indices[3 * t] + 1, b = m.indices[3 * t + 1] + 1, c = m.indices[3 * t + 2] + 1;
-    if (uv) std::fprintf(f, "f %u/%u %u/%u %u/%u\n", a, a, b, b, c, c);
+    if (uv && vn) std::fprintf(f, "f %u/%u/%u %u/%u/%u %u/%u/%u\n", a, a, a, b, b, b, c, c, c);
+    else if (uv) std::fprintf(f, "f %u/%u %u/%u %u/%u\n", a, a, b, b, c, c);
+    else if (vn) std::fprintf(f, "f %u//%u %u//%u %u//%u\n", a, a, b, b, c, c);
     else std::fprintf(f, "f %u %u %u\n", a, b, c);
   }
   const bool ok = std::ferror(f) == 0;

@@ -1,4 +1,4 @@
-// Writing a mesh as OBJ (text, with UVs where the mesh has them) or binary little-endian PLY,
+// Writing a mesh as OBJ (text, with UVs and normals where the mesh has them) or binary little-endian PLY,
 // whole or not at all (written beside the target, then renamed).
 #pragma once
 

@@ -530,6 +530,12 @@ Image Accumulator::image() const {
   return img;
 }
 
+float mm_per_unit(const Mesh& mesh, float size_mm) {
+  const glm::vec3 ext = compute_bounds(mesh).extent();
+  const float extent = std::max(ext.x, std::max(ext.y, ext.z));
+  return extent > 0.0f && std::isfinite(extent) ? size_mm / extent : 0.0f;
+}
+
 double Accumulator::noise() const {
   if (samples < 2) return std::numeric_limits<double>::infinity();
   double s2 = 0.0;
@@ -587,9 +593,8 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   if (!rs) return rs.error();
   impl->rays = std::move(rs).value();
   const Bounds bounds = compute_bounds(impl->mesh);
-  const glm::vec3 ext = bounds.extent();
-  const float extent = std::max(ext.x, std::max(ext.y, ext.z));
-  if (!(extent > 0.0f) || !std::isfinite(extent)) return Error::bad_input(source + ": the mesh has no extent");
+  const float mm = mm_per_unit(impl->mesh, scene.medium.size_mm);
+  if (!(mm > 0.0f)) return Error::bad_input(source + ": the mesh has no extent");
   impl->eps = std::max(1e-5f * bounds.diagonal(), 1e-30f);
 
   Medium m = scene.medium;
@@ -598,9 +603,8 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
     m.sigma_s *= 1.0f - m.g;
     m.g = 0.0f;
   }
-  const float mm_per_unit = m.size_mm / extent;
-  impl->sigma_s = m.sigma_s * mm_per_unit;
-  impl->sigma_t = (m.sigma_s + m.sigma_a) * mm_per_unit;
+  impl->sigma_s = m.sigma_s * mm;
+  impl->sigma_t = (m.sigma_s + m.sigma_a) * mm;
   impl->volume = !m.empty();
   impl->scattering = m.sigma_s.x > 0.0f || m.sigma_s.y > 0.0f || m.sigma_s.z > 0.0f;
   impl->sigma_min = std::min(impl->sigma_t.x, std::min(impl->sigma_t.y, impl->sigma_t.z));

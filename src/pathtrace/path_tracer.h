@@ -130,6 +130,10 @@ class PathTracer {
   ReferenceOptions options_;
 };
 
+// Millimetres per mesh unit at the medium's print size: size_mm over the mesh's largest
+// bounding-box extent (0 when it has none). The coefficients the tracer uses are sigma x this.
+float mm_per_unit(const Mesh& mesh, float size_mm);
+
 // Luminance (Rec. 709) of linear RGB.
 inline double luminance(const glm::dvec3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 

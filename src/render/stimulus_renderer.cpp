@@ -52,7 +52,7 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
       if (!dp) return dp.error();
       depth_program_ = std::make_unique<ShaderProgram>(std::move(dp).value());
     }
-    if (!shadow_map_) shadow_map_ = std::make_unique<DepthMap>(kShadowMapSize);
+    if (!shadow_map_ || shadow_map_->size() != shadow_map_size_) shadow_map_ = std::make_unique<DepthMap>(shadow_map_size_);
   }
   // Re-upload only what changed: the viewer draws the same mesh every frame.
   const std::vector<float>* thickness = fx.has(Effects::Translucent) ? scene.thickness : nullptr;
@@ -72,7 +72,7 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     GLint fbo = 0, viewport[4] = {0, 0, 0, 0};
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
     glGetIntegerv(GL_VIEWPORT, viewport);
-    lv = light_view(light_direction(scene.lighting, scene.camera), mesh_centre_, mesh_radius_, kShadowMapSize);
+    lv = light_view(light_direction(scene.lighting, scene.camera), mesh_centre_, mesh_radius_, shadow_map_size_);
     shadow_map_->bind_for_drawing();
     depth_program_->use();
     depth_program_->set("u_view_proj", lv.view_proj);

@@ -3,6 +3,8 @@
 // the viewer's window).
 #pragma once
 
+#include <algorithm>
+
 #include <map>
 #include <optional>
 #include <memory>
@@ -69,6 +71,10 @@ class StimulusRenderer {
   // Compiles (or finds in the cache) the program of one variant.
   Status prepare(Effects effects);
   size_t cached_programs() const { return programs_.size(); }
+  // The depth map's side in texels (shadows and the translucent mode's path through the object
+  // under a lamp); kShadowMapSize unless a bench measures another.
+  void set_shadow_map_size(int texels) { shadow_map_size_ = std::clamp(texels, 16, 16384); }
+  int shadow_map_size() const { return shadow_map_size_; }
 
  private:
   Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display, float exposure);
@@ -86,6 +92,7 @@ class StimulusRenderer {
   const Image* texture_key_ = nullptr;
   std::shared_ptr<const Environment> env_key_, default_env_;
   std::unique_ptr<DepthMap> shadow_map_;
+  int shadow_map_size_ = kShadowMapSize;
   std::unique_ptr<ShaderProgram> depth_program_;
 };
 
