@@ -65,7 +65,8 @@ class Shader : public ::testing::Test {
     s.background = {0.05f, 0.05f, 0.05f};
     s.thickness = thickness_;
     s.occlusion = occlusion_;
-    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f};  // per unit: the fins pass light, the body hardly
+    // Per unit: the fins pass light, the body hardly; the lobe fades after 1 / 1.5 units.
+    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f};
     return s;
   }
 
@@ -436,6 +437,25 @@ TEST(Thickness, ASpheresIsFourThirdsOfItsRadius) {
   std::vector<float> d = raytrace::vertex_thickness(**rs2, scene, {.samples = 16});
   std::sort(d.begin(), d.end());
   EXPECT_LT(d[d.size() / 20], d[d.size() / 2] / 3.0f) << "5th percentile against the median";
+}
+
+// The lobe of light scattered n = max(1, sigma_s d) times: mean cosine g^n (the n-fold
+// convolution of Henyey-Greenstein), the sign of g kept; no scattering coefficient, no fading.
+TEST(ShaderTwin, TheForwardLobeFadesWithTheScatteringAlongThePath) {
+  EXPECT_FLOAT_EQ(transmitted_g(0.8f, 0.0f, 5.0f), 0.8f);
+  EXPECT_FLOAT_EQ(transmitted_g(0.8f, 2.0f, 0.1f), 0.8f);  // under one event: the medium's own g
+  EXPECT_NEAR(transmitted_g(0.8f, 2.0f, 5.0f), std::pow(0.8, 10.0), 1e-6);
+  EXPECT_NEAR(transmitted_g(-0.5f, 1.0f, 3.0f), -0.125, 1e-6);
+  EXPECT_EQ(transmitted_g(0.0f, 3.0f, 2.0f), 0.0f);
+  EXPECT_EQ(transmitted_g(0.8f, 1e30f, 1e30f), 0.0f);  // thick beyond measure: isotropic, finite
+  EXPECT_FLOAT_EQ(transmitted_g(0.99f, 0.0f, 0.0f), 0.95f);  // clamped as phase_lobe clamps it
+  // The lobe towards the lamp shrinks towards isotropic (1) as the path lengthens.
+  const float near = phase_lobe(transmitted_g(0.8f, 2.0f, 0.5f), 1.0f), mid = phase_lobe(transmitted_g(0.8f, 2.0f, 4.0f), 1.0f),
+              far = phase_lobe(transmitted_g(0.8f, 2.0f, 20.0f), 1.0f);
+  EXPECT_NEAR(near, 45.0f, 0.01f);  // HG(0.8) straight ahead: (1 - g^2) / (1 - g)^3
+  EXPECT_GT(near, mid);
+  EXPECT_GT(mid, far);
+  EXPECT_NEAR(far, 1.0f, 0.01f);  // 40 events: isotropic
 }
 
 TEST(ShaderTwin, WardMatchesEquation5) {

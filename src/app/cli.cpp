@@ -440,7 +440,7 @@ const std::vector<Command>& commands() {
                               {"bake-samples", "N", "AO samples of the bake (app)", kQuickBakeSamples},
                               {"out", "DIR", std::string("working folder (app; ") + BenchDefaults::app_out + "), output folder (translucency; " +
                                    BenchDefaults::translucency_out + ")", ""},
-                              {"media", "LIST", "medium presets (translucency)", "marble,skin1"},
+                              {"media", "LIST", "medium presets, or stimulus for each file's own [medium] (translucency)", "marble,skin1"},
                               {"max-spp", "N", "largest path-tracer spp row (translucency)", "64"},
                               {"no-effects", "", "no rows without each effect (translucency)", ""}}),
        1, 1000, run_bench},

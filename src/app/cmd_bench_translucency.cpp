@@ -63,8 +63,16 @@ int bench_translucency(const Args& args) {
   const std::vector<std::string> media = split_list(args.text("media"));
   for (const std::string& l : lightings)
     if (Result<LightingPreset> p = parse_preset(l); !p) return report(Error::bad_input("--lighting: " + p.error().message));
-  for (const std::string& m : media)
+  // "stimulus": each stimulus file's own [medium] (an anisotropic one, say), refused where one has none.
+  for (const std::string& m : media) {
+    if (m == "stimulus") {
+      for (const StimulusSpec& sp : *specs)
+        if (!sp.medium)
+          return report(Error::bad_input("--media stimulus: " + sp.name + " has no [medium] section"));
+      continue;
+    }
     if (Result<Medium> p = medium_preset(m); !p) return report(Error::bad_input("--media: " + p.error().message));
+  }
   const std::filesystem::path out = args.value_or("out", BenchDefaults::translucency_out);
   if (Status s = ensure_directory(out); !s) return report(s.error());
 
@@ -84,8 +92,10 @@ int bench_translucency(const Args& args) {
       for (const std::string& mname : media) {
         StimulusSpec spec = base;
         spec.lighting = LUCENT_VALUE(parse_preset(lname));
-        spec.medium = LUCENT_VALUE(medium_preset(mname));
-        if (base.medium) spec.medium->size_mm = base.medium->size_mm;
+        if (mname != "stimulus") {
+          spec.medium = LUCENT_VALUE(medium_preset(mname));
+          if (base.medium) spec.medium->size_mm = base.medium->size_mm;
+        }
         if (!args.value("width")) spec.width = 160;
         if (!args.value("height")) spec.height = 120;
         Result<LoadedStimulus> stim = load_stimulus_files(spec);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <glm/exponential.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -125,6 +126,14 @@ float phase_lobe(float g_in, float cos_theta) {
   return (1.0f - g * g) / (denom * std::sqrt(denom));
 }
 
+float transmitted_g(float g_in, float sigma_s, float d) {
+  const float g = std::isfinite(g_in) ? std::clamp(g_in, -0.95f, 0.95f) : 0.0f;
+  const float events = sigma_s * d;
+  if (events == std::numeric_limits<float>::infinity()) return 0.0f;
+  const float n = std::isfinite(events) ? std::max(1.0f, events) : 1.0f;
+  return std::abs(g) > 0.0f ? g * std::exp((n - 1.0f) * std::log(std::abs(g))) : 0.0f;
+}
+
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture) {
   Effects e;
   e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
@@ -189,7 +198,8 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     const float d = std::isfinite(raw) ? std::max(raw, 0.0f) : 0.0f;
     if (path) t.behind = glm::vec3(0.5f * mat.rho_d * mat.incident * (1.0f - t.visibility));
     const glm::vec3 tau = glm::exp(-ctx.medium.sigma_tr * d);
-    const float p = env ? 1.0f : phase_lobe(ctx.medium.g, glm::dot(-ctx.light_dir, sample.to_eye));
+    const float p =
+        env ? 1.0f : phase_lobe(transmitted_g(ctx.medium.g, ctx.medium.sigma_s, d), glm::dot(-ctx.light_dir, sample.to_eye));
     t.transmit = ctx.back_weight * p * tau;
   }
   if (fx.has(Effects::Occlusion)) {

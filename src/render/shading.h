@@ -62,10 +62,12 @@ Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_
 // The medium as the translucent mode sees it, in the mesh's own units: light from behind falls
 // as exp(-sigma_tr d) through thickness d (the diffusion approximation's effective transport
 // coefficient sqrt(3 sigma_a (sigma_a + sigma_s (1 - g))) per RGB channel, converted from 1/mm at
-// the print size), and scatters forward by Henyey-Greenstein's g.
+// the print size), and scatters forward by Henyey-Greenstein's g, a lobe that fades with the
+// scattering events along the light's path (transmitted_g).
 struct Translucency {
   glm::vec3 sigma_tr{0.0f};  // 1 / mesh unit
   float g = 0.0f;
+  float sigma_s = 0.0f;      // scattering coefficient (mean of the channels), 1 / mesh unit; 0: the lobe never fades
 };
 
 struct ShadingContext {
@@ -100,6 +102,11 @@ ShadingContext make_shading_context(Effects effects, const Lighting& lighting, c
 // Henyey-Greenstein's phase function relative to isotropic (4 pi p_HG): 1 for g = 0, above 1
 // towards the forward direction (cos_theta = 1) for g > 0; g clamped to [-0.95, 0.95].
 float phase_lobe(float g, float cos_theta);
+// The mean cosine of light that has scattered n = max(1, sigma_s d) times along a path of length d:
+// the n-fold convolution of Henyey-Greenstein g has mean cosine g^n, and is close to HG(g^n), so
+// light through a thin part keeps the medium's forward lobe and light through many transport
+// mean free paths leaves isotropically (the similarity relation's limit). g |g|^(n-1): the sign kept.
+float transmitted_g(float g, float sigma_s, float d);
 
 // Linear radiance of one pixel, exactly as the GPU computes it (finite, 0..kMaxRadiance).
 glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx);

@@ -50,6 +50,7 @@ uniform vec3 u_light_dir;
 uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
 uniform vec3 u_sigma_tr;         // translucent: attenuation per mesh unit of thickness
 uniform float u_g;               // translucent: Henyey-Greenstein g
+uniform float u_sigma_s;         // translucent: scattering per mesh unit (the lobe fades along the path)
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 #ifdef LUCENT_SHADOWS
 uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
@@ -224,15 +225,20 @@ void main() {
     // The front form (the light's own diffuse where it arrives) and the back form: the light that
     // enters elsewhere, through its path (or the thickness behind the point), concentrated towards
     // the lamp by the phase function (environment: averaged, 1).
-    float p = phase_lobe(u_g, dot(-u_light_dir, to_eye));
     float raw = v_thickness;
-#ifdef LUCENT_ENVIRONMENT
-    p = 1.0;
-#elif defined(LUCENT_SHADOWS)
+#if !defined(LUCENT_ENVIRONMENT) && defined(LUCENT_SHADOWS)
     raw = light_depth;
     behind = vec3(0.5 * u_rho_d * u_incident * (1.0 - vis));
 #endif
     float d = (isnan(raw) || isinf(raw)) ? 0.0 : max(raw, 0.0);
+    // transmitted_g: the lobe of light scattered max(1, sigma_s d) times.
+    float gc = clamp(u_g, -0.95, 0.95);
+    float nsc = max(1.0, u_sigma_s * d);
+    float ge = abs(gc) > 0.0 ? gc * exp((nsc - 1.0) * log(abs(gc))) : 0.0;
+    float p = phase_lobe(ge, dot(-u_light_dir, to_eye));
+#ifdef LUCENT_ENVIRONMENT
+    p = 1.0;
+#endif
     vec3 transmit = u_back_weight * p * exp(-u_sigma_tr * d);
     outc += through_out * (through_in * vis * diff + albedo * transmit * (1.0 - u_absorption) * behind);
   }

@@ -224,7 +224,8 @@ StimulusScene LoadedStimulus::scene() const {
   static const Medium marble = LUCENT_VALUE(medium_preset("marble"));
   const Medium md = spec.medium.value_or(marble);
   const float extent = std::max({b.extent().x, b.extent().y, b.extent().z, 1e-12f});
-  sc.translucency = {md.sigma_tr() * (md.size_mm / extent), md.g};
+  const float per_unit = md.size_mm / extent;
+  sc.translucency = {md.sigma_tr() * per_unit, md.g, (md.sigma_s.x + md.sigma_s.y + md.sigma_s.z) / 3.0f * per_unit};
   if (spec.material.mode == ward::Mode::Translucent) {
     if (thickness_of_ != mesh.get() || !thickness_ || thickness_->size() != mesh->positions.size()) {
       thickness_of_ = mesh.get();
