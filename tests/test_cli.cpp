@@ -986,5 +986,25 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_FALSE(row.count("translucent, depth map 256"));  // no lamp, so no depth map to size
 }
 
+// --media stimulus: the stimulus file's own medium (here anisotropic), refused where a stimulus has none.
+TEST(CliBenchTranslucency, MeasuresAStimulusFilesOwnMedium) {
+  TempDir dir;
+  const std::string ex = std::string(LUCENT_SOURCE_DIR) + "/stimuli/examples/default-forward-back.toml";
+  CliRun r = lucent_run("bench translucency '" + ex + "' --lighting back --media stimulus --width 48 --height 36 "
+                        "--reference-spp 8 --max-spp 1 --no-effects --frames 1 --out '" + dir.path().string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "table.json"));
+  std::map<std::string, nlohmann::json> row;
+  for (const auto& x : j["rows"]) row[x["method"].get<std::string>()] = x;
+  ASSERT_TRUE(row.count("shader translucent") && row.count("translucent, isotropic"));
+  EXPECT_EQ(row["shader translucent"]["medium"], "stimulus");
+  // g = 0.8: the lobe changes the image, so the two rows differ.
+  EXPECT_NE(row["shader translucent"]["relative_rmse"].get<double>(), row["translucent, isotropic"]["relative_rmse"].get<double>());
+  ASSERT_TRUE(row.count("translucent, depth map 256"));  // a lamp: the depth map's sizes are rows
+  CliRun none = lucent_run("bench translucency --media stimulus --out '" + dir.path().string() + "'");
+  EXPECT_EQ(none.code, 2);
+  EXPECT_TRUE(has(none, "has no [medium] section")) << none.output;
+}
+
 }  // namespace
 }  // namespace lucent
