@@ -66,7 +66,8 @@ class Shader : public ::testing::Test {
     s.thickness = thickness_;
     s.occlusion = occlusion_;
     // Per unit: the fins pass light, the body hardly; the lobe fades after 1 / 1.5 units.
-    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f};
+    // The diffusion slab's extrapolation distance: 0.3, 0.2, 0.1 units.
+    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f, glm::vec3(0.3f, 0.2f, 0.1f)};
     return s;
   }
 
@@ -456,6 +457,30 @@ TEST(ShaderTwin, TheForwardLobeFadesWithTheScatteringAlongThePath) {
   EXPECT_GT(near, mid);
   EXPECT_GT(mid, far);
   EXPECT_NEAR(far, 1.0f, 0.01f);  // 40 events: isotropic
+}
+
+// The diffusion slab's transmittance relative to the lit face: sinh(s b) / sinh(s (d + b)),
+// b / (d + b) without absorption, Beer-Lambert without an extrapolation distance; finite always.
+TEST(ShaderTwin, TheDiffusionSlabTransmitsAsItsClosedFormSays) {
+  const glm::vec3 s(0.1f, 0.5f, 2.0f), b(2.0f, 1.0f, 0.5f);
+  for (float d : {0.0f, 0.3f, 2.0f, 10.0f}) {
+    const glm::vec3 t = transmitted_fraction(s, b, d);
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(t[c], std::sinh(double(s[c]) * b[c]) / std::sinh(double(s[c]) * (d + b[c])), 1e-5) << d << " " << c;
+    const glm::vec3 bl = transmitted_fraction(s, glm::vec3(0.0f), d);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(bl[c], std::exp(-double(s[c]) * d), 1e-6);
+  }
+  EXPECT_NEAR(transmitted_fraction(glm::vec3(0.0f), b, 3.0f).x, 2.0 / 5.0, 1e-6);  // no absorption: b / (d + b)
+  // Deep inside: exp(-s d) (1 - exp(-2 s b)).
+  EXPECT_NEAR(transmitted_fraction(s, b, 40.0f).y / std::exp(-0.5 * 40.0), 1.0 - std::exp(-2.0 * 0.5 * 1.0), 1e-4);
+  for (const glm::vec3 t : {transmitted_fraction(glm::vec3(1e4f), glm::vec3(1e-4f), 1e4f),
+                            transmitted_fraction(glm::vec3(NAN), glm::vec3(INFINITY), 1.0f),
+                            transmitted_fraction(glm::vec3(1.0f), glm::vec3(1.0f), 1e30f)})
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_TRUE(std::isfinite(t[c]));
+      EXPECT_GE(t[c], 0.0f);
+      EXPECT_LE(t[c], 1.0f);
+    }
 }
 
 TEST(ShaderTwin, WardMatchesEquation5) {

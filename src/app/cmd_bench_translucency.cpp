@@ -149,6 +149,7 @@ int bench_translucency(const Args& args) {
           bool specular;
           bool thickness = true, phase = true;
           int map = kShadowMapSize;  // the depth map's side (lamps only)
+          bool beer = false;         // Beer-Lambert's exp(-sigma_tr d) instead of the diffusion slab
         } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
                         {"shader reversed (Eq. 3/7)", ward::Mode::Reversed, true},
                         {"shader translucent", ward::Mode::Translucent, true},
@@ -161,7 +162,8 @@ int bench_translucency(const Args& args) {
                         {"translucent, depth map 256", ward::Mode::Translucent, true, true, true, 256},
                         {"translucent, depth map 512", ward::Mode::Translucent, true, true, true, 512},
                         {"translucent, depth map 2048", ward::Mode::Translucent, true, true, true, 2048},
-                        {"translucent, depth map 4096", ward::Mode::Translucent, true, true, true, 4096}};
+                        {"translucent, depth map 4096", ward::Mode::Translucent, true, true, true, 4096},
+                        {"translucent, Beer-Lambert", ward::Mode::Translucent, true, true, true, kShadowMapSize, true}};
         const RenderSize size{spec.width, spec.height};
         Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
         if (Status s = fb.check(); !s) return report(s.error());
@@ -174,6 +176,7 @@ int bench_translucency(const Args& args) {
           if (!v.specular) sc.material.rho_s = 0.0f;
           if (!v.thickness) sc.translucency.sigma_tr = glm::vec3(0.0f);  // nothing falls along the path
           if (!v.phase) sc.translucency.g = 0.0f;
+          if (v.beer) sc.translucency.slab_b = glm::vec3(0.0f);
           std::vector<double> ms;
           for (long f = -2; f < *frames; ++f) {
             fb.bind();

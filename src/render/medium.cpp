@@ -73,4 +73,17 @@ glm::vec3 Medium::sigma_tr() const {
   return out;
 }
 
+glm::vec3 Medium::slab_extrapolation() const {
+  const float eta = std::max(ior, 1.0f);
+  // Egan and Hilgeman's fit of the diffuse Fresnel reflectance (as in Jensen et al. 2001).
+  const float fdr = -1.440f / (eta * eta) + 0.710f / eta + 0.668f + 0.0636f * eta;
+  const float A = (1.0f + fdr) / std::max(1e-6f, 1.0f - fdr);
+  glm::vec3 out;
+  for (int c = 0; c < 3; ++c) {
+    const float st = sigma_a[c] + sigma_s[c] * (1.0f - g);
+    out[c] = st > 0.0f && std::isfinite(st) ? 4.0f * A / (3.0f * st) : 0.0f;
+  }
+  return out;
+}
+
 }  // namespace lucent

@@ -27,6 +27,10 @@ struct Medium {
   // The diffusion approximation's effective transport coefficient, 1/mm: how fast diffuse light
   // falls with depth, sqrt(3 sigma_a (sigma_a + sigma_s (1 - g))) per channel.
   glm::vec3 sigma_tr() const;
+  // The diffusion approximation's extrapolation distance at both faces of a slab, 2 z_b = 4 A D in
+  // mm per channel (D = 1 / (3 sigma_t'), A from the boundary's diffuse Fresnel reflectance at this
+  // ior): where the diffuse fluence would fall to zero outside the surface.
+  glm::vec3 slab_extrapolation() const;
   bool empty() const;         // sigma_s = sigma_a = 0: no volume to trace
 };
 

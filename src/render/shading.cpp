@@ -134,6 +134,20 @@ float transmitted_g(float g_in, float sigma_s, float d) {
   return std::abs(g) > 0.0f ? g * std::exp((n - 1.0f) * std::log(std::abs(g))) : 0.0f;
 }
 
+glm::vec3 transmitted_fraction(const glm::vec3& sigma_tr, const glm::vec3& slab_b, float d) {
+  glm::vec3 out;
+  for (int c = 0; c < 3; ++c) {
+    const float s = std::isfinite(sigma_tr[c]) ? std::max(sigma_tr[c], 0.0f) : 0.0f;
+    const float b = std::isfinite(slab_b[c]) ? std::max(slab_b[c], 0.0f) : 0.0f;
+    float t;
+    if (!(b > 0.0f)) t = std::exp(-s * d);
+    else if (s * b < 1e-4f) t = b / (d + b);
+    else t = std::exp(-s * d) * (-std::expm1(-2.0f * s * b)) / (-std::expm1(-2.0f * s * (d + b)));
+    out[c] = std::isfinite(t) ? std::clamp(t, 0.0f, 1.0f) : 0.0f;
+  }
+  return out;
+}
+
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture) {
   Effects e;
   e = e.with(Effects::ReversedDiffuse, m.mode == ward::Mode::Reversed);
@@ -197,7 +211,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     const float raw = path ? sample.light_depth : sample.thickness;
     const float d = std::isfinite(raw) ? std::max(raw, 0.0f) : 0.0f;
     if (path) t.behind = glm::vec3(0.5f * mat.rho_d * mat.incident * (1.0f - t.visibility));
-    const glm::vec3 tau = glm::exp(-ctx.medium.sigma_tr * d);
+    const glm::vec3 tau = transmitted_fraction(ctx.medium.sigma_tr, ctx.medium.slab_b, d);
     const float p =
         env ? 1.0f : phase_lobe(transmitted_g(ctx.medium.g, ctx.medium.sigma_s, d), glm::dot(-ctx.light_dir, sample.to_eye));
     t.transmit = ctx.back_weight * p * tau;

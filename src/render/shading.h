@@ -60,7 +60,8 @@ glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w);
 Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_texture);
 
 // The medium as the translucent mode sees it, in the mesh's own units: light from behind falls
-// as exp(-sigma_tr d) through thickness d (the diffusion approximation's effective transport
+// through thickness d as a diffusion slab transmits (transmitted_fraction: about exp(-sigma_tr d)
+// deep inside, with the diffusion approximation's effective transport
 // coefficient sqrt(3 sigma_a (sigma_a + sigma_s (1 - g))) per RGB channel, converted from 1/mm at
 // the print size), and scatters forward by Henyey-Greenstein's g, a lobe that fades with the
 // scattering events along the light's path (transmitted_g).
@@ -68,6 +69,8 @@ struct Translucency {
   glm::vec3 sigma_tr{0.0f};  // 1 / mesh unit
   float g = 0.0f;
   float sigma_s = 0.0f;      // scattering coefficient (mean of the channels), 1 / mesh unit; 0: the lobe never fades
+  // Diffusion through a slab (transmittance): 2 z_b per channel in mesh units; 0: Beer-Lambert.
+  glm::vec3 slab_b{0.0f};
 };
 
 struct ShadingContext {
@@ -107,6 +110,12 @@ float phase_lobe(float g, float cos_theta);
 // light through a thin part keeps the medium's forward lobe and light through many transport
 // mean free paths leaves isotropically (the similarity relation's limit). g |g|^(n-1): the sign kept.
 float transmitted_g(float g, float sigma_s, float d);
+// What of the light that enters at a lit face reaches a point a path d behind it, relative to a
+// point at the face itself: with slab_b = 2 z_b > 0 the diffusion approximation's slab with
+// extrapolated boundaries, sinh(sigma_tr b) / sinh(sigma_tr (d + b)) (b / (d + b) without
+// absorption), which falls as exp(-sigma_tr d) times (1 - exp(-2 sigma_tr b)) deep inside; with
+// slab_b = 0, Beer-Lambert's exp(-sigma_tr d). Per channel, finite, in [0, 1].
+glm::vec3 transmitted_fraction(const glm::vec3& sigma_tr, const glm::vec3& slab_b, float d);
 
 // Linear radiance of one pixel, exactly as the GPU computes it (finite, 0..kMaxRadiance).
 glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingContext& ctx);

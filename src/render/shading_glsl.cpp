@@ -50,6 +50,7 @@ uniform vec3 u_light_dir;
 uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
 uniform vec3 u_sigma_tr;         // translucent: attenuation per mesh unit of thickness
 uniform float u_g;               // translucent: Henyey-Greenstein g
+uniform vec3 u_slab_b;           // translucent: 2 z_b per channel (0: Beer-Lambert)
 uniform float u_sigma_s;         // translucent: scattering per mesh unit (the lobe fades along the path)
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 #ifdef LUCENT_SHADOWS
@@ -239,7 +240,16 @@ void main() {
 #ifdef LUCENT_ENVIRONMENT
     p = 1.0;
 #endif
-    vec3 transmit = u_back_weight * p * exp(-u_sigma_tr * d);
+    // transmitted_fraction: the diffusion slab, or Beer-Lambert where slab_b is 0.
+    vec3 tau;
+    for (int c = 0; c < 3; ++c) {
+      float sg = max(u_sigma_tr[c], 0.0), b = max(u_slab_b[c], 0.0), t;
+      if (!(b > 0.0)) t = exp(-sg * d);
+      else if (sg * b < 1e-4) t = b / (d + b);
+      else t = exp(-sg * d) * (1.0 - exp(-2.0 * sg * b)) / (1.0 - exp(-2.0 * sg * (d + b)));
+      tau[c] = (isnan(t) || isinf(t)) ? 0.0 : clamp(t, 0.0, 1.0);
+    }
+    vec3 transmit = u_back_weight * p * tau;
     outc += through_out * (through_in * vis * diff + albedo * transmit * (1.0 - u_absorption) * behind);
   }
 #else

@@ -225,7 +225,9 @@ StimulusScene LoadedStimulus::scene() const {
   const Medium md = spec.medium.value_or(marble);
   const float extent = std::max({b.extent().x, b.extent().y, b.extent().z, 1e-12f});
   const float per_unit = md.size_mm / extent;
-  sc.translucency = {md.sigma_tr() * per_unit, md.g, (md.sigma_s.x + md.sigma_s.y + md.sigma_s.z) / 3.0f * per_unit};
+  // Coefficients per mm times mm per unit; the slab's extrapolation distance (mm) over it.
+  sc.translucency = {md.sigma_tr() * per_unit, md.g, (md.sigma_s.x + md.sigma_s.y + md.sigma_s.z) / 3.0f * per_unit,
+                     md.slab_extrapolation() / per_unit};
   if (spec.material.mode == ward::Mode::Translucent) {
     if (thickness_of_ != mesh.get() || !thickness_ || thickness_->size() != mesh->positions.size()) {
       thickness_of_ = mesh.get();

@@ -108,6 +108,7 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_sigma_tr", scene.translucency.sigma_tr);
   prog.set("u_g", scene.translucency.g);
   prog.set("u_sigma_s", scene.translucency.sigma_s);
+  prog.set("u_slab_b", scene.translucency.slab_b);
   prog.set("u_back_weight", fx.has(Effects::Environment) ? 1.0f : std::max(0.0f, -glm::dot(light, w)));
   prog.set("u_display", display);
   prog.set("u_exposure", exposure);

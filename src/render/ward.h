@@ -162,7 +162,8 @@ inline glm::vec3 combine(const Terms& t, const Material& m, bool use_ambient = t
     if (m.mode == Mode::Opaque) out += t.visibility * t.diffuse;
     else if (m.mode == Mode::Reversed) out += reversed;
     // The front form (Eq. 1: the light's own diffuse where it arrives) and the back form (Eq. 2's
-    // transmitted light, L_i - t L_i, lifted to a path of length d: exp(-sigma_tr d), concentrated
+    // transmitted light, L_i - t L_i, lifted to a path of length d: the diffusion slab's
+    // transmittance, about exp(-sigma_tr d) deep inside (shading.h, transmitted_fraction), concentrated
     // by the phase lobe) for the light that enters elsewhere on its way to the point.
     else out += t.through_out * (t.through_in * t.visibility * t.diffuse + t.colour * t.transmit * (1.0f - a) * t.behind);
   }
