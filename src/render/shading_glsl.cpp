@@ -50,7 +50,8 @@ uniform vec3 u_light_dir;
 uniform vec3 u_front_light_dir;  // the light on the observer's side (Eq. 3's I_front)
 uniform vec3 u_sigma_tr;         // translucent: attenuation per mesh unit of thickness
 uniform float u_g;               // translucent: Henyey-Greenstein g
-uniform vec3 u_slab_b;           // translucent: 2 z_b per channel (0: Beer-Lambert)
+uniform vec3 u_slab_b;           // translucent: 2 z_b per channel (0: Beer-Lambert), not negative
+uniform vec3 u_slab_k;           // translucent: 1 - exp(-2 sigma_tr slab_b)
 uniform float u_sigma_s;         // translucent: scattering per mesh unit (the lobe fades along the path)
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 #ifdef LUCENT_SHADOWS
@@ -235,20 +236,20 @@ void main() {
     // transmitted_g: the lobe of light scattered max(1, sigma_s d) times.
     float gc = clamp(u_g, -0.95, 0.95);
     float nsc = max(1.0, u_sigma_s * d);
-    float ge = abs(gc) > 0.0 ? gc * exp((nsc - 1.0) * log(abs(gc))) : 0.0;
+    float ge = 0.0;
+    if (gc != 0.0) ge = gc * exp((nsc - 1.0) * log(abs(gc)));
     float p = phase_lobe(ge, dot(-u_light_dir, to_eye));
 #ifdef LUCENT_ENVIRONMENT
     p = 1.0;
 #endif
-    // transmitted_fraction: the diffusion slab, or Beer-Lambert where slab_b is 0.
-    vec3 tau;
-    for (int c = 0; c < 3; ++c) {
-      float sg = max(u_sigma_tr[c], 0.0), b = max(u_slab_b[c], 0.0), t;
-      if (!(b > 0.0)) t = exp(-sg * d);
-      else if (sg * b < 1e-4) t = b / (d + b);
-      else t = exp(-sg * d) * (1.0 - exp(-2.0 * sg * b)) / (1.0 - exp(-2.0 * sg * (d + b)));
-      tau[c] = (isnan(t) || isinf(t)) ? 0.0 : clamp(t, 0.0, 1.0);
-    }
+    // transmitted_fraction, vectorised: the diffusion slab exp(-s d) k / (1 - exp(-2 s (d + b))) with
+    // k = 1 - exp(-2 s b) from the CPU, b / (d + b) where s b is tiny, Beer-Lambert where b is 0.
+    vec3 sg = max(u_sigma_tr, vec3(0.0));
+    vec3 bl = exp(-sg * d);
+    vec3 slab = bl * u_slab_k / max(vec3(1.0) - exp(-2.0 * sg * (d + u_slab_b)), vec3(1e-30));
+    vec3 lin = u_slab_b / max(vec3(d) + u_slab_b, vec3(1e-30));
+    vec3 tau = mix(mix(slab, lin, vec3(lessThan(sg * u_slab_b, vec3(1e-4)))), bl, vec3(lessThanEqual(u_slab_b, vec3(0.0))));
+    tau = clamp(tau, vec3(0.0), vec3(1.0));
     vec3 transmit = u_back_weight * p * tau;
     outc += through_out * (through_in * vis * diff + albedo * transmit * (1.0 - u_absorption) * behind);
   }

@@ -108,7 +108,17 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_sigma_tr", scene.translucency.sigma_tr);
   prog.set("u_g", scene.translucency.g);
   prog.set("u_sigma_s", scene.translucency.sigma_s);
-  prog.set("u_slab_b", scene.translucency.slab_b);
+  {
+    // The slab's constant factor once per frame (the twin computes the same per pixel).
+    glm::vec3 b(0.0f), k(0.0f);
+    for (int c = 0; c < 3; ++c) {
+      const float sb = scene.translucency.slab_b[c], st = scene.translucency.sigma_tr[c];
+      b[c] = std::isfinite(sb) ? std::max(sb, 0.0f) : 0.0f;
+      k[c] = -std::expm1(-2.0f * (std::isfinite(st) ? std::max(st, 0.0f) : 0.0f) * b[c]);
+    }
+    prog.set("u_slab_b", b);
+    prog.set("u_slab_k", k);
+  }
   prog.set("u_back_weight", fx.has(Effects::Environment) ? 1.0f : std::max(0.0f, -glm::dot(light, w)));
   prog.set("u_display", display);
   prog.set("u_exposure", exposure);
