@@ -795,6 +795,15 @@ TEST(Compare, BestScaleAndCuesOnKnownImages) {
   EXPECT_NEAR(c->shading_pattern_index, 0.0, 1e-9);
   EXPECT_NEAR(c->michelson_approx, c->michelson_reference, 1e-6);
   EXPECT_NEAR(c->edge_rmse, 0.0, 1e-6);
+  EXPECT_DOUBLE_EQ(c->silhouette_iou, 1.0);
+  // The object shifted right by 4 of its 20 columns: 16 x 16 shared of 24 x 16 covered.
+  Image shifted(32, 24, 4, 0.0f);
+  for (int y = 4; y < 20; ++y)
+    for (int xx = 10; xx < 30; ++xx)
+      for (int k = 0; k < 4; ++k) shifted.at(xx, y, k) = 1.0f;
+  Result<pathtrace::Comparison> cs = pathtrace::compare_images(r, shifted);
+  ASSERT_TRUE(cs.ok());
+  EXPECT_NEAR(cs->silhouette_iou, 16.0 / 24.0, 1e-12);
   // A constant image against the ramp: RMSE after the best scale is the ramp's own spread.
   double mean = 0, sq = 0, n = 0;
   for (int xx = 6; xx < 26; ++xx) {

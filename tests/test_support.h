@@ -21,6 +21,7 @@
 
 #include <cstdio>
 
+#include "core/default_scene.h"
 #include "core/mesh.h"
 
 namespace lucent::test {
@@ -50,39 +51,7 @@ inline bool data_required() {
   const std::filesystem::path var = *var##_opt
 
 // An icosphere of radius r, outward, with exact normals.
-inline Mesh icosphere(float r, int level) {
-  const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
-  std::vector<glm::vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<uint32_t> f = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6,
-                             7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7,
-                             9, 8, 1};
-  for (glm::vec3& p : v) p = glm::normalize(p);
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-      auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back(glm::normalize(v[a] + v[b]));
-      return mid[key] = uint32_t(v.size() - 1);
-    };
-    std::vector<uint32_t> nf;
-    for (size_t i = 0; i < f.size(); i += 3) {
-      const uint32_t a = f[i], b = f[i + 1], c = f[i + 2];
-      const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-      nf.insert(nf.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
-    }
-    f = nf;
-  }
-  Mesh m;
-  m.normals = v;
-  for (glm::vec3& p : v) p *= r;
-  m.positions = v;
-  m.indices = f;
-  m.submeshes = {{"sphere", 0, uint32_t(f.size())}};
-  return m;
-}
+inline Mesh icosphere(float r, int level) { return make_icosphere(r, level); }
 
 // An axis-aligned box, outward, flat normals (four vertices per face).
 inline Mesh box(const glm::vec3& lo, const glm::vec3& hi) {

@@ -16,7 +16,6 @@ size_t index_of(const std::vector<std::string>& v, const std::string& s) {
   return size_t(std::find(v.begin(), v.end(), s) - v.begin());
 }
 
-
 }  // namespace
 
 Table make_table(std::string id, std::string title, std::vector<std::string> rows, std::vector<std::string> cols) {
@@ -293,6 +292,5 @@ Result<Analysis> analyze(const std::filesystem::path& path, const AnalysisOption
   if (Status s = design_tables(db, an, options, session_person, people); !s) return s.error();
   return an;
 }
-
 
 }  // namespace lucent::analysis

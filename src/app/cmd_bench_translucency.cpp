@@ -36,16 +36,6 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-double mask_iou(const Image& a, const Image& b) {
-  double inter = 0, uni = 0;
-  for (size_t i = 3; i < a.pixels.size(); i += 4) {
-    const bool x = a.pixels[i] > 0.5f, y = b.pixels[i] > 0.5f;
-    inter += x && y;
-    uni += x || y;
-  }
-  return uni > 0 ? inter / uni : 1.0;
-}
-
 }  // namespace
 
 int bench_translucency(const Args& args) {
@@ -135,7 +125,7 @@ int bench_translucency(const Args& args) {
                           {"michelson_reference", c->michelson_reference}, {"shading_pattern_index", c->shading_pattern_index},
                           {"edge_profile", c->edge_approx}, {"edge_profile_reference", c->edge_reference},
                           {"edge_rmse", c->edge_rmse}, {"reference_spp", *ref_spp}, {"reference_seconds", ref_seconds},
-                          {"reference_noise", racc.noise()}, {"mask_iou", mask_iou(R, x)}});
+                          {"reference_noise", racc.noise()}, {"mask_iou", c->silhouette_iou}});
           tiles.push_back(scaled_display(x, c->scale, exposure));
           errors.push_back(pathtrace::error_map(R, x, c->scale));
           return {};

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <string>
 #include <algorithm>
-#include <map>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -52,31 +51,7 @@ int bench_vertex(const Args& args) {
   {
     Named s{"sphere (analytic thickness 4R/3)", {}, true, 1.0};
     // An icosphere of radius 1, 4 subdivisions (2562 vertices), unit normals.
-    Mesh m;
-    const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
-    m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-    m.indices = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
-                 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
-    for (glm::vec3& p : m.positions) p = glm::normalize(p);
-    for (int level = 0; level < 4; ++level) {
-      std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-      auto middle = [&](uint32_t a, uint32_t b) {
-        const auto key = std::minmax(a, b);
-        auto it = mid.find(key);
-        if (it != mid.end()) return it->second;
-        m.positions.push_back(glm::normalize(0.5f * (m.positions[a] + m.positions[b])));
-        return mid[key] = uint32_t(m.positions.size() - 1);
-      };
-      std::vector<uint32_t> next;
-      for (size_t f = 0; f < m.indices.size(); f += 3) {
-        const uint32_t a = m.indices[f], b = m.indices[f + 1], c = m.indices[f + 2];
-        const uint32_t ab = middle(a, b), bc = middle(b, c), ca = middle(c, a);
-        next.insert(next.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
-      }
-      m.indices = next;
-    }
-    m.normals = m.positions;
+    Mesh m = make_icosphere(1.0f, 4);
     s.mesh = std::move(m);
     meshes.push_back(std::move(s));
   }

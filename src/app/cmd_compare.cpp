@@ -41,13 +41,7 @@ int run_compare(const Args& args) {
                                    std::to_string(ref->width) + "x" + std::to_string(ref->height)));
   Result<pathtrace::Comparison> c = pathtrace::compare_images(*ref, *img);
   if (!c) return report(Error::bad_input(args.positional[0] + ": " + c.error().message));
-  double inter = 0, uni = 0;
-  for (size_t i = 3; i < ref->pixels.size(); i += 4) {
-    const bool a = ref->pixels[i] > 0.5f, b = img->pixels[i] > 0.5f;
-    inter += a && b;
-    uni += a || b;
-  }
-  const double iou = uni > 0 ? inter / uni : 1.0;
+  const double iou = c->silhouette_iou;
   std::printf("scale %.6g  relative RMSE %.6g  RMSE %.6g  Michelson %.4f / %.4f  SPI %.4f  edge %.4f  silhouette IoU %.4f\n",
               c->scale, c->relative_rmse, c->rmse, c->michelson_reference, c->michelson_approx,
               c->shading_pattern_index, c->edge_rmse, iou);

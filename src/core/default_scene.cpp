@@ -22,7 +22,7 @@ float radius(const glm::vec3& d) {
 
 }  // namespace
 
-Mesh make_default_scene(const DefaultSceneOptions& options) {
+Mesh make_icosphere(float r, int level) {
   // Icosahedron, then midpoint subdivision projected to the unit sphere.
   const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
   std::vector<glm::vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
@@ -31,7 +31,7 @@ Mesh make_default_scene(const DefaultSceneOptions& options) {
   std::vector<uint32_t> f = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
                              11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
                              3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
-  for (int level = 0; level < options.subdivisions; ++level) {
+  for (int l = 0; l < level; ++l) {
     std::unordered_map<uint64_t, uint32_t> mid;
     auto midpoint = [&](uint32_t a, uint32_t b) {
       const uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
@@ -48,6 +48,19 @@ Mesh make_default_scene(const DefaultSceneOptions& options) {
     }
     f = std::move(g);
   }
+  Mesh m;
+  m.normals = v;
+  m.positions.reserve(v.size());
+  for (const glm::vec3& d : v) m.positions.push_back(d * r);
+  m.indices = std::move(f);
+  m.submeshes.push_back({"sphere", 0, uint32_t(m.indices.size())});
+  return m;
+}
+
+Mesh make_default_scene(const DefaultSceneOptions& options) {
+  const Mesh sphere = make_icosphere(1.0f, options.subdivisions);
+  const std::vector<glm::vec3>& v = sphere.normals;  // unit directions
+  std::vector<uint32_t> f = sphere.indices;
   Mesh mesh;
   mesh.positions.reserve(v.size());
   for (const glm::vec3& d : v) mesh.positions.push_back(d * radius(d));

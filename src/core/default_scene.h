@@ -10,6 +10,10 @@ struct DefaultSceneOptions {
   int subdivisions = 6;  // icosphere level: 20 * 4^level triangles (6 gives 81920)
 };
 
+// An icosphere of `radius` about the origin: the icosahedron, then `level` midpoint subdivisions
+// projected to the sphere (20 * 4^level triangles), outward-wound, with exact (radial) normals.
+Mesh make_icosphere(float radius, int level);
+
 // A "finned urchin": a round body with six thin fins around its vertical axis, separated by
 // deep crevices, and shallow bumps. Thin parts and crevices are where ambient occlusion and
 // perceived translucency vary most. It is a radial displacement of an icosphere (star-shaped

@@ -19,7 +19,6 @@ constexpr uint32_t kNew = UINT32_MAX;  // a corner the repair made (a hole's fil
 
 uint64_t edge_key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a; }
 
-
 double area2(const std::vector<glm::dvec3>& p, const Tri& t) {
   const glm::dvec3 n = glm::cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]);
   return glm::dot(n, n);  // (twice the area) squared

@@ -44,9 +44,6 @@ struct TopologyOptions {
 
 Topology analyze_topology(const Mesh& mesh, const TopologyOptions& options = {});
 
-// Vertices of exactly equal position (-0 equal to +0) welded: each vertex's welded index, the
-// welded vertices numbered in the order their first vertex appears. `first`, when given, gets the
-// first vertex of each welded one.
 // Disjoint sets over 0..n-1 with path halving; a set's root is its smallest member.
 struct UnionFind {
   std::vector<uint32_t> parent;
@@ -64,6 +61,9 @@ struct UnionFind {
   }
 };
 
+// Vertices of exactly equal position (-0 equal to +0) welded: each vertex's welded index, the
+// welded vertices numbered in the order their first vertex appears. `first`, when given, gets the
+// first vertex of each welded one.
 std::vector<uint32_t> weld_positions(const std::vector<glm::vec3>& positions, std::vector<uint32_t>* first = nullptr);
 
 }  // namespace lucent

@@ -163,6 +163,13 @@ Result<Comparison> compare_images(const Image& r, const Image& x) {
   double ed = 0;
   for (size_t i = 0; i < 8; ++i) ed += (c.edge_reference[i] - c.edge_approx[i]) * (c.edge_reference[i] - c.edge_approx[i]);
   c.edge_rmse = std::sqrt(ed / 8.0);
+  double inter = 0, uni = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const bool b = x.pixels[i * 4 + 3] > 0.5f;
+    inter += mask[i] && b;
+    uni += mask[i] || b;
+  }
+  c.silhouette_iou = uni > 0 ? inter / uni : 1.0;
   return c;
 }
 

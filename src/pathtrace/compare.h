@@ -19,6 +19,7 @@ struct Comparison {
   double shading_pattern_index = 0;  // share of object pixels whose light/dark class differs
   std::vector<double> edge_reference, edge_approx;  // mean luminance at 1..8 px inside the silhouette / object mean
   double edge_rmse = 0;       // RMS difference of the two profiles
+  double silhouette_iou = 1;  // intersection over union of the two objects (alpha > 0.5)
 };
 
 // The best exposure scale of `approx` against `reference` over the reference's object (alpha >
