@@ -67,7 +67,8 @@ class Shader : public ::testing::Test {
     s.occlusion = occlusion_;
     // Per unit: the fins pass light, the body hardly; the lobe fades after 1 / 1.5 units.
     // The diffusion slab's extrapolation distance: 0.3, 0.2, 0.1 units.
-    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f, glm::vec3(0.3f, 0.2f, 0.1f)};
+    // The boundary: index 1.4, GGX roughness 0.15 (its reflection of the lamp and its Fresnel).
+    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f, glm::vec3(0.3f, 0.2f, 0.1f), {1.4f, 0.15f}};
     return s;
   }
 
@@ -320,7 +321,7 @@ TEST_F(Shader, TranslucentThinPartsLightUpWhenBackLitAndThickPartsDoNot) {
     s.camera.near_plane = 1.0f;
     s.camera.far_plane = 30.0f;
     s.lighting.direction = {0, 0, -1};  // towards the light: behind the objects
-    s.translucency = {glm::vec3(0.8f), 0.0f};
+    s.translucency = {glm::vec3(0.8f), 0.0f, 0.0f, glm::vec3(0.0f), {}};
     Result<RenderOutput> out = renderer_->render(s, {96, 48});
     EXPECT_TRUE(out.ok());
     double sum[2] = {0, 0};
@@ -539,7 +540,8 @@ TEST(ShaderTwin, HardCasesStayFinite) {
             ctx.light_dir = ctx.front_light_dir = l;
             ctx.environment = &env;
             ctx.front_sh = env.irradiance_sh;
-            ctx.medium = {glm::vec3(0.5f), 0.9f};
+            // The boundary: roughness as alpha (0, tiny, 10, NaN), index 1 (matched), 2.5 or NaN.
+            ctx.medium = {glm::vec3(0.5f), 0.9f, 0.0f, glm::vec3(0.0f), {rho > 0.0f ? 2.5f : std::isnan(alpha) ? nan : 1.0f, alpha}};
             // Thickness NaN, negative, ordinary and infinite, with the normal's lengths.
             const float thick = nlen == 0.0f ? nan : nlen < 1.0f ? -1.0f : nlen == 1.0f ? 0.5f : inf;
             const glm::vec3 c = shade({glm::vec3(0, 0, nlen), v, glm::vec3(1.0f), thick}, m, ctx);

@@ -32,7 +32,9 @@ std::vector<Option> stimulus_options() {
           {"rho-d", "X", "diffuse reflectance rho_d, 0..1", num(d.material.rho_d)},
           {"rho-s", "X", "specular reflectance rho_s, 0..1", num(d.material.rho_s)},
           {"alpha", "X", "roughness alpha, 1e-4..1", num(d.material.alpha)},
-          {"exposure", "EV", "display exposure in stops (PNG only)", num(d.exposure)}};
+          {"exposure", "EV", "display exposure in stops (PNG only)", num(d.exposure)},
+          {"pixel-samples", "N", "the shader's samples per pixel, a square (1: the pixel centre; the reference uses --spp)",
+           std::to_string(d.pixel_samples) + ", or the stimulus file's"}};
 }
 
 Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
@@ -73,6 +75,12 @@ Result<std::vector<StimulusSpec>> stimuli_from_args(const Args& args) {
       Result<LightingPreset> p = parse_preset(*l);
       if (!p) return Error::bad_input("--lighting: " + p.error().message);
       s.lighting = *p;
+    }
+    if (args.value("pixel-samples")) {
+      Result<long> n = args.integer("pixel-samples", s.pixel_samples, 1, kMaxPixelSamples);
+      if (!n) return n.error();
+      if (Result<int> grid = pixel_sample_grid(int(*n)); !grid) return Error::bad_input("--pixel-samples: " + grid.error().message);
+      s.pixel_samples = int(*n);
     }
     if (auto e = args.value("environment")) s.environment = *e;
     if (auto t = args.value("texture")) s.texture = *t;

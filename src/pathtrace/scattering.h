@@ -13,6 +13,7 @@
 #include <glm/vec3.hpp>
 
 #include "raytrace/sampling.h"
+#include "render/dielectric.h"
 
 namespace lucent::pathtrace {
 
@@ -20,19 +21,8 @@ inline constexpr float kPi = 3.14159265358979323846f;
 
 using raytrace::basis;
 
-// Unpolarised Fresnel reflectance for light meeting the interface at cos_a (>= 0) on the side of
-// index eta_a, the other side having eta_b. 1 under total internal reflection.
-inline float fresnel_dielectric(float cos_a, float eta_a, float eta_b) {
-  cos_a = std::clamp(cos_a, 0.0f, 1.0f);
-  const float r = eta_a / eta_b;
-  const float sin2_b = r * r * (1.0f - cos_a * cos_a);
-  if (sin2_b >= 1.0f) return 1.0f;
-  const float cos_b = std::sqrt(1.0f - sin2_b);
-  const float rs = (eta_a * cos_a - eta_b * cos_b) / (eta_a * cos_a + eta_b * cos_b);
-  const float rp = (eta_b * cos_a - eta_a * cos_b) / (eta_b * cos_a + eta_a * cos_b);
-  const float f = 0.5f * (rs * rs + rp * rp);
-  return std::isfinite(f) ? std::clamp(f, 0.0f, 1.0f) : 1.0f;
-}
+// Unpolarised Fresnel reflectance (render/dielectric.h, which the translucent shader shares).
+inline float fresnel_dielectric(float cos_a, float eta_a, float eta_b) { return dielectric::fresnel(cos_a, eta_a, eta_b); }
 
 // The direction refracted from w (pointing away from the surface, on the side of m) through the
 // interface with normal m (unit, on w's side), eta = eta_a / eta_b. False under total internal
@@ -74,19 +64,8 @@ inline glm::vec3 hg_sample(const glm::vec3& forward, float g, float u1, float u2
 
 // --- GGX, in a local frame where the macro normal is +z ------------------------------------------
 
-inline float ggx_d(const glm::vec3& m, float alpha) {
-  if (m.z <= 0.0f) return 0.0f;
-  const float a2 = alpha * alpha, c2 = m.z * m.z;
-  const float k = c2 * (a2 - 1.0f) + 1.0f;
-  return a2 / (kPi * k * k);
-}
-
-inline float ggx_lambda(const glm::vec3& w, float alpha) {
-  const float c2 = w.z * w.z;
-  if (c2 <= 0.0f) return 1e12f;  // grazing: fully masked
-  const float tan2 = std::max(0.0f, 1.0f - c2) / c2;
-  return 0.5f * (-1.0f + std::sqrt(1.0f + alpha * alpha * tan2));
-}
+inline float ggx_d(const glm::vec3& m, float alpha) { return dielectric::ggx_d(m.z, alpha); }
+inline float ggx_lambda(const glm::vec3& w, float alpha) { return dielectric::ggx_lambda(w.z, alpha); }
 
 inline float ggx_g1(const glm::vec3& w, float alpha) { return 1.0f / (1.0f + ggx_lambda(w, alpha)); }
 inline float ggx_g2(const glm::vec3& wo, const glm::vec3& wi, float alpha) {

@@ -192,12 +192,15 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
       t.behind = mat.incident * environment_irradiance(*ctx.environment, -n) * kInvPi;  // on the far side
       if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
         const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
-        const float ks = mat.mode == ward::Mode::Translucent ? ward::schlick(mat.rho_s, glm::dot(n, sample.to_eye)) : mat.rho_s;
-        t.specular = ks * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(mat.alpha));
+        // Translucent: the medium's boundary, its Fresnel reflectance at the view and its roughness.
+        const bool tr = mat.mode == ward::Mode::Translucent;
+        const float ks = tr ? dielectric::fresnel(glm::dot(n, sample.to_eye), 1.0f, ward::boundary_ior(ctx.medium.boundary)) : mat.rho_s;
+        const float a = tr ? std::max(ctx.medium.boundary.roughness, dielectric::kSmoothAlpha) : mat.alpha;
+        t.specular = ks * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(a));
       }
     }
   } else {
-    t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir, ctx.back_weight);
+    t = ward::directional_terms(sample, mat, ctx.light_dir, ctx.front_light_dir, ctx.back_weight, ctx.medium.boundary);
     if (fx.has(Effects::Shadows)) t.visibility = shadow_visibility(sample.light_depth, ctx.shadow_epsilon);
   }
   if (mat.mode == ward::Mode::Translucent) {

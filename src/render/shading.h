@@ -71,6 +71,7 @@ struct Translucency {
   float sigma_s = 0.0f;      // scattering coefficient (mean of the channels), 1 / mesh unit; 0: the lobe never fades
   // Diffusion through a slab (transmittance): 2 z_b per channel in mesh units; 0: Beer-Lambert.
   glm::vec3 slab_b{0.0f};
+  ward::Boundary boundary;   // the medium's dielectric boundary: its reflection and Fresnel
 };
 
 struct ShadingContext {

@@ -54,6 +54,8 @@ uniform vec3 u_slab_b;           // translucent: 2 z_b per channel (0: Beer-Lamb
 uniform vec3 u_slab_k;           // translucent: 1 - exp(-2 sigma_tr slab_b)
 uniform float u_sigma_s;         // translucent: scattering per mesh unit (the lobe fades along the path)
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
+uniform float u_ior;             // translucent: the boundary's index, in [1, 4]
+uniform float u_roughness;       // translucent: the boundary's GGX alpha
 #ifdef LUCENT_SHADOWS
 uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
 uniform mat4 u_light_vp;
@@ -84,6 +86,7 @@ const float kMinAlpha = 1e-4;
 const float kMinCos = 1e-4;
 const float kMaxRadiance = 1e6;
 const float kPi = 3.14159265358979;
+const float kSmoothAlpha = 0.02;
 
 float phase_lobe(float g_in, float c_in) {
   float g = (isnan(g_in) || isinf(g_in)) ? 0.0 : clamp(g_in, -0.95, 0.95);
@@ -92,10 +95,37 @@ float phase_lobe(float g_in, float c_in) {
   return (1.0 - g * g) / (denom * sqrt(denom));
 }
 
-float schlick(float f0, float cos_theta) {
-  float c = clamp(1.0 - cos_theta, 0.0, 1.0);
+// render/dielectric.h's twins: Fresnel from outside (index 1) onto u_ior, GGX, the lamp's reflection.
+float fresnel_in(float cos_a, float eta) {
+  cos_a = clamp(cos_a, 0.0, 1.0);
+  float r = 1.0 / eta;
+  float sin2_b = r * r * (1.0 - cos_a * cos_a);
+  if (sin2_b >= 1.0) return 1.0;
+  float cos_b = sqrt(1.0 - sin2_b);
+  float rs = (cos_a - eta * cos_b) / (cos_a + eta * cos_b);
+  float rp = (eta * cos_a - cos_b) / (eta * cos_a + cos_b);
+  return clamp(0.5 * (rs * rs + rp * rp), 0.0, 1.0);
+}
+float ggx_lambda(float c, float a) {
   float c2 = c * c;
-  return f0 + (1.0 - f0) * c2 * c2 * c;
+  if (c2 <= 0.0) return 1e12;
+  return 0.5 * (-1.0 + sqrt(1.0 + a * a * max(0.0, 1.0 - c2) / c2));
+}
+float lamp_reflection(vec3 n, vec3 l, vec3 v, float eta, float alpha_in) {
+  float ci = dot(n, l), co = dot(n, v);
+  if (!(ci > 0.0) || !(co > 0.0)) return 0.0;
+  vec3 hs = l + v;
+  float hl = length(hs);
+  if (!(hl > 1e-12)) return 0.0;
+  vec3 h = hs / hl;
+  float a = (isnan(alpha_in) || isinf(alpha_in)) ? 1.0 : clamp(alpha_in, kSmoothAlpha, 1.0);
+  float cm = dot(n, h);
+  if (cm <= 0.0) return 0.0;
+  float a2 = a * a, k = cm * cm * (a2 - 1.0) + 1.0;
+  float dd = a2 / (kPi * k * k);
+  float g2 = 1.0 / (1.0 + ggx_lambda(co, a) + ggx_lambda(ci, a));
+  float r = kPi * fresnel_in(dot(v, h), eta) * dd * g2 / (4.0 * max(co, 1e-4));
+  return (isnan(r) || isinf(r)) ? 0.0 : clamp(r, 0.0, 1e6);
 }
 
 float clamp_alpha(float a) { return (isnan(a) || isinf(a)) ? 1.0 : clamp(a, kMinAlpha, 1.0); }
@@ -178,11 +208,12 @@ void main() {
 #ifdef LUCENT_SPECULAR
     if (dot(nn, to_eye) > 0.0) {
       vec3 r = 2.0 * dot(nn, to_eye) * nn - to_eye;
-      float ks = u_rho_s;
+      float ks = u_rho_s, a = u_alpha;
 #ifdef LUCENT_TRANSLUCENT
-      ks = schlick(u_rho_s, dot(nn, to_eye));
+      ks = fresnel_in(dot(nn, to_eye), u_ior);
+      a = max(u_roughness, kSmoothAlpha);
 #endif
-      spec = ks * u_incident * prefiltered(r, clamp_alpha(u_alpha));
+      spec = ks * u_incident * prefiltered(r, clamp_alpha(a));
     }
 #endif
 #else
@@ -192,22 +223,18 @@ void main() {
     behind = vec3(u_incident * max(-dot(nn, u_light_dir), 0.0));
 #ifdef LUCENT_TRANSLUCENT
     if (u_back_weight > 0.0) {
-      float f0 = min(u_rho_s, 0.999);
-      through_out = 1.0 + u_back_weight * ((1.0 - schlick(f0, max(dot(nn, to_eye), 0.0))) / (1.0 - f0) - 1.0);
-      through_in = 1.0 + u_back_weight * ((1.0 - schlick(f0, ci)) / (1.0 - f0) - 1.0);
+      float f0 = min(fresnel_in(1.0, u_ior), 0.999);
+      through_out = 1.0 + u_back_weight * ((1.0 - fresnel_in(max(dot(nn, to_eye), 0.0), u_ior)) / (1.0 - f0) - 1.0);
+      through_in = 1.0 + u_back_weight * ((1.0 - fresnel_in(ci, u_ior)) / (1.0 - f0) - 1.0);
     }
 #endif
 #ifdef LUCENT_SPECULAR
-    float ks = u_rho_s;
 #ifdef LUCENT_TRANSLUCENT
-    {
-      vec3 h = u_light_dir + to_eye;
-      float hl = length(h);
-      float f = hl > 1e-12 ? schlick(u_rho_s, max(dot(h / hl, to_eye), 0.0)) : u_rho_s;
-      if (u_back_weight > 0.0) ks += u_back_weight * (f - u_rho_s);
-    }
+    // The medium's rough dielectric reflects the lamp (ward.h, directional_terms).
+    spec = vec3(u_incident * lamp_reflection(nn, u_light_dir, to_eye, u_ior, u_roughness));
+#else
+    spec = vec3(u_rho_s * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
 #endif
-    spec = vec3(ks * u_incident * ward_specular(nn, u_light_dir, to_eye, u_alpha));
 #endif
 #endif
   }

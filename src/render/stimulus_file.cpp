@@ -35,7 +35,7 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
            {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows", "occlusion"}},
            {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
            {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target", "local_target", "local_margin"}},
-           {"image", {"width", "height", "exposure", "background"}}}) {
+           {"image", {"width", "height", "exposure", "background", "samples"}}}) {
     if (Status s = r.only_keys(table, keys); !s) return s.error();
   }
   const std::filesystem::path base = path.parent_path();
@@ -133,6 +133,10 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   LUCENT_TRY(h, r.integer("image.height", s.height, 1, 16384));
   LUCENT_TRY(exposure, r.number("image.exposure", 0.0, -20.0, 20.0));
   LUCENT_TRY(bg, r.numbers("image.background", {0.0, 0.0, 0.0}, 3, 0.0, 1e6));
+  LUCENT_TRY(samples, r.integer("image.samples", s.pixel_samples, 1, kMaxPixelSamples));
+  if (Result<int> grid = pixel_sample_grid(int(samples)); !grid)
+    return Error::bad_input(r.where(r.node("image.samples"), "image.samples") + ": " + grid.error().message);
+  s.pixel_samples = int(samples);
   s.width = int(w);
   s.height = int(h);
   s.exposure = float(exposure);
@@ -190,7 +194,8 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
        "\nfov_deg = " + num(s.fov_deg) + "\nmargin = " + num(s.margin) + "\ntarget = " + vec(s.target) + "\n";
   if (s.local_target) t += "local_target = " + vec(*s.local_target) + "\nlocal_margin = " + num(s.local_margin) + "\n";
   t += "\n[image]\nwidth = " + std::to_string(s.width) + "\nheight = " + std::to_string(s.height) +
-       "\nexposure = " + num(s.exposure) + "\nbackground = " + vec(s.background) + "\n";
+       "\nexposure = " + num(s.exposure) + "\nbackground = " + vec(s.background) +
+       "\nsamples = " + std::to_string(s.pixel_samples) + "\n";
   if (s.medium) {
     const Medium& md = *s.medium;
     t += "\n[medium]\nsigma_s = " + vec(md.sigma_s) + "\nsigma_a = " + vec(md.sigma_a) + "\ng = " + num(md.g) +
@@ -209,6 +214,7 @@ StimulusScene LoadedStimulus::scene() const {
   sc.lighting.environment = environment;
   sc.lighting.shadows = spec.shadows;
   sc.lighting.occlusion = spec.occlusion;
+  sc.pixel_samples = spec.pixel_samples;
   const float aspect = float(spec.width) / float(spec.height);
   const Bounds b = compute_bounds(*mesh);
   // The stimulus fills the frame: the mesh's own bounding sphere, not its box's, fits the view.
@@ -227,7 +233,7 @@ StimulusScene LoadedStimulus::scene() const {
   const float per_unit = md.size_mm / extent;
   // Coefficients per mm times mm per unit; the slab's extrapolation distance (mm) over it.
   sc.translucency = {md.sigma_tr() * per_unit, md.g, (md.sigma_s.x + md.sigma_s.y + md.sigma_s.z) / 3.0f * per_unit,
-                     md.slab_extrapolation() / per_unit};
+                     md.slab_extrapolation() / per_unit, {md.ior, md.roughness}};
   if (spec.material.mode == ward::Mode::Translucent) {
     if (thickness_of_ != mesh.get() || !thickness_ || thickness_->size() != mesh->positions.size()) {
       thickness_of_ = mesh.get();

@@ -33,6 +33,9 @@ struct StimulusSpec {
   std::optional<glm::vec3> local_target;
   float local_margin = 0.5f;
   int width = 800, height = 600;
+  // The shader's samples per pixel, a square number (StimulusScene::pixel_samples): 16 by default,
+  // so that silhouettes and the grazing glints on them are covered as the path tracer covers them.
+  int pixel_samples = 16;
   float exposure = 0.0f;
   glm::vec3 background{0.0f};
   // The path-traced reference only (`lucent reference`): what fills the object, and the booth

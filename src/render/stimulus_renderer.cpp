@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "render/gl.h"
 #include "render/gl_util.h"
@@ -37,8 +38,15 @@ LightView scene_light_view(const StimulusScene& scene) {
                     kShadowMapSize);
 }
 
+Result<int> pixel_sample_grid(int pixel_samples) {
+  for (int n = 1; n * n <= kMaxPixelSamples; ++n)
+    if (n * n == pixel_samples) return n;
+  return Error::bad_input("pixel samples " + std::to_string(pixel_samples) + " is not a square number from 1 to " +
+                          std::to_string(kMaxPixelSamples) + " (1, 4, 9, 16, ...)");
+}
+
 Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display,
-                                    float exposure) {
+                                    float exposure, glm::vec2 jitter, bool depth_pass) {
   if (!scene.mesh) return Error::runtime("stimulus renderer: no mesh");
   Result<const ShaderProgram*> pr = program(fx);
   if (!pr) return pr.error();
@@ -68,7 +76,9 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     mesh_centre_ = compute_bounds(*scene.mesh).centre();
     mesh_radius_ = bounding_radius(*scene.mesh, mesh_centre_);
   }
-  if (shadows) {
+  if (shadows && !depth_pass) {
+    lv = light_view(light_direction(scene.lighting, scene.camera), mesh_centre_, mesh_radius_, shadow_map_size_);
+  } else if (shadows) {
     GLint fbo = 0, viewport[4] = {0, 0, 0, 0};
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
     glGetIntegerv(GL_VIEWPORT, viewport);
@@ -91,7 +101,10 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
     prog.set("u_shadow_eps", lv.epsilon);
   }
   const float aspect = float(size.width) / float(size.height);
-  prog.set("u_view_proj", scene.camera.projection(aspect) * scene.camera.view());
+  // A sub-pixel offset moves the image by jitter pixels: a translation in normalised device coordinates.
+  const glm::mat4 shift = glm::translate(glm::mat4(1.0f), glm::vec3(2.0f * jitter.x / float(size.width),
+                                                                   2.0f * jitter.y / float(size.height), 0.0f));
+  prog.set("u_view_proj", shift * scene.camera.projection(aspect) * scene.camera.view());
   prog.set("u_eye", scene.camera.eye);
   const ward::Material& m = scene.material;
   prog.set("u_rho_d", m.rho_d);
@@ -108,6 +121,8 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_sigma_tr", scene.translucency.sigma_tr);
   prog.set("u_g", scene.translucency.g);
   prog.set("u_sigma_s", scene.translucency.sigma_s);
+  prog.set("u_ior", ward::boundary_ior(scene.translucency.boundary));
+  prog.set("u_roughness", scene.translucency.boundary.roughness);
   {
     // The slab's constant factor once per frame (the twin computes the same per pixel).
     glm::vec3 b(0.0f), k(0.0f);
@@ -176,11 +191,28 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
   glClearBufferfv(GL_COLOR, 0, clear_color);
   for (int i = 1; i < (with_gbuffer ? 4 : 1); ++i) glClearBufferfv(GL_COLOR, i, zero);
   glClear(GL_DEPTH_BUFFER_BIT);
-  if (Status s = draw_scene(scene, size, fx, 0, 1.0f); !s) return s.error();
+  // The G-buffer is the pixel centres' (the twin shades those); the colour averages n x n samples.
+  Result<int> grid = with_gbuffer ? Result<int>(1) : pixel_sample_grid(scene.pixel_samples);
+  if (!grid) return grid.error();
+  const int n = *grid;
+  if (Status s = draw_scene(scene, size, fx, 0, 1.0f, n == 1 ? glm::vec2(0.0f) : glm::vec2(0.5f / float(n) - 0.5f)); !s)
+    return s.error();
   glFinish();
   RenderOutput out;
   out.effects = fx;
   out.color = fb.read_rgba(0);
+  if (n > 1) {
+    for (int k = 1; k < n * n; ++k) {
+      const glm::vec2 jitter((float(k % n) + 0.5f) / float(n) - 0.5f, (float(k / n) + 0.5f) / float(n) - 0.5f);
+      glClearBufferfv(GL_COLOR, 0, clear_color);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      if (Status s = draw_scene(scene, size, fx, 0, 1.0f, jitter, false); !s) return s.error();
+      const Image more = fb.read_rgba(0);
+      for (size_t i = 0; i < out.color.pixels.size(); ++i) out.color.pixels[i] += more.pixels[i];
+    }
+    const float inv = 1.0f / float(n * n);
+    for (float& v : out.color.pixels) v *= inv;
+  }
   if (with_gbuffer) {
     out.normal = fb.read_rgba(1);
     out.world = fb.read_rgba(2);

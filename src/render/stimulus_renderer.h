@@ -43,7 +43,16 @@ struct StimulusScene {
   const std::vector<float>* occlusion = nullptr;
   // The variant is derived from the scene (effects_for); tests and benchmarks may force one.
   std::optional<Effects> effects_override;
+  // render()'s samples per pixel: a square number, n x n positions on a regular grid over the
+  // pixel, averaged (the box filter of the path tracer's pixels, so that a silhouette pixel shows
+  // the object over the part of it the object covers, alpha that fraction); 1: the pixel's centre.
+  // Stimulus files and the command line set it ([image] samples, --pixel-samples).
+  int pixel_samples = 1;
 };
+
+// The side n of pixel_samples' grid: its square root, when it is a square from 1 to kMaxPixelSamples.
+inline constexpr int kMaxPixelSamples = 256;
+Result<int> pixel_sample_grid(int pixel_samples);
 
 // The depth map's view for a scene: its light onto the mesh's bounding sphere.
 LightView scene_light_view(const StimulusScene& scene);
@@ -77,7 +86,10 @@ class StimulusRenderer {
   int shadow_map_size() const { return shadow_map_size_; }
 
  private:
-  Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display, float exposure);
+  // jitter: the image's offset in pixels (render()'s samples); depth_pass false: the depth map
+  // drawn for this scene by the call before is used as it is.
+  Status draw_scene(const StimulusScene& scene, RenderSize size, Effects fx, int display, float exposure,
+                    glm::vec2 jitter = glm::vec2(0.0f), bool depth_pass = true);
   Result<const ShaderProgram*> program(Effects fx);
 
   std::map<uint32_t, std::unique_ptr<ShaderProgram>> programs_;

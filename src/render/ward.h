@@ -28,6 +28,8 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "render/dielectric.h"
+
 namespace lucent::ward {
 
 // opaque: Eq. 6; reversed: Eq. 3/7 as the paper defines them; translucent: the paper's forms
@@ -82,14 +84,6 @@ inline float ward_specular(const glm::vec3& n, const glm::vec3& l, const glm::ve
   return std::min(lobe * ratio, kMaxRadiance);
 }
 
-// Schlick's Fresnel reflectance for reflectance f0 at normal incidence and cos of the angle
-// between the view and the half vector (or the normal): f0 at 0 degrees, 1 at grazing.
-inline float schlick(float f0, float cos_theta) {
-  const float c = std::clamp(1.0f - cos_theta, 0.0f, 1.0f);
-  const float c2 = c * c;
-  return f0 + (1.0f - f0) * c2 * c2 * c;
-}
-
 // Per pixel inputs that both the GPU and the twin see.
 struct Sample {
   glm::vec3 normal;        // shading normal, any length (0: no light but ambient)
@@ -116,12 +110,21 @@ struct Terms {
   glm::vec3 behind{0.0f}, transmit{0.0f};
 };
 
+// The translucent mode's boundary: the medium's dielectric (index of refraction, GGX roughness;
+// render/medium.h), whose reflection replaces Ward's lobe there (Eq. 5 stays the paper's modes').
+struct Boundary {
+  float ior = 1.5f;
+  float roughness = 0.0f;  // GGX alpha; below dielectric::kSmoothAlpha treated as that
+};
+// Its index as the shading uses it: finite, in [1, 4] (the media's own bounds), 1.5 otherwise.
+inline float boundary_ior(const Boundary& b) { return std::isfinite(b.ior) ? std::clamp(b.ior, 1.0f, 4.0f) : 1.5f; }
+
 // Directional light (top, front, back, free): l unit, towards the light; l_front the same light
 // on the observer's side (observer_side in shading.h).
 // `back` (translucent mode): how far the light is behind the object, 0 in front of the plane
 // facing the viewer to 1 straight behind it; the back form's terms are blended in by it.
 inline Terms directional_terms(const Sample& s, const Material& m, const glm::vec3& l, const glm::vec3& l_front,
-                               float back = 0.0f) {
+                               float back = 0.0f, const Boundary& boundary = {}) {
   Terms t;
   const glm::vec3 albedo = m.base_color * s.albedo;
   t.colour = albedo;
@@ -133,22 +136,24 @@ inline Terms directional_terms(const Sample& s, const Material& m, const glm::ve
   t.diffuse = m.rho_d * albedo * (m.incident * ci);
   t.front = glm::vec3(m.rho_d * m.incident * std::max(glm::dot(n, l_front), 0.0f));
   t.behind = glm::vec3(m.incident * std::max(-glm::dot(n, l), 0.0f));
-  // The translucent mode's back form: the boundary is a dielectric, its reflectance rising from
-  // rho_s at normal incidence towards 1 at grazing (Fresnel; most of what a back lamp shows on
-  // it), and the light's way in and out through it losing what Fresnel reflects.
-  float ks = m.rho_s;
-  if (m.mode == Mode::Translucent && back > 0.0f) {
-    const glm::vec3 h = l + s.to_eye;
-    const float hl = glm::length(h);
-    const float f = hl > 1e-12f ? schlick(m.rho_s, std::max(glm::dot(h / hl, s.to_eye), 0.0f)) : m.rho_s;
-    const float f0 = std::min(m.rho_s, 0.999f);
-    const float out = (1.0f - schlick(f0, std::max(glm::dot(n, s.to_eye), 0.0f))) / (1.0f - f0);
-    const float in = (1.0f - schlick(f0, ci)) / (1.0f - f0);
-    ks += back * (f - m.rho_s);
+  if (m.mode != Mode::Translucent) {
+    t.specular = glm::vec3(m.rho_s * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
+    return t;
+  }
+  // The translucent mode: the boundary is the medium's rough dielectric, whose reflection of the
+  // lamp (the microfacet model the path tracer samples; most of what a back lamp shows on a
+  // translucent object is its grazing glint) replaces Ward's lobe; rho_s = 0 still turns it off.
+  // With the back form, the light's way in and out through it loses what Fresnel reflects.
+  const float eta = boundary_ior(boundary);
+  if (m.rho_s > 0.0f)
+    t.specular = glm::vec3(m.incident * dielectric::lamp_reflection(n, l, s.to_eye, eta, boundary.roughness));
+  if (back > 0.0f) {
+    const float f0 = std::min(dielectric::fresnel(1.0f, 1.0f, eta), 0.999f);
+    const float out = (1.0f - dielectric::fresnel(std::max(glm::dot(n, s.to_eye), 0.0f), 1.0f, eta)) / (1.0f - f0);
+    const float in = (1.0f - dielectric::fresnel(ci, 1.0f, eta)) / (1.0f - f0);
     t.through_out = 1.0f + back * (out - 1.0f);
     t.through_in = 1.0f + back * (in - 1.0f);
   }
-  t.specular = glm::vec3(ks * m.incident * ward_specular(n, l, s.to_eye, m.alpha));
   return t;
 }
 
