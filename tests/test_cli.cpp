@@ -162,6 +162,9 @@ TEST(Cli, RenderRefusesBadStimulusOptions) {
   EXPECT_TRUE(has(r, "unknown lighting 'sunset'")) << r.output;
   EXPECT_TRUE(has(lucent("render --out x.png --alpha 0"), "--alpha: 0 is out of range"));
   EXPECT_EQ(lucent("render --out x.png --mode glass").code, 2);
+  CliRun p = lucent("render --out x.png --pixel-samples 5");
+  EXPECT_EQ(p.code, 2);
+  EXPECT_TRUE(has(p, "--pixel-samples: pixel samples 5 is not a square number")) << p.output;
 }
 
 TEST(Cli, BakeWritesTheTextureTheMeshAndTheReport) {
@@ -984,6 +987,10 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_TRUE(row.count("without environment detail"));
   EXPECT_FALSE(row.count("without anisotropic phase"));  // the preset is isotropic: nothing to leave out
   EXPECT_FALSE(row.count("translucent, depth map 256"));  // no lamp, so no depth map to size
+  // Samples per pixel: the silhouette covered as the reference covers it is nearer than its centres.
+  ASSERT_TRUE(row.count("translucent, 1 sample/pixel") && row.count("translucent, 64 samples/pixel"));
+  EXPECT_LT(row["shader translucent"]["relative_rmse"].get<double>(),
+            row["translucent, 1 sample/pixel"]["relative_rmse"].get<double>());
 }
 
 // --media stimulus: the stimulus file's own medium (here anisotropic), refused where a stimulus has none.

@@ -367,28 +367,13 @@ TEST(PathTracer, ASmoothDielectricWithoutAbsorptionKeepsTheEnergy) {
 
 // A rough dielectric sphere whose inside absorbs everything, under a lamp of small radius: each
 // point sends back only what its surface reflects once, E F(o.h) D(h) G2(o, l) / (4 n.o) (Walter
-// et al. 2007's microfacet BRDF times n.l E), written out here from the papers' formulas: the
-// exact dielectric Fresnel, Trowbridge-Reitz D, Smith's height-correlated G2 (Heitz 2014). Lamps
+// et al. 2007's microfacet BRDF times n.l E), written out from the papers' formulas in
+// test::microfacet_lamp_reflection (the translucent shader's test uses it too). Lamps
 // in front, beside and behind (the rim glint of a back-lit booth), points from the centre to 80
 // degrees from the view.
 TEST(PathTracer, ARoughSurfaceReflectsALampAsTheMicrofacetModelSays) {
   const Mesh sphere = icosphere(1.0f, 6);
   const float alpha = 0.3f, ior = 1.5f;
-  auto fresnel = [&](double c) {  // unpolarised, from outside (index 1) onto ior
-    const double s2 = 1.0 - c * c, st2 = s2 / (ior * ior);
-    if (st2 >= 1.0) return 1.0;
-    const double ct = std::sqrt(1.0 - st2);
-    const double rs = (c - ior * ct) / (c + ior * ct), rp = (ior * c - ct) / (ior * c + ct);
-    return 0.5 * (rs * rs + rp * rp);
-  };
-  auto D = [&](double cm) {
-    const double a2 = double(alpha) * alpha, c2 = cm * cm, t = c2 * (a2 - 1.0) + 1.0;
-    return a2 / (3.14159265358979 * t * t);
-  };
-  auto Lambda = [&](double c) {
-    const double tan2 = (1.0 - c * c) / (c * c);
-    return 0.5 * (-1.0 + std::sqrt(1.0 + double(alpha) * alpha * tan2));
-  };
   for (const glm::vec3 lamp : {glm::vec3(0.3f, 0.4f, 1.0f), glm::vec3(1.0f, 0.3f, 0.2f), glm::vec3(-0.45f, 0.5f, -0.75f)}) {
     ReferenceScene s;
     s.mesh = &sphere;
@@ -407,10 +392,7 @@ TEST(PathTracer, ARoughSurfaceReflectsALampAsTheMicrofacetModelSays) {
       const double phi = i * 2.399963;
       const glm::dvec3 n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
       if (glm::dot(n, l) < 0.15) continue;
-      const glm::dvec3 h = glm::normalize(wo + l);
-      const double co = glm::dot(n, wo), cl = glm::dot(n, l);
-      const double expected = 3.14159265358979 * fresnel(glm::dot(wo, h)) * D(glm::dot(n, h)) /
-                              (1.0 + Lambda(co) + Lambda(cl)) / (4.0 * co);
+      const double expected = test::microfacet_lamp_reflection(n, l, wo, ior, alpha);
       std::vector<double> v;
       for (int k = 0; k < 6000; ++k) {
         bool hit = false;

@@ -48,6 +48,7 @@ width = 320
 height = 200
 exposure = -1.5
 background = [0.5, 0.5, 0.5]
+samples = 4
 )");
   Result<StimulusSpec> r = load_stimulus(dir / "s.toml");
   ASSERT_TRUE(r.ok()) << r.error().message;
@@ -75,6 +76,12 @@ background = [0.5, 0.5, 0.5]
   EXPECT_EQ(s.height, 200);
   EXPECT_FLOAT_EQ(s.exposure, -1.5f);
   EXPECT_EQ(s.background, glm::vec3(0.5f));
+  EXPECT_EQ(s.pixel_samples, 4);
+  // Written back, read again: the same samples.
+  write_file(dir / "again.toml", stimulus_to_toml(s));
+  Result<StimulusSpec> again = load_stimulus(dir / "again.toml");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->pixel_samples, 4);
 }
 
 TEST(StimulusFile, EmptyFileGivesTheDefaults) {
@@ -86,6 +93,11 @@ TEST(StimulusFile, EmptyFileGivesTheDefaults) {
   EXPECT_FALSE(r->mesh.has_value());
   EXPECT_EQ(r->material.mode, ward::Mode::Reversed);
   EXPECT_EQ(r->lighting, LightingPreset::Diffused);
+  // 16 samples per pixel unless the file says otherwise, and the scene the renderer gets has them.
+  EXPECT_EQ(r->pixel_samples, 16);
+  Result<LoadedStimulus> loaded = load_stimulus_files(*r);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  EXPECT_EQ(loaded->scene().pixel_samples, 16);
 }
 
 TEST(StimulusFile, RefusalsNameLineAndKey) {
@@ -104,6 +116,10 @@ TEST(StimulusFile, RefusalsNameLineAndKey) {
   expect_refused(dir / "colour.toml", "colour.toml:2: material.base_color: expected an array of 3 numbers");
   write_file(dir / "syntax.toml", "[material\nrho_d = 1\n");
   expect_refused(dir / "syntax.toml", "syntax.toml:1:");
+  write_file(dir / "samples.toml", "[image]\nwidth = 64\nsamples = 12\n");
+  expect_refused(dir / "samples.toml", "samples.toml:3: image.samples: pixel samples 12 is not a square number from 1 to 256");
+  write_file(dir / "many.toml", "[image]\nsamples = 1024\n");
+  expect_refused(dir / "many.toml", "many.toml:2: image.samples: 1024 is out of range (1 to 256)");
   write_file(dir / "table.toml", "[shader]\nx = 1\n");
   expect_refused(dir / "table.toml", "table.toml:1: shader: unknown key");
   expect_refused(dir / "absent.toml", "absent.toml");

@@ -414,6 +414,50 @@ TEST_F(Shader, HardCasesStayFiniteOnTheGpu) {
         }
 }
 
+// render()'s samples per pixel: n x n at the centres of the pixel's n x n cells, averaged, which is
+// the image drawn at n times the size and box-filtered (the path tracer's box filter); the
+// per-sample passes used past the supersampling limit give the same image; a silhouette pixel's
+// alpha is the share of its samples on the object; a count that is not a square is refused.
+TEST_F(Shader, PixelSamplesAverageTheImageDrawnAtNTimesItsSize) {
+  StimulusScene s = scene(Mode::Translucent, LightingPreset::Back);
+  const int w = 40, h = 30, n = 4;
+  s.pixel_samples = 1;
+  Result<RenderOutput> large = renderer_->render(s, {w * n, h * n});
+  Result<RenderOutput> centres = renderer_->render(s, {w, h});
+  s.pixel_samples = n * n;
+  Result<RenderOutput> one_pass = renderer_->render(s, {w, h});
+  renderer_->set_supersample_limit(0);
+  Result<RenderOutput> passes = renderer_->render(s, {w, h});
+  renderer_->set_supersample_limit(size_t(1) << 26);
+  ASSERT_TRUE(large.ok() && centres.ok() && one_pass.ok() && passes.ok());
+  int partial = 0, off_grid = 0, differ = 0, centre_partial = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) {
+        double box = 0.0;
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i) box += large->color.at(x * n + i, y * n + j, c);
+        box /= n * n;
+        const float a = one_pass->color.at(x, y, c), b = passes->color.at(x, y, c);
+        EXPECT_NEAR(a, box, 1e-5 + 1e-5 * std::abs(box)) << x << "," << y << " channel " << c;
+        differ += std::abs(a - b) > kAbs + kRel * std::abs(a);
+        if (c == 3) {
+          partial += a > 0.0f && a < 1.0f;
+          off_grid += std::abs(a * 16.0f - std::round(a * 16.0f)) > 1e-4f;
+          const float ca = centres->color.at(x, y, 3);
+          centre_partial += ca > 0.0f && ca < 1.0f;
+        }
+      }
+  EXPECT_GT(partial, 20);         // the silhouette, partly covered
+  EXPECT_EQ(off_grid, 0);         // in sixteenths
+  EXPECT_EQ(centre_partial, 0);   // one sample: on the object or not
+  EXPECT_LE(differ, w * h * 4 / 100) << "the per-sample passes against the one large image";
+  s.pixel_samples = 12;
+  Result<RenderOutput> refused = renderer_->render(s, {w, h});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("is not a square number"), std::string::npos) << refused.error().message;
+}
+
 TEST(Thickness, ASpheresIsFourThirdsOfItsRadius) {
   // From a point of a sphere of radius r the chord at angle theta to the inward normal is
   // 2 r cos(theta); its cosine-weighted mean over the hemisphere is 2 r (1/3) / (1/2) = 4 r / 3.
@@ -482,6 +526,56 @@ TEST(ShaderTwin, TheDiffusionSlabTransmitsAsItsClosedFormSays) {
       EXPECT_GE(t[c], 0.0f);
       EXPECT_LE(t[c], 1.0f);
     }
+}
+
+// The translucent mode's boundary is the medium's rough dielectric: with no diffuse (rho_d = 0),
+// what a lamp gives a point is its microfacet reflection, test::microfacet_lamp_reflection, for
+// lamps in front, beside and behind and views to 80 degrees; rho_s = 0 turns it off; a smooth
+// boundary (roughness 0) is drawn as dielectric::kSmoothAlpha; the Fresnel loss on the light's
+// way in and out is nothing at normal incidence and all at grazing.
+TEST(ShaderTwin, TheTranslucentBoundaryReflectsALampAsTheMicrofacetModelSays) {
+  const float pi = 3.14159265f;
+  int tested = 0;
+  for (const float ior : {1.33f, 1.5f, 2.4f})
+    for (const float alpha : {0.05f, 0.2f, 0.6f})
+      for (const glm::vec3 lamp : {glm::vec3(0.3f, 0.4f, 1.0f), glm::vec3(1.0f, 0.3f, 0.2f), glm::vec3(-0.45f, 0.5f, -0.75f)})
+        for (int i = 0; i < 12; ++i) {
+          const float theta = (5.0f + 75.0f * float(i) / 11.0f) * pi / 180.0f, phi = float(i) * 2.399963f;
+          const glm::vec3 n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+          const glm::vec3 l = glm::normalize(lamp), v(0, 0, 1);
+          Material m;
+          m.mode = Mode::Translucent;
+          m.rho_d = 0.0f;
+          m.ambient = 0.0f;
+          ShadingContext ctx;
+          ctx.effects = Effects{Effects::Translucent | Effects::Specular};
+          ctx.light_dir = l;
+          ctx.front_light_dir = observer_side(l, v);
+          ctx.back_weight = 0.0f;  // the back form's light from the far side is another term
+          ctx.medium.boundary = {ior, alpha};
+          const float got = shade({n, v, glm::vec3(1.0f), 0.0f}, m, ctx).g;
+          const double want = test::microfacet_lamp_reflection(n, l, v, ior, alpha);
+          EXPECT_NEAR(got, want, 1e-4 + 1e-4 * want) << ior << " " << alpha << " theta " << theta;
+          m.rho_s = 0.0f;
+          ctx.effects = Effects{Effects::Translucent};
+          EXPECT_EQ(shade({n, v, glm::vec3(1.0f), 0.0f}, m, ctx).g, 0.0f);
+          ++tested;
+        }
+  EXPECT_EQ(tested, 3 * 3 * 3 * 12);
+  // Smooth: the highlight of dielectric::kSmoothAlpha, finite and bright at the mirror direction.
+  Material tm;
+  tm.mode = Mode::Translucent;
+  const glm::vec3 l = glm::normalize(glm::vec3(0.3f, 0.0f, 1.0f)), v(0, 0, 1), n = glm::normalize(l + v);
+  const ward::Terms smooth = ward::directional_terms({n, v}, tm, l, l, 0.0f, {1.5f, 0.0f});
+  const double sharp = test::microfacet_lamp_reflection(n, l, v, 1.5, dielectric::kSmoothAlpha);
+  EXPECT_NEAR(smooth.specular.g, sharp, 1e-3 * sharp);
+  EXPECT_GT(smooth.specular.g, 10.0 * test::microfacet_lamp_reflection(n, l, v, 1.5, 0.2));
+  // The way in and out: (1 - F) / (1 - F0), 1 at normal incidence, 0 at grazing, with the back form.
+  const ward::Terms face = ward::directional_terms({{0, 0, 1}, {0, 0, 1}}, tm, {0, 0, 1}, {0, 0, 1}, 1.0f, {1.5f, 0.2f});
+  EXPECT_NEAR(face.through_in, 1.0f, 1e-6f);
+  EXPECT_NEAR(face.through_out, 1.0f, 1e-6f);
+  const ward::Terms edge = ward::directional_terms({{0, 0, 1}, {1, 0, 0}}, tm, {0, 0, 1}, {0, 0, 1}, 1.0f, {1.5f, 0.2f});
+  EXPECT_NEAR(edge.through_out, 0.0f, 1e-6f);
 }
 
 TEST(ShaderTwin, WardMatchesEquation5) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
 #include <string>
 
 #include <sys/wait.h>
@@ -49,6 +50,35 @@ inline bool data_required() {
     GTEST_SKIP() << "shared test data (../shared/data) is absent: skipped";                          \
   }                                                                                                   \
   const std::filesystem::path var = *var##_opt
+
+// A directional lamp of irradiance pi (radiance scale 1) reflected off a rough dielectric of index
+// `ior` (outside 1) with GGX roughness alpha towards wo, normal n, lamp direction l (unit): the
+// microfacet BRDF (Walter et al. 2007) times pi n.l, written out here from the papers' formulas in
+// double precision: the exact unpolarised Fresnel, Trowbridge-Reitz D, Smith's height-correlated
+// G2 (Heitz 2014). The path tracer's boundary and the translucent shader are tested against it.
+inline double microfacet_lamp_reflection(const glm::dvec3& n, const glm::dvec3& l, const glm::dvec3& wo, double ior,
+                                         double alpha) {
+  const double pi = 3.14159265358979323846;
+  auto fresnel = [&](double c) {
+    const double s2 = 1.0 - c * c, st2 = s2 / (ior * ior);
+    if (st2 >= 1.0) return 1.0;
+    const double ct = std::sqrt(1.0 - st2);
+    const double rs = (c - ior * ct) / (c + ior * ct), rp = (ior * c - ct) / (ior * c + ct);
+    return 0.5 * (rs * rs + rp * rp);
+  };
+  auto D = [&](double cm) {
+    const double a2 = alpha * alpha, c2 = cm * cm, t = c2 * (a2 - 1.0) + 1.0;
+    return a2 / (pi * t * t);
+  };
+  auto Lambda = [&](double c) {
+    const double tan2 = (1.0 - c * c) / (c * c);
+    return 0.5 * (-1.0 + std::sqrt(1.0 + alpha * alpha * tan2));
+  };
+  const double co = glm::dot(n, wo), cl = glm::dot(n, l);
+  if (co <= 0.0 || cl <= 0.0) return 0.0;
+  const glm::dvec3 h = glm::normalize(wo + l);
+  return pi * fresnel(glm::dot(wo, h)) * D(glm::dot(n, h)) / (1.0 + Lambda(co) + Lambda(cl)) / (4.0 * co);
+}
 
 // An icosphere of radius r, outward, with exact normals.
 inline Mesh icosphere(float r, int level) { return make_icosphere(r, level); }

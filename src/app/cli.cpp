@@ -415,7 +415,8 @@ const std::vector<Command>& commands() {
        "translucency: per mesh x --lighting LIST (default " + std::string(BenchDefaults::translucency_lightings) +
            ") x --media, a --reference-spp path-traced reference, then\n"
        "each shader variant (opaque Eq. 6, reversed Eq. 3/7, translucent, and translucent without its\n"
-       "attenuation or phase lobe; with and without specular; ms per frame) and\n"
+       "attenuation or phase lobe; with and without specular; the depth map's size; 1..64 samples per\n"
+       "pixel; ms per image, every sample's pass and the read-back) and\n"
        "the path tracer at 1, 4, 16 .. --max-spp spp (seconds): relative RMSE after the best exposure\n"
        "scale, mean sub-band Michelson contrast, shading-pattern index against the reference, the\n"
        "silhouette-edge profile's RMS difference; then the path tracer at the largest row's spp and seed\n"

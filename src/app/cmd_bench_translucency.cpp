@@ -140,6 +140,7 @@ int bench_translucency(const Args& args) {
           bool thickness = true, phase = true;
           int map = kShadowMapSize;  // the depth map's side (lamps only)
           bool beer = false;         // Beer-Lambert's exp(-sigma_tr d) instead of the diffusion slab
+          int samples = 0;           // samples per pixel; 0: the stimulus's own (16 by default)
         } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
                         {"shader reversed (Eq. 3/7)", ward::Mode::Reversed, true},
                         {"shader translucent", ward::Mode::Translucent, true},
@@ -153,10 +154,13 @@ int bench_translucency(const Args& args) {
                         {"translucent, depth map 512", ward::Mode::Translucent, true, true, true, 512},
                         {"translucent, depth map 2048", ward::Mode::Translucent, true, true, true, 2048},
                         {"translucent, depth map 4096", ward::Mode::Translucent, true, true, true, 4096},
-                        {"translucent, Beer-Lambert", ward::Mode::Translucent, true, true, true, kShadowMapSize, true}};
+                        {"translucent, Beer-Lambert", ward::Mode::Translucent, true, true, true, kShadowMapSize, true},
+                        // Samples per pixel against their time (the stimulus's own: "shader translucent").
+                        {"translucent, 1 sample/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 1},
+                        {"translucent, 4 samples/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 4},
+                        {"translucent, 64 samples/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 64},
+                        {"reversed, 1 sample/pixel", ward::Mode::Reversed, true, true, true, kShadowMapSize, false, 1}};
         const RenderSize size{spec.width, spec.height};
-        Framebuffer fb(size.width, size.height, Framebuffer::Format::RGBA32F);
-        if (Status s = fb.check(); !s) return report(s.error());
         for (const Variant& v : variants) {
           if (v.map != kShadowMapSize && lname == "diffused") continue;  // no depth map under the environment
           renderer.set_shadow_map_size(v.map);
@@ -167,18 +171,17 @@ int bench_translucency(const Args& args) {
           if (!v.thickness) sc.translucency.sigma_tr = glm::vec3(0.0f);  // nothing falls along the path
           if (!v.phase) sc.translucency.g = 0.0f;
           if (v.beer) sc.translucency.slab_b = glm::vec3(0.0f);
+          if (v.samples > 0) sc.pixel_samples = v.samples;
+          // The time of the image as a stimulus gets it: every sample's pass and the read-back.
           std::vector<double> ms;
+          Result<RenderOutput> img = Error::runtime("no frame");
           for (long f = -2; f < *frames; ++f) {
-            fb.bind();
-            glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
             const auto t0 = Clock::now();
-            if (Status s = renderer.draw(sc, size); !s) return report(s.error());
-            glFinish();
+            img = renderer.render(sc, size);
+            if (!img) return report(img.error());
             if (f >= 0) ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
           }
           std::sort(ms.begin(), ms.end());
-          Result<RenderOutput> img = renderer.render(sc, size);
-          if (!img) return report(img.error());
           if (Status s = add_row(v.name, 0, ms[ms.size() / 2] / 1000.0, ms[ms.size() / 2], img->color); !s)
             return report(s.error());
         }

@@ -245,14 +245,20 @@ Framebuffer::Framebuffer(int width, int height, Format format, int attachments)
     : width_(width), height_(height), format_(format), attachments_(std::clamp(attachments, 1, 4)) {
   glGenFramebuffers(1, &fbo_);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  glGenRenderbuffers(attachments_, color_);
+  // Colour in textures (so that a later pass can read them: StimulusRenderer's supersampling).
+  glGenTextures(attachments_, color_);
   GLenum draw[4];
   for (int i = 0; i < attachments_; ++i) {
-    glBindRenderbuffer(GL_RENDERBUFFER, color_[i]);
-    glRenderbufferStorage(GL_RENDERBUFFER, format == Format::RGBA8 ? GL_RGBA8 : GL_RGBA32F, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GLenum(GL_COLOR_ATTACHMENT0 + i), GL_RENDERBUFFER, color_[i]);
+    glBindTexture(GL_TEXTURE_2D, color_[i]);
+    glTexImage2D(GL_TEXTURE_2D, 0, format == Format::RGBA8 ? GL_RGBA8 : GL_RGBA32F, width, height, 0, GL_RGBA,
+                 format == Format::RGBA8 ? GL_UNSIGNED_BYTE : GL_FLOAT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GLenum(GL_COLOR_ATTACHMENT0 + i), GL_TEXTURE_2D, color_[i], 0);
     draw[i] = GLenum(GL_COLOR_ATTACHMENT0 + i);
   }
+  glBindTexture(GL_TEXTURE_2D, 0);
   glDrawBuffers(attachments_, draw);
   glGenRenderbuffers(1, &depth_);
   glBindRenderbuffer(GL_RENDERBUFFER, depth_);
@@ -261,7 +267,7 @@ Framebuffer::Framebuffer(int width, int height, Format format, int attachments)
 }
 
 Framebuffer::~Framebuffer() {
-  glDeleteRenderbuffers(attachments_, color_);
+  glDeleteTextures(attachments_, color_);
   glDeleteRenderbuffers(1, &depth_);
   glDeleteFramebuffers(1, &fbo_);
 }
@@ -278,6 +284,11 @@ Status Framebuffer::check() const {
 void Framebuffer::bind() const {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, width_, height_);
+}
+
+void Framebuffer::bind_color(int attachment, int unit) const {
+  glActiveTexture(GLenum(GL_TEXTURE0 + unit));
+  glBindTexture(GL_TEXTURE_2D, color_[std::clamp(attachment, 0, attachments_ - 1)]);
 }
 
 Image Framebuffer::read_rgba(int attachment) const {

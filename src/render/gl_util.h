@@ -104,6 +104,8 @@ class Framebuffer {
   Framebuffer& operator=(const Framebuffer&) = delete;
   Status check() const;
   void bind() const;
+  // An attachment's texture on a texture unit, for a pass that reads it (texelFetch).
+  void bind_color(int attachment, int unit) const;
   // Pixels as floats (RGBA8 read as [0, 1]), rows top to bottom, 4 channels.
   Image read_rgba(int attachment = 0) const;
   int width() const { return width_; }

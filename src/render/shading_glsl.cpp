@@ -316,6 +316,30 @@ void main() { gl_Position = u_view_proj * vec4(a_position, 1.0); }
 )";
 }
 
+std::string box_filter_vertex_source() {
+  return R"(#version 330 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+}
+
+std::string box_filter_fragment_source() {
+  return R"(#version 330 core
+uniform sampler2D u_source;
+uniform int u_n;
+layout(location = 0) out vec4 o_color;
+void main() {
+  ivec2 base = ivec2(gl_FragCoord.xy) * u_n;
+  vec4 sum = vec4(0.0);
+  for (int j = 0; j < u_n; ++j)
+    for (int i = 0; i < u_n; ++i) sum += texelFetch(u_source, base + ivec2(i, j), 0);
+  o_color = sum / float(u_n * u_n);
+}
+)";
+}
+
 std::string depth_fragment_source() {
   return R"(#version 330 core
 void main() {}

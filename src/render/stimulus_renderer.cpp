@@ -12,7 +12,9 @@
 namespace lucent {
 
 StimulusRenderer::StimulusRenderer() = default;
-StimulusRenderer::~StimulusRenderer() = default;
+StimulusRenderer::~StimulusRenderer() {
+  if (empty_vao_) glDeleteVertexArrays(1, &empty_vao_);
+}
 
 Result<const ShaderProgram*> StimulusRenderer::program(Effects fx) {
   auto it = programs_.find(fx.bits);
@@ -191,27 +193,54 @@ Result<RenderOutput> StimulusRenderer::render(const StimulusScene& scene, Render
   glClearBufferfv(GL_COLOR, 0, clear_color);
   for (int i = 1; i < (with_gbuffer ? 4 : 1); ++i) glClearBufferfv(GL_COLOR, i, zero);
   glClear(GL_DEPTH_BUFFER_BIT);
-  // The G-buffer is the pixel centres' (the twin shades those); the colour averages n x n samples.
+  // The G-buffer is the pixel centres' (the twin shades those); the colour averages n x n samples
+  // at the centres of the pixel's n x n cells: the image at n times the size, box-filtered.
   Result<int> grid = with_gbuffer ? Result<int>(1) : pixel_sample_grid(scene.pixel_samples);
   if (!grid) return grid.error();
   const int n = *grid;
-  if (Status s = draw_scene(scene, size, fx, 0, 1.0f, n == 1 ? glm::vec2(0.0f) : glm::vec2(0.5f / float(n) - 0.5f)); !s)
-    return s.error();
-  glFinish();
   RenderOutput out;
   out.effects = fx;
-  out.color = fb.read_rgba(0);
-  if (n > 1) {
-    for (int k = 1; k < n * n; ++k) {
+  const size_t big_pixels = size_t(size.width) * size_t(n) * size_t(size.height) * size_t(n);
+  if (n == 1) {
+    if (Status s = draw_scene(scene, size, fx, 0, 1.0f); !s) return s.error();
+    glFinish();
+    out.color = fb.read_rgba(0);
+  } else if (size.width * n <= 16384 && size.height * n <= 16384 && big_pixels <= supersample_limit_) {
+    Framebuffer big(size.width * n, size.height * n, Framebuffer::Format::RGBA32F);
+    if (Status s = big.check(); !s) return s.error();
+    big.bind();
+    glClearBufferfv(GL_COLOR, 0, clear_color);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    if (Status s = draw_scene(scene, {size.width * n, size.height * n}, fx, 0, 1.0f); !s) return s.error();
+    if (!box_program_) {
+      Result<ShaderProgram> bp = ShaderProgram::build("box filter", box_filter_vertex_source(), box_filter_fragment_source());
+      if (!bp) return bp.error();
+      box_program_ = std::make_unique<ShaderProgram>(std::move(bp).value());
+      glGenVertexArrays(1, &empty_vao_);
+    }
+    fb.bind();
+    glDisable(GL_DEPTH_TEST);
+    box_program_->use();
+    big.bind_color(0, 0);
+    box_program_->set("u_source", 0);
+    box_program_->set("u_n", n);
+    glBindVertexArray(empty_vao_);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+    glFinish();
+    out.color = fb.read_rgba(0);
+  } else {
+    // Too large for one image: a pass per sample, the image offset by the sample's place in the pixel.
+    const float inv = 1.0f / float(n * n);
+    for (int k = 0; k < n * n; ++k) {
       const glm::vec2 jitter((float(k % n) + 0.5f) / float(n) - 0.5f, (float(k / n) + 0.5f) / float(n) - 0.5f);
       glClearBufferfv(GL_COLOR, 0, clear_color);
       glClear(GL_DEPTH_BUFFER_BIT);
-      if (Status s = draw_scene(scene, size, fx, 0, 1.0f, jitter, false); !s) return s.error();
-      const Image more = fb.read_rgba(0);
-      for (size_t i = 0; i < out.color.pixels.size(); ++i) out.color.pixels[i] += more.pixels[i];
+      if (Status s = draw_scene(scene, size, fx, 0, 1.0f, jitter, k == 0); !s) return s.error();
+      const Image pass = fb.read_rgba(0);
+      if (k == 0) out.color = Image(pass.width, pass.height, 4, 0.0f);
+      for (size_t i = 0; i < pass.pixels.size(); ++i) out.color.pixels[i] += pass.pixels[i] * inv;
     }
-    const float inv = 1.0f / float(n * n);
-    for (float& v : out.color.pixels) v *= inv;
   }
   if (with_gbuffer) {
     out.normal = fb.read_rgba(1);

@@ -84,6 +84,10 @@ class StimulusRenderer {
   // under a lamp); kShadowMapSize unless a bench measures another.
   void set_shadow_map_size(int texels) { shadow_map_size_ = std::clamp(texels, 16, 16384); }
   int shadow_map_size() const { return shadow_map_size_; }
+  // Supersampling draws the image once at n times its size and box-filters it on the GPU while
+  // that image has at most this many pixels (and n times each side fits GL's 16384); above it,
+  // one pass per sample, offset within the pixel, summed on the CPU. The same samples either way.
+  void set_supersample_limit(size_t pixels) { supersample_limit_ = pixels; }
 
  private:
   // jitter: the image's offset in pixels (render()'s samples); depth_pass false: the depth map
@@ -105,7 +109,9 @@ class StimulusRenderer {
   std::shared_ptr<const Environment> env_key_, default_env_;
   std::unique_ptr<DepthMap> shadow_map_;
   int shadow_map_size_ = kShadowMapSize;
-  std::unique_ptr<ShaderProgram> depth_program_;
+  std::unique_ptr<ShaderProgram> depth_program_, box_program_;
+  uint32_t empty_vao_ = 0;  // the box filter's full-screen triangle has no attributes
+  size_t supersample_limit_ = size_t(1) << 26;  // 64 Mpixel: 1 GiB of RGBA32F
 };
 
 // The display transform of Lucent's stimuli: linear radiance times 2^exposure, clamped to [0, 1],
