@@ -349,7 +349,8 @@ TEST_F(Shader, TranslucentThinPartsLightUpWhenBackLitAndThickPartsDoNot) {
 TEST_F(Shader, OcclusionDarkensTheCrevicesUnderTheDiffusedBoothAndNothingOnASphere) {
   // Under the environment the ambient and diffuse terms are multiplied by the AO of Eq. 1: on the
   // default scene's crevices the render darkens (its mean by at least 3 %, no pixel brightens), and
-  // on a sphere, which occludes nothing of itself (AO 1 everywhere), it is the same image.
+  // on a sphere, which occludes nothing of itself (AO 1 everywhere), it is the same image. The
+  // opaque and the translucent mode both (the reversed mode is the paper's and has none).
   auto mean_and = [&](StimulusScene s, bool occlusion, Image* out_img) {
     s.lighting.occlusion = occlusion;
     s.material.rho_s = 0.0f;
@@ -364,11 +365,14 @@ TEST_F(Shader, OcclusionDarkensTheCrevicesUnderTheDiffusedBoothAndNothingOnASphe
         if (out->color.at(x, y, 3) > 0) sum += out->color.at(x, y, 1), ++n;
     return sum / std::max(n, 1);
   };
+  for (const Mode mode : {Mode::Opaque, Mode::Translucent}) {
+    StimulusScene s = scene(mode, LightingPreset::Diffused);
+    Image with, without;
+    const double m_with = mean_and(s, true, &with), m_without = mean_and(s, false, &without);
+    EXPECT_LT(m_with, 0.97 * m_without) << ward::mode_name(mode);
+    for (size_t i = 0; i < with.pixels.size(); ++i) EXPECT_LE(with.pixels[i], without.pixels[i] + 1e-4f);
+  }
   StimulusScene s = scene(Mode::Opaque, LightingPreset::Diffused);
-  Image with, without;
-  const double m_with = mean_and(s, true, &with), m_without = mean_and(s, false, &without);
-  EXPECT_LT(m_with, 0.97 * m_without);
-  for (size_t i = 0; i < with.pixels.size(); ++i) EXPECT_LE(with.pixels[i], without.pixels[i] + 1e-4f);
   const Mesh sphere = test::icosphere(1.0f, 3);
   auto rs = raytrace::RayScene::build(sphere);
   ASSERT_TRUE(rs.ok());
@@ -576,6 +580,38 @@ TEST(ShaderTwin, TheTranslucentBoundaryReflectsALampAsTheMicrofacetModelSays) {
   EXPECT_NEAR(face.through_out, 1.0f, 1e-6f);
   const ward::Terms edge = ward::directional_terms({{0, 0, 1}, {1, 0, 0}}, tm, {0, 0, 1}, {0, 0, 1}, 1.0f, {1.5f, 0.2f});
   EXPECT_NEAR(edge.through_out, 0.0f, 1e-6f);
+}
+
+// The boundary's directional albedo (the environment's reflection in the translucent mode):
+// against a brute-force integral of the written-out microfacet model over the hemisphere,
+// (1 / pi) times the integral of test::microfacet_lamp_reflection; F0 seen face-on when nearly
+// smooth; below Fresnel's reflectance at grazing; its table interpolated linearly.
+TEST(ShaderTwin, TheBoundarysAlbedoIsItsReflectionIntegratedOverTheHemisphere) {
+  const double pi = 3.14159265358979323846;
+  for (const double alpha : {0.1, 0.3, 0.6})
+    for (const double co : {0.15, 0.5, 0.9}) {
+      const glm::dvec3 n(0, 0, 1), v(std::sqrt(1.0 - co * co), 0.0, co);
+      const int nt = 600, np = 600;
+      double sum = 0.0;
+      for (int i = 0; i < nt; ++i) {
+        const double th = (i + 0.5) / nt * pi / 2;
+        for (int j = 0; j < np; ++j) {
+          const double ph = (j + 0.5) / np * 2 * pi;
+          const glm::dvec3 l(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+          sum += test::microfacet_lamp_reflection(n, l, v, 1.5, alpha) * std::sin(th) * (pi / 2 / nt) * (2 * pi / np);
+        }
+      }
+      const double want = sum / pi;
+      EXPECT_NEAR(dielectric::reflection_albedo(float(co), 1.5f, float(alpha)), want, 0.02 * want + 1e-4)
+          << "alpha " << alpha << " cos " << co;
+    }
+  EXPECT_NEAR(dielectric::reflection_albedo(1.0f, 1.5f, 0.02f), 0.04f, 0.002f);
+  EXPECT_LT(dielectric::reflection_albedo(0.05f, 1.5f, 0.3f), dielectric::fresnel(0.05f, 1.0f, 1.5f));
+  const std::array<float, kAlbedoTable> t = boundary_albedo_table({1.5f, 0.3f});
+  EXPECT_FLOAT_EQ(boundary_albedo_at(t, 0.5f), t[8]);
+  EXPECT_NEAR(boundary_albedo_at(t, 0.5f + 0.5f / 16.0f), 0.5f * (t[8] + t[9]), 1e-6f);
+  for (float c : {-1.0f, 0.0f, 1.0f, 2.0f, std::numeric_limits<float>::quiet_NaN()})
+    EXPECT_TRUE(std::isfinite(boundary_albedo_at(t, c)));
 }
 
 TEST(ShaderTwin, WardMatchesEquation5) {

@@ -67,4 +67,37 @@ inline float lamp_reflection(const glm::vec3& n, const glm::vec3& l, const glm::
   return std::isfinite(r) ? std::clamp(r, 0.0f, 1e6f) : 0.0f;
 }
 
+// What the boundary reflects towards a view at cos_o of light arriving evenly from the whole
+// hemisphere, (1 / pi) times the integral of lamp_reflection over the lamp's directions: its
+// directional albedo, about F0 when seen face-on and, at grazing views, well below Fresnel's 1
+// (masking and the lobe leaving the horizon take their share). The environment's reflection is
+// the prefiltered environment times this. Midpoint quadrature over the GGX distribution of
+// microfacet normals, cells x cells of them.
+inline float reflection_albedo(float cos_o_in, float ior, float alpha_in, int cells = 32) {
+  const float co = std::isfinite(cos_o_in) ? std::clamp(cos_o_in, 1e-3f, 1.0f) : 1.0f;
+  const float alpha = std::isfinite(alpha_in) ? std::clamp(alpha_in, kSmoothAlpha, 1.0f) : 1.0f;
+  const float eta = std::isfinite(ior) ? std::clamp(ior, 1.0f, 4.0f) : 1.5f;
+  const glm::vec3 v(std::sqrt(1.0f - co * co), 0.0f, co);
+  const int n = std::clamp(cells, 1, 1024);
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    // cos^2 of the microfacet normal's angle, drawn from D cos: (1 - u) / (1 + (alpha^2 - 1) u).
+    const float u = (float(i) + 0.5f) / float(n);
+    const float c2 = (1.0f - u) / (1.0f + (alpha * alpha - 1.0f) * u);
+    const float ch = std::sqrt(std::clamp(c2, 0.0f, 1.0f)), sh = std::sqrt(std::max(0.0f, 1.0f - c2));
+    for (int j = 0; j < n; ++j) {
+      const float phi = 6.28318530717958647692f * (float(j) + 0.5f) / float(n);
+      const glm::vec3 h(sh * std::cos(phi), sh * std::sin(phi), ch);
+      const float vh = glm::dot(v, h);
+      if (!(vh > 0.0f)) continue;
+      const glm::vec3 l = 2.0f * vh * h - v;
+      if (!(l.z > 0.0f)) continue;
+      const float g2 = 1.0f / (1.0f + ggx_lambda(co, alpha) + ggx_lambda(l.z, alpha));
+      sum += double(fresnel(vh, 1.0f, eta) * g2 * vh / (co * ch));
+    }
+  }
+  const float a = float(sum / double(n * n));
+  return std::isfinite(a) ? std::clamp(a, 0.0f, 1.0f) : 0.0f;
+}
+
 }  // namespace lucent::dielectric

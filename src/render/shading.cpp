@@ -83,6 +83,20 @@ glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w) {
   return d >= 0.0f ? l : l - 2.0f * d * w;
 }
 
+std::array<float, kAlbedoTable> boundary_albedo_table(const ward::Boundary& b) {
+  std::array<float, kAlbedoTable> t{};
+  for (int k = 0; k < kAlbedoTable; ++k)
+    t[size_t(k)] = dielectric::reflection_albedo(float(k) / float(kAlbedoTable - 1), ward::boundary_ior(b), b.roughness);
+  return t;
+}
+
+float boundary_albedo_at(const std::array<float, kAlbedoTable>& table, float cos_o) {
+  const float x = (std::isfinite(cos_o) ? std::clamp(cos_o, 0.0f, 1.0f) : 1.0f) * float(kAlbedoTable - 1);
+  const int i = std::min(int(x), kAlbedoTable - 2);
+  const float f = x - float(i);
+  return table[size_t(i)] + f * (table[size_t(i + 1)] - table[size_t(i)]);
+}
+
 ShadingContext make_shading_context(Effects effects, const Lighting& lighting, const Camera& camera,
                                     const Environment* environment, const Translucency& medium) {
   ShadingContext ctx;
@@ -98,6 +112,8 @@ ShadingContext make_shading_context(Effects effects, const Lighting& lighting, c
     ctx.front_sh = f.irradiance_sh;
     ctx.lights = f.lights;
   }
+  if (effects.has(Effects::Environment) && effects.has(Effects::Translucent) && effects.has(Effects::Specular))
+    ctx.boundary_albedo = boundary_albedo_table(medium.boundary);
   return ctx;
 }
 
@@ -158,9 +174,10 @@ Effects effects_for(const ward::Material& m, const Lighting& lighting, bool has_
   for (const LightingPresetInfo& info : lighting_presets())
     if (info.preset == lighting.preset) environment = info.environment;
   e = e.with(Effects::Environment, environment);
-  // Under the environment the opaque object occludes its own light (AO, Eq. 1 of the printing
-  // paper); a translucent one's crevices are lit from inside, and the reversed mode is the paper's.
-  e = e.with(Effects::Occlusion, environment && lighting.occlusion && m.mode == ward::Mode::Opaque);
+  // Under the environment the object occludes its own light (AO, Eq. 1 of the printing paper):
+  // the opaque and the translucent one (measured: nearer the path-traced reference on the four
+  // scans with it, README); the reversed mode is the paper's, which has none.
+  e = e.with(Effects::Occlusion, environment && lighting.occlusion && m.mode != ward::Mode::Reversed);
   // A directional booth casts shadows on the opaque and translucent object (the translucent mode
   // needs the light's path in any case); the reversed mode is the paper's Eq. 7, which has none.
   e = e.with(Effects::Shadows, !environment && ((lighting.shadows && m.mode == ward::Mode::Opaque) ||
@@ -192,9 +209,9 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
       t.behind = mat.incident * environment_irradiance(*ctx.environment, -n) * kInvPi;  // on the far side
       if (fx.has(Effects::Specular) && glm::dot(n, sample.to_eye) > 0.0f) {
         const glm::vec3 r = 2.0f * glm::dot(n, sample.to_eye) * n - sample.to_eye;
-        // Translucent: the medium's boundary, its Fresnel reflectance at the view and its roughness.
+        // Translucent: the medium's boundary, its directional albedo at the view and its roughness.
         const bool tr = mat.mode == ward::Mode::Translucent;
-        const float ks = tr ? dielectric::fresnel(glm::dot(n, sample.to_eye), 1.0f, ward::boundary_ior(ctx.medium.boundary)) : mat.rho_s;
+        const float ks = tr ? boundary_albedo_at(ctx.boundary_albedo, glm::dot(n, sample.to_eye)) : mat.rho_s;
         const float a = tr ? std::max(ctx.medium.boundary.roughness, dielectric::kSmoothAlpha) : mat.alpha;
         t.specular = ks * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(a));
       }

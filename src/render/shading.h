@@ -74,6 +74,12 @@ struct Translucency {
   ward::Boundary boundary;   // the medium's dielectric boundary: its reflection and Fresnel
 };
 
+inline constexpr int kAlbedoTable = 17;
+// The table of ShadingContext::boundary_albedo for a boundary.
+std::array<float, kAlbedoTable> boundary_albedo_table(const ward::Boundary& b);
+// Linear interpolation in it at cos_o (clamped to [0, 1]).
+float boundary_albedo_at(const std::array<float, kAlbedoTable>& table, float cos_o);
+
 struct ShadingContext {
   Effects effects;
   glm::vec3 light_dir{0, 1, 0};  // unit; directional variants
@@ -87,6 +93,9 @@ struct ShadingContext {
   // environment (its light from behind comes through the thickness).
   float back_weight = 0.0f;
   float shadow_epsilon = 0.0f;  // light_depth below this is lit (the depth map's bias), mesh units
+  // Translucent mode under the environment: the boundary's reflection_albedo at n.v = k / 16,
+  // k = 0..16 (dielectric.h), once per image; boundary_albedo_at interpolates it.
+  std::array<float, kAlbedoTable> boundary_albedo{};
 };
 
 // The depth map's view from a directional light l onto a sphere (centre, radius) holding the

@@ -56,6 +56,7 @@ uniform float u_sigma_s;         // translucent: scattering per mesh unit (the l
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 uniform float u_ior;             // translucent: the boundary's index, in [1, 4]
 uniform float u_roughness;       // translucent: the boundary's GGX alpha
+uniform float u_boundary_albedo[17];  // translucent, environment: its directional albedo at n.v = k / 16
 #ifdef LUCENT_SHADOWS
 uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
 uniform mat4 u_light_vp;
@@ -210,7 +211,11 @@ void main() {
       vec3 r = 2.0 * dot(nn, to_eye) * nn - to_eye;
       float ks = u_rho_s, a = u_alpha;
 #ifdef LUCENT_TRANSLUCENT
-      ks = fresnel_in(dot(nn, to_eye), u_ior);
+      {  // boundary_albedo_at
+        float x = clamp(dot(nn, to_eye), 0.0, 1.0) * 16.0;
+        int i = min(int(x), 15);
+        ks = mix(u_boundary_albedo[i], u_boundary_albedo[i + 1], x - float(i));
+      }
       a = max(u_roughness, kSmoothAlpha);
 #endif
       spec = ks * u_incident * prefiltered(r, clamp_alpha(a));
