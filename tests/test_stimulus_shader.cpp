@@ -67,8 +67,9 @@ class Shader : public ::testing::Test {
     s.occlusion = occlusion_;
     // Per unit: the fins pass light, the body hardly; the lobe fades after 1 / 1.5 units.
     // The diffusion slab's extrapolation distance: 0.3, 0.2, 0.1 units.
-    // The boundary: index 1.4, GGX roughness 0.15 (its reflection of the lamp and its Fresnel).
-    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f, glm::vec3(0.3f, 0.2f, 0.1f), {1.4f, 0.15f}};
+    // The boundary: index 1.4, GGX roughness 0.15 (its reflection of the lamp and its Fresnel);
+    // the back form sends 0.7 of the lit face's diffuse through.
+    s.translucency = {glm::vec3(2.0f, 3.0f, 4.5f), 0.6f, 1.5f, glm::vec3(0.3f, 0.2f, 0.1f), {1.4f, 0.15f}, 0.7f};
     return s;
   }
 

@@ -141,6 +141,7 @@ int bench_translucency(const Args& args) {
           int map = kShadowMapSize;  // the depth map's side (lamps only)
           bool beer = false;         // Beer-Lambert's exp(-sigma_tr d) instead of the diffusion slab
           int samples = 0;           // samples per pixel; 0: the stimulus's own (16 by default)
+          float share = -1.0f;       // the back form's share of the lit face's diffuse; < 0: Translucency's
         } variants[] = {{"shader opaque (Eq. 6)", ward::Mode::Opaque, true},
                         {"shader reversed (Eq. 3/7)", ward::Mode::Reversed, true},
                         {"shader translucent", ward::Mode::Translucent, true},
@@ -159,7 +160,10 @@ int bench_translucency(const Args& args) {
                         {"translucent, 1 sample/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 1},
                         {"translucent, 4 samples/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 4},
                         {"translucent, 64 samples/pixel", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 64},
-                        {"reversed, 1 sample/pixel", ward::Mode::Reversed, true, true, true, kShadowMapSize, false, 1}};
+                        {"reversed, 1 sample/pixel", ward::Mode::Reversed, true, true, true, kShadowMapSize, false, 1},
+                        // The back form's share of the light entering at the lit face (0.5 in "shader translucent").
+                        {"translucent, back share 0.25", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 0, 0.25f},
+                        {"translucent, back share 1", ward::Mode::Translucent, true, true, true, kShadowMapSize, false, 0, 1.0f}};
         const RenderSize size{spec.width, spec.height};
         for (const Variant& v : variants) {
           if (v.map != kShadowMapSize && lname == "diffused") continue;  // no depth map under the environment
@@ -172,6 +176,10 @@ int bench_translucency(const Args& args) {
           if (!v.phase) sc.translucency.g = 0.0f;
           if (v.beer) sc.translucency.slab_b = glm::vec3(0.0f);
           if (v.samples > 0) sc.pixel_samples = v.samples;
+          if (v.share >= 0.0f) {
+            if (lname == "diffused") continue;  // the environment's back form has no lit face
+            sc.translucency.back_share = v.share;
+          }
           // The time of the image as a stimulus gets it: every sample's pass and the read-back.
           std::vector<double> ms;
           Result<RenderOutput> img = Error::runtime("no frame");

@@ -224,13 +224,14 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     // Light from behind: through the thickness (Beer-Lambert in sigma_tr), concentrated towards
     // the lamp by the phase function (light travelling along -l, leaving towards the eye).
     // A directional light with its depth map: the path it takes through the object to the point,
-    // and half the diffuse it would give there (the other half scatters back out where it
+    // and back_share of the diffuse it would give there (the rest scatters back out where it
     // entered); otherwise the thickness behind the point and the light on the far side.
     const bool env = fx.has(Effects::Environment) && ctx.environment;
     const bool path = !env && fx.has(Effects::Shadows);
     const float raw = path ? sample.light_depth : sample.thickness;
     const float d = std::isfinite(raw) ? std::max(raw, 0.0f) : 0.0f;
-    if (path) t.behind = glm::vec3(0.5f * mat.rho_d * mat.incident * (1.0f - t.visibility));
+    const float share = std::isfinite(ctx.medium.back_share) ? std::clamp(ctx.medium.back_share, 0.0f, 1.0f) : 0.5f;
+    if (path) t.behind = glm::vec3(share * mat.rho_d * mat.incident * (1.0f - t.visibility));
     const glm::vec3 tau = transmitted_fraction(ctx.medium.sigma_tr, ctx.medium.slab_b, d);
     const float p =
         env ? 1.0f : phase_lobe(transmitted_g(ctx.medium.g, ctx.medium.sigma_s, d), glm::dot(-ctx.light_dir, sample.to_eye));

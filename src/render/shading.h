@@ -72,6 +72,10 @@ struct Translucency {
   // Diffusion through a slab (transmittance): 2 z_b per channel in mesh units; 0: Beer-Lambert.
   glm::vec3 slab_b{0.0f};
   ward::Boundary boundary;   // the medium's dielectric boundary: its reflection and Fresnel
+  // Under a lamp: the share of the diffuse light entering at the lit face that the back form sends
+  // on through the object (the rest scatters back out where it entered); bench translucency's
+  // rows "translucent, back share S" measure it against the reference.
+  float back_share = 0.5f;
 };
 
 inline constexpr int kAlbedoTable = 17;

@@ -55,6 +55,7 @@ uniform vec3 u_slab_k;           // translucent: 1 - exp(-2 sigma_tr slab_b)
 uniform float u_sigma_s;         // translucent: scattering per mesh unit (the lobe fades along the path)
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 uniform float u_ior;             // translucent: the boundary's index, in [1, 4]
+uniform float u_back_share;      // translucent: the share of the lit face's diffuse sent through, in [0, 1]
 uniform float u_roughness;       // translucent: the boundary's GGX alpha
 uniform float u_boundary_albedo[17];  // translucent, environment: its directional albedo at n.v = k / 16
 #ifdef LUCENT_SHADOWS
@@ -262,7 +263,7 @@ void main() {
     float raw = v_thickness;
 #if !defined(LUCENT_ENVIRONMENT) && defined(LUCENT_SHADOWS)
     raw = light_depth;
-    behind = vec3(0.5 * u_rho_d * u_incident * (1.0 - vis));
+    behind = vec3(u_back_share * u_rho_d * u_incident * (1.0 - vis));
 #endif
     float d = (isnan(raw) || isinf(raw)) ? 0.0 : max(raw, 0.0);
     // transmitted_g: the lobe of light scattered max(1, sigma_s d) times.
