@@ -230,8 +230,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     const bool path = !env && fx.has(Effects::Shadows);
     const float raw = path ? sample.light_depth : sample.thickness;
     const float d = std::isfinite(raw) ? std::max(raw, 0.0f) : 0.0f;
-    const float share = std::isfinite(ctx.medium.back_share) ? std::clamp(ctx.medium.back_share, 0.0f, 1.0f) : 0.5f;
-    if (path) t.behind = glm::vec3(share * mat.rho_d * mat.incident * (1.0f - t.visibility));
+    if (path) t.behind = glm::vec3(back_share(ctx.medium) * mat.rho_d * mat.incident * (1.0f - t.visibility));
     const glm::vec3 tau = transmitted_fraction(ctx.medium.sigma_tr, ctx.medium.slab_b, d);
     const float p =
         env ? 1.0f : phase_lobe(transmitted_g(ctx.medium.g, ctx.medium.sigma_s, d), glm::dot(-ctx.light_dir, sample.to_eye));

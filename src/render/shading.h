@@ -2,7 +2,9 @@
 // per-pixel shading that shading_glsl.cpp computes on the GPU.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -77,6 +79,10 @@ struct Translucency {
   // rows "translucent, back share S" measure it against the reference.
   float back_share = 0.5f;
 };
+// back_share as the shading uses it: in [0, 1], 0.5 when not finite.
+inline float back_share(const Translucency& t) {
+  return std::isfinite(t.back_share) ? std::clamp(t.back_share, 0.0f, 1.0f) : 0.5f;
+}
 
 inline constexpr int kAlbedoTable = 17;
 // The table of ShadingContext::boundary_albedo for a boundary.

@@ -125,10 +125,7 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_sigma_s", scene.translucency.sigma_s);
   prog.set("u_ior", ward::boundary_ior(scene.translucency.boundary));
   prog.set("u_roughness", scene.translucency.boundary.roughness);
-  {
-    const float share = scene.translucency.back_share;
-    prog.set("u_back_share", std::isfinite(share) ? std::clamp(share, 0.0f, 1.0f) : 0.5f);
-  }
+  prog.set("u_back_share", back_share(scene.translucency));
   if (fx.has(Effects::Environment) && fx.has(Effects::Translucent) && fx.has(Effects::Specular)) {
     const std::array<float, kAlbedoTable> albedo = boundary_albedo_table(scene.translucency.boundary);
     prog.set_array("u_boundary_albedo", albedo.data(), kAlbedoTable);
