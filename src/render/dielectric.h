@@ -48,6 +48,11 @@ inline float ggx_lambda(float cos_w, float alpha) {
 // point light would give an invisible highlight.
 inline constexpr float kSmoothAlpha = 0.02f;
 
+// The index and roughness as the shading uses them: an index in [1, 4] (the media's own bounds),
+// 1.5 when not finite; a roughness in [kSmoothAlpha, 1], 1 when not finite.
+inline float shading_ior(float ior) { return std::isfinite(ior) ? std::clamp(ior, 1.0f, 4.0f) : 1.5f; }
+inline float shading_alpha(float alpha) { return std::isfinite(alpha) ? std::clamp(alpha, kSmoothAlpha, 1.0f) : 1.0f; }
+
 // What a directional lamp of radiance scale L_i = 1 (irradiance pi at normal incidence) reflects
 // off the rough boundary of index `ior` towards v: the microfacet BRDF times pi n.l,
 // pi F(v.h) D(n.h) G2(v, l) / (4 n.v). n, l, v unit; 0 below the horizon of l or v; alpha is the
@@ -59,8 +64,7 @@ inline float lamp_reflection(const glm::vec3& n, const glm::vec3& l, const glm::
   const float hl = glm::length(hs);
   if (!(hl > 1e-12f)) return 0.0f;
   const glm::vec3 h = hs / hl;
-  const float alpha = std::isfinite(alpha_in) ? std::clamp(alpha_in, kSmoothAlpha, 1.0f) : 1.0f;
-  const float eta = std::isfinite(ior) ? std::clamp(ior, 1.0f, 4.0f) : 1.5f;
+  const float alpha = shading_alpha(alpha_in), eta = shading_ior(ior);
   const float f = fresnel(glm::dot(v, h), 1.0f, eta);
   const float g2 = 1.0f / (1.0f + ggx_lambda(co, alpha) + ggx_lambda(ci, alpha));
   const float r = 3.14159265358979323846f * f * ggx_d(glm::dot(n, h), alpha) * g2 / (4.0f * std::max(co, 1e-4f));
@@ -75,8 +79,7 @@ inline float lamp_reflection(const glm::vec3& n, const glm::vec3& l, const glm::
 // microfacet normals, cells x cells of them.
 inline float reflection_albedo(float cos_o_in, float ior, float alpha_in, int cells = 32) {
   const float co = std::isfinite(cos_o_in) ? std::clamp(cos_o_in, 1e-3f, 1.0f) : 1.0f;
-  const float alpha = std::isfinite(alpha_in) ? std::clamp(alpha_in, kSmoothAlpha, 1.0f) : 1.0f;
-  const float eta = std::isfinite(ior) ? std::clamp(ior, 1.0f, 4.0f) : 1.5f;
+  const float alpha = shading_alpha(alpha_in), eta = shading_ior(ior);
   const glm::vec3 v(std::sqrt(1.0f - co * co), 0.0f, co);
   const int n = std::clamp(cells, 1, 1024);
   double sum = 0.0;

@@ -86,7 +86,7 @@ glm::vec3 observer_side(const glm::vec3& l, const glm::vec3& w) {
 std::array<float, kAlbedoTable> boundary_albedo_table(const ward::Boundary& b) {
   std::array<float, kAlbedoTable> t{};
   for (int k = 0; k < kAlbedoTable; ++k)
-    t[size_t(k)] = dielectric::reflection_albedo(float(k) / float(kAlbedoTable - 1), ward::boundary_ior(b), b.roughness);
+    t[size_t(k)] = dielectric::reflection_albedo(float(k) / float(kAlbedoTable - 1), b.ior, b.roughness);
   return t;
 }
 
@@ -212,7 +212,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
         // Translucent: the medium's boundary, its directional albedo at the view and its roughness.
         const bool tr = mat.mode == ward::Mode::Translucent;
         const float ks = tr ? boundary_albedo_at(ctx.boundary_albedo, glm::dot(n, sample.to_eye)) : mat.rho_s;
-        const float a = tr ? std::max(ctx.medium.boundary.roughness, dielectric::kSmoothAlpha) : mat.alpha;
+        const float a = tr ? dielectric::shading_alpha(ctx.medium.boundary.roughness) : mat.alpha;
         t.specular = ks * mat.incident * environment_prefiltered(*ctx.environment, r, ward::clamp_alpha(a));
       }
     }
@@ -221,7 +221,7 @@ glm::vec3 shade(const ward::Sample& s, const ward::Material& m, const ShadingCon
     if (fx.has(Effects::Shadows)) t.visibility = shadow_visibility(sample.light_depth, ctx.shadow_epsilon);
   }
   if (mat.mode == ward::Mode::Translucent) {
-    // Light from behind: through the thickness (Beer-Lambert in sigma_tr), concentrated towards
+    // Light from behind: through the thickness (the diffusion slab in sigma_tr), concentrated towards
     // the lamp by the phase function (light travelling along -l, leaving towards the eye).
     // A directional light with its depth map: the path it takes through the object to the point,
     // and back_share of the diffuse it would give there (the rest scatters back out where it

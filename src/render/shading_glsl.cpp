@@ -56,7 +56,7 @@ uniform float u_sigma_s;         // translucent: scattering per mesh unit (the l
 uniform float u_back_weight;     // translucent: the back form's share (shading.h)
 uniform float u_ior;             // translucent: the boundary's index, in [1, 4]
 uniform float u_back_share;      // translucent: the share of the lit face's diffuse sent through, in [0, 1]
-uniform float u_roughness;       // translucent: the boundary's GGX alpha
+uniform float u_roughness;       // translucent: the boundary's GGX alpha, in [kSmoothAlpha, 1] (dielectric::shading_alpha)
 uniform float u_boundary_albedo[17];  // translucent, environment: its directional albedo at n.v = k / 16
 #ifdef LUCENT_SHADOWS
 uniform sampler2D u_light_depth;  // the depth map from the directional light, linear in [0, 1]
@@ -88,7 +88,6 @@ const float kMinAlpha = 1e-4;
 const float kMinCos = 1e-4;
 const float kMaxRadiance = 1e6;
 const float kPi = 3.14159265358979;
-const float kSmoothAlpha = 0.02;
 
 float phase_lobe(float g_in, float c_in) {
   float g = (isnan(g_in) || isinf(g_in)) ? 0.0 : clamp(g_in, -0.95, 0.95);
@@ -120,7 +119,7 @@ float lamp_reflection(vec3 n, vec3 l, vec3 v, float eta, float alpha_in) {
   float hl = length(hs);
   if (!(hl > 1e-12)) return 0.0;
   vec3 h = hs / hl;
-  float a = (isnan(alpha_in) || isinf(alpha_in)) ? 1.0 : clamp(alpha_in, kSmoothAlpha, 1.0);
+  float a = alpha_in;  // already dielectric::shading_alpha's, from the CPU
   float cm = dot(n, h);
   if (cm <= 0.0) return 0.0;
   float a2 = a * a, k = cm * cm * (a2 - 1.0) + 1.0;
@@ -217,7 +216,7 @@ void main() {
         int i = min(int(x), 15);
         ks = mix(u_boundary_albedo[i], u_boundary_albedo[i + 1], x - float(i));
       }
-      a = max(u_roughness, kSmoothAlpha);
+      a = u_roughness;
 #endif
       spec = ks * u_incident * prefiltered(r, clamp_alpha(a));
     }
@@ -229,7 +228,7 @@ void main() {
     behind = vec3(u_incident * max(-dot(nn, u_light_dir), 0.0));
 #ifdef LUCENT_TRANSLUCENT
     if (u_back_weight > 0.0) {
-      float f0 = min(fresnel_in(1.0, u_ior), 0.999);
+      float f0 = fresnel_in(1.0, u_ior);  // at most 0.36 (index 4)
       through_out = 1.0 + u_back_weight * ((1.0 - fresnel_in(max(dot(nn, to_eye), 0.0), u_ior)) / (1.0 - f0) - 1.0);
       through_in = 1.0 + u_back_weight * ((1.0 - fresnel_in(ci, u_ior)) / (1.0 - f0) - 1.0);
     }

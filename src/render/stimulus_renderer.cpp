@@ -123,12 +123,18 @@ Status StimulusRenderer::draw_scene(const StimulusScene& scene, RenderSize size,
   prog.set("u_sigma_tr", scene.translucency.sigma_tr);
   prog.set("u_g", scene.translucency.g);
   prog.set("u_sigma_s", scene.translucency.sigma_s);
-  prog.set("u_ior", ward::boundary_ior(scene.translucency.boundary));
-  prog.set("u_roughness", scene.translucency.boundary.roughness);
+  prog.set("u_ior", dielectric::shading_ior(scene.translucency.boundary.ior));
+  prog.set("u_roughness", dielectric::shading_alpha(scene.translucency.boundary.roughness));
   prog.set("u_back_share", back_share(scene.translucency));
   if (fx.has(Effects::Environment) && fx.has(Effects::Translucent) && fx.has(Effects::Specular)) {
-    const std::array<float, kAlbedoTable> albedo = boundary_albedo_table(scene.translucency.boundary);
-    prog.set_array("u_boundary_albedo", albedo.data(), kAlbedoTable);
+    // The albedo table's quadrature once per boundary, not once per frame of the live view.
+    const ward::Boundary& b = scene.translucency.boundary;
+    if (!albedo_valid_ || albedo_key_.ior != b.ior || albedo_key_.roughness != b.roughness) {
+      albedo_ = boundary_albedo_table(b);
+      albedo_key_ = b;
+      albedo_valid_ = true;
+    }
+    prog.set_array("u_boundary_albedo", albedo_.data(), kAlbedoTable);
   }
   {
     // The slab's constant factor once per frame (the twin computes the same per pixel).

@@ -111,6 +111,9 @@ class StimulusRenderer {
   int shadow_map_size_ = kShadowMapSize;
   std::unique_ptr<ShaderProgram> depth_program_, box_program_;
   uint32_t empty_vao_ = 0;  // the box filter's full-screen triangle has no attributes
+  std::array<float, kAlbedoTable> albedo_{};  // boundary_albedo_table of albedo_key_
+  ward::Boundary albedo_key_;
+  bool albedo_valid_ = false;
   size_t supersample_limit_ = size_t(1) << 26;  // 64 Mpixel: 1 GiB of RGBA32F
 };
 

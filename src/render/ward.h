@@ -116,8 +116,6 @@ struct Boundary {
   float ior = 1.5f;
   float roughness = 0.0f;  // GGX alpha; below dielectric::kSmoothAlpha treated as that
 };
-// Its index as the shading uses it: finite, in [1, 4] (the media's own bounds), 1.5 otherwise.
-inline float boundary_ior(const Boundary& b) { return std::isfinite(b.ior) ? std::clamp(b.ior, 1.0f, 4.0f) : 1.5f; }
 
 // Directional light (top, front, back, free): l unit, towards the light; l_front the same light
 // on the observer's side (observer_side in shading.h).
@@ -144,11 +142,11 @@ inline Terms directional_terms(const Sample& s, const Material& m, const glm::ve
   // lamp (the microfacet model the path tracer samples; most of what a back lamp shows on a
   // translucent object is its grazing glint) replaces Ward's lobe; rho_s = 0 still turns it off.
   // With the back form, the light's way in and out through it loses what Fresnel reflects.
-  const float eta = boundary_ior(boundary);
+  const float eta = dielectric::shading_ior(boundary.ior);
   if (m.rho_s > 0.0f)
     t.specular = glm::vec3(m.incident * dielectric::lamp_reflection(n, l, s.to_eye, eta, boundary.roughness));
   if (back > 0.0f) {
-    const float f0 = std::min(dielectric::fresnel(1.0f, 1.0f, eta), 0.999f);
+    const float f0 = dielectric::fresnel(1.0f, 1.0f, eta);  // at most 0.36 (index 4)
     const float out = (1.0f - dielectric::fresnel(std::max(glm::dot(n, s.to_eye), 0.0f), 1.0f, eta)) / (1.0f - f0);
     const float in = (1.0f - dielectric::fresnel(ci, 1.0f, eta)) / (1.0f - f0);
     t.through_out = 1.0f + back * (out - 1.0f);
