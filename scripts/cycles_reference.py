@@ -9,9 +9,17 @@
 #   the medium's ior) around Volume Scatter (sigma_s per mesh unit, Henyey-Greenstein g) plus
 #   Volume Absorption (sigma_a), homogeneous, with every bounce limit at Cycles' maximum.
 # randomwalk: Cycles' random-walk subsurface scattering (Principled BSDF), the setting issue 16's
-#   speed goal names: radius = the mean free path 1 / sigma_t per channel, colour = the medium's
-#   diffuse albedo (Jensen et al. 2001's R_d for the single-scattering albedo and ior), the
-#   medium's ior and g, the boundary's roughness.
+#   speed goal names, with the medium's ior and g and the boundary's roughness, and its colour and
+#   radius chosen one of two ways (--albedo):
+#   appearance: colour = the medium's diffuse albedo (Jensen et al. 2001's R_d for its
+#     single-scattering albedo and ior), radius = 1 / sigma_t per channel. The object has the
+#     medium's colour, but Cycles turns that colour into a single-scattering albedo for its own
+#     boundary (no internal reflection), so the medium it walks through absorbs several times as
+#     much per event as the one asked for (marble: 1 - alpha 0.007 against 0.001).
+#   medium: the colour whose single-scattering albedo, by Cycles' own remapping (Blender 3.x,
+#     subsurface_random_walk_remap, inverted here by bisection), is the medium's, and radius =
+#     1 / sigma_t' (reduced extinction sigma_s (1 - g) + sigma_a), so that Cycles' walk has the
+#     medium's sigma_t and alpha; only its boundary model and its bounce limit differ.
 #
 # Writes OUT.exr (linear RGBA, alpha = coverage, the film transparent so the background is 0) and
 # OUT.json with the render's seconds as Cycles reports them (scene build excluded) and its settings.
@@ -36,16 +44,19 @@ def parse(argv):
     a = argv[argv.index("--") + 1:]
     if len(a) < 2:
         fail("SCENE.json and OUT.exr are required")
-    opts = {"scene": a[0], "out": a[1], "method": "volume", "spp": 64, "seed": 1, "threads": 0}
+    opts = {"scene": a[0], "out": a[1], "method": "volume", "spp": 64, "seed": 1, "threads": 0,
+            "albedo": "appearance"}
     i = 2
     while i < len(a):
         key = a[i].lstrip("-")
         if key not in opts or i + 1 >= len(a):
             fail("unknown or incomplete option " + a[i])
-        opts[key] = a[i + 1] if key == "method" else int(a[i + 1])
+        opts[key] = a[i + 1] if key in ("method", "albedo") else int(a[i + 1])
         i += 2
     if opts["method"] not in ("volume", "randomwalk"):
         fail("--method must be volume or randomwalk, not " + opts["method"])
+    if opts["albedo"] not in ("appearance", "medium"):
+        fail("--albedo must be appearance or medium, not " + opts["albedo"])
     if opts["spp"] < 1:
         fail("--spp must be at least 1")
     return opts
@@ -57,6 +68,47 @@ def diffuse_albedo(single, ior):
     A = (1.0 + fdr) / (1.0 - fdr)
     s = math.sqrt(3.0 * (1.0 - single))
     return 0.5 * single * (1.0 + math.exp(-4.0 / 3.0 * A * s)) * math.exp(-s)
+
+
+def cycles_alpha(A, g):
+    # Blender 3.x's subsurface_random_walk_remap: the single-scattering albedo its random walk
+    # uses for a subsurface colour A and anisotropy g (a fit by Chiang et al. 2016, extended to g
+    # by Wrenninge et al.), written out from its published coefficients.
+    gp = [g ** k for k in range(8)]
+    def poly(c):
+        return sum(ci * gi for ci, gi in zip(c, gp))
+    a = poly([1.8260523782, -1.28451056436, -1.79904629312, 9.19393289202, -22.8215585862, 32.0234874259,
+              -23.6264803333, 7.21067002658])
+    b = 4.98511194385 + 0.127355959438 * math.exp(poly([0, 31.1491581433, -201.847017512, 841.576016723,
+                                                         -2018.09288505, 2731.71560286, -1935.41424244,
+                                                         559.009054474]))
+    c = poly([1.09686102424, -0.394704063468, 1.05258115941, -8.83963712726, 28.8643230661, -46.8802913581,
+              38.5402837518, -12.7181042538])
+    d = poly([0.496310210422, 0.360146581622, -2.15139309747, 17.8896899217, -55.2984010333, 82.065982243,
+              -58.5106008578, 15.8478295021])
+    e = 4.23190299701 + 0.00310603949088 * math.exp(poly([0, 76.7316253952, -594.356773233, 2448.8834203,
+                                                           -5576.68528998, 7116.60171912, -4763.54467887,
+                                                           1303.5318055]))
+    f = poly([2.40602999408, -2.51814844609, 9.18494908356, -79.2191708682, 259.082868209, -403.613804597,
+              302.85712436, -87.4370473567])
+    blend = A ** 0.25
+    alpha = (1 - blend) * a * math.atan(b * A) ** c + blend * d * math.atan(e * A) ** f
+    return min(max(alpha, 0.0), 0.999999)
+
+
+def colour_for_alpha(alpha, g):
+    # The subsurface colour whose Cycles single-scattering albedo is alpha (cycles_alpha rises with
+    # A); the largest colour, 1, where alpha is beyond what Cycles reaches.
+    lo, hi = 0.0, 1.0
+    if cycles_alpha(hi, g) <= alpha:
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if cycles_alpha(mid, g) < alpha:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def look_at(eye, target, up):
@@ -164,11 +216,19 @@ def main():
         p = nt.nodes.new("ShaderNodeBsdfPrincipled")
         p.subsurface_method = "RANDOM_WALK"
         st = [ss[c] + sa[c] for c in range(3)]
-        alb = [diffuse_albedo(ss[c] / st[c], md["ior"]) for c in range(3)]
+        if o["albedo"] == "medium":
+            alb = [colour_for_alpha(ss[c] / st[c], md["g"]) for c in range(3)]
+            radius = [1.0 / (ss[c] * (1.0 - md["g"]) + sa[c]) for c in range(3)]
+            got = [cycles_alpha(alb[c], md["g"]) for c in range(3)]
+            print("cycles_reference.py: colour %s for alpha %s (Cycles gives %s)" %
+                  (["%.4f" % x for x in alb], ["%.5f" % (ss[c] / st[c]) for c in range(3)], ["%.5f" % x for x in got]))
+        else:
+            alb = [diffuse_albedo(ss[c] / st[c], md["ior"]) for c in range(3)]
+            radius = [1 / st[0], 1 / st[1], 1 / st[2]]
         p.inputs["Base Color"].default_value = (alb[0], alb[1], alb[2], 1)
         p.inputs["Subsurface Color"].default_value = (alb[0], alb[1], alb[2], 1)
         p.inputs["Subsurface"].default_value = 1.0
-        p.inputs["Subsurface Radius"].default_value = (1 / st[0], 1 / st[1], 1 / st[2])
+        p.inputs["Subsurface Radius"].default_value = tuple(radius)
         p.inputs["Subsurface IOR"].default_value = md["ior"]
         p.inputs["Subsurface Anisotropy"].default_value = md["g"]
         p.inputs["Roughness"].default_value = rough
@@ -211,6 +271,7 @@ def main():
     side = os.path.splitext(os.path.abspath(o["out"]))[0] + ".json"
     with open(side, "w") as fh:
         json.dump({"renderer": "Blender " + bpy.app.version_string + " Cycles (CPU)", "method": o["method"],
+                   "albedo": o["albedo"],
                    "spp": o["spp"], "seed": o["seed"], "threads": scene.render.threads, "seconds": seconds,
                    "width": sc["width"], "height": sc["height"]}, fh, indent=2)
     print("cycles_reference.py: wrote %s (%s, %d spp, %.1f s)" % (o["out"], o["method"], o["spp"], seconds))

@@ -927,20 +927,40 @@ TEST(CliReference, ExportsTheSceneAsTracedAndCompareMeasuresIt) {
   EXPECT_TRUE(has(env, "environment")) << env.output;
 }
 
-TEST(CliFit, FitsBothModesAndWritesALoadableStimulus) {
+TEST(CliFit, FitsAllThreeModesAndWritesALoadableStimulus) {
   TempDir dir;
-  CliRun r = lucent_run("fit --lighting top --medium skin1 --spp 8 --width 48 --height 36 --max-evaluations 120 --write '" +
-                        (dir / "fitted.toml").string() + "' --json '" + (dir / "fit.json").string() + "'");
+  CliRun r = lucent_run("fit --lighting top --medium skin1 --spp 8 --width 48 --height 36 --pixel-samples 4 "
+                        "--max-evaluations 120 --write '" + (dir / "fitted.toml").string() + "' --json '" +
+                        (dir / "fit.json").string() + "'");
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "fit.json"));
-  ASSERT_EQ(j["fits"].size(), 2u);
+  ASSERT_EQ(j["fits"].size(), 3u);
+  EXPECT_EQ(j["pixel_samples"], 4);
+  double best = 1e30;
   for (const auto& f : j["fits"]) {
     EXPECT_LE(f["error_fitted"].get<double>(), f["error_start"].get<double>());
     EXPECT_LE(f["evaluations"].get<int>(), 120);
+    best = std::min(best, f["error_fitted"].get<double>());
   }
+  const nlohmann::json& tr = j["fits"][2]["fitted"];
+  EXPECT_EQ(tr["mode"], "translucent");
+  ASSERT_TRUE(tr.contains("boundary_roughness") && tr.contains("back_share"));
   Result<StimulusSpec> fitted = load_stimulus(dir / "fitted.toml");
   ASSERT_TRUE(fitted.ok()) << fitted.error().message;
   EXPECT_EQ(fitted->lighting, LightingPreset::Top);
+  // The written stimulus is the best of the three fits, with its own parameters.
+  const std::string text = test::read_file(dir / "fitted.toml");
+  EXPECT_NE(text.find(std::to_string(best)), std::string::npos) << text;
+  if (fitted->material.mode == ward::Mode::Translucent) {
+    ASSERT_TRUE(fitted->boundary_roughness.has_value());
+    EXPECT_NEAR(*fitted->boundary_roughness, tr["boundary_roughness"].get<double>(), 1e-5);
+    EXPECT_NEAR(fitted->back_share, tr["back_share"].get<double>(), 1e-5);
+  }
+  // The paper's two modes alone.
+  CliRun both = lucent_run("fit --fit-mode both --spp 4 --width 32 --height 24 --pixel-samples 1 --max-evaluations 20 --json '" +
+                           (dir / "both.json").string() + "'");
+  ASSERT_EQ(both.code, 0) << both.output;
+  EXPECT_EQ(nlohmann::json::parse(test::read_file(dir / "both.json"))["fits"].size(), 2u);
   EXPECT_EQ(lucent_run("fit --fit-mode sideways").code, 2);
 }
 
@@ -987,10 +1007,12 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_TRUE(row.count("without environment detail"));
   EXPECT_FALSE(row.count("without anisotropic phase"));  // the preset is isotropic: nothing to leave out
   EXPECT_FALSE(row.count("translucent, depth map 256"));  // no lamp, so no depth map to size
-  // Samples per pixel: the silhouette covered as the reference covers it is nearer than its centres.
+  // Samples per pixel: 64 cover the silhouette as the reference does, better than the pixel
+  // centres. (The image error itself is the model's here, 0.53 under this booth either way: the
+  // samples' effect on it shows under the back lamp, README.)
   ASSERT_TRUE(row.count("translucent, 1 sample/pixel") && row.count("translucent, 64 samples/pixel"));
-  EXPECT_LT(row["shader translucent"]["relative_rmse"].get<double>(),
-            row["translucent, 1 sample/pixel"]["relative_rmse"].get<double>());
+  EXPECT_GT(row["translucent, 64 samples/pixel"]["mask_iou"].get<double>(),
+            row["translucent, 1 sample/pixel"]["mask_iou"].get<double>());
 }
 
 // --media stimulus: the stimulus file's own medium (here anisotropic), refused where a stimulus has none.

@@ -12,6 +12,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/default_scene.h"
+#include "core/sobol.h"
 #include "core/topology.h"
 #include "pathtrace/compare.h"
 #include "pathtrace/effects.h"
@@ -169,6 +170,60 @@ TEST(Scattering, HenyeyGreensteinIntegratesToOneWithMeanCosineG) {
     const Stats s = stats(c);
     EXPECT_NEAR(s.mean, g, 4 * s.se + 1e-4) << g;
   }
+}
+
+TEST(PixelSamples, EveryPowerOfTwoRunIsStratifiedInEveryElementaryInterval) {
+  // Owen-scrambled Sobol (core/sobol.h): for any seeds, the first 2^m points (and each further
+  // aligned run of 2^m) put exactly one point in every box of 2^-a by 2^-(m-a) (a (0, m, 2)-net).
+  for (uint32_t seed : {1u, 0x9e3779b9u, 123456789u})
+    for (int m : {2, 4, 6, 8}) {
+      const uint32_t n = 1u << m;
+      for (uint32_t run = 0; run < 3; ++run)
+        for (int a = 0; a <= m; ++a) {
+          std::vector<int> count(n, 0);
+          for (uint32_t k = run * n; k < (run + 1) * n; ++k) {
+            float u, v;
+            owen_sobol_2d(k, seed, seed * 2654435761u + 1u, u, v);
+            ASSERT_TRUE(u > 0.0f && u < 1.0f && v > 0.0f && v < 1.0f);
+            const uint32_t cx = uint32_t(u * float(1u << a)), cy = uint32_t(v * float(1u << (m - a)));
+            ++count[(cy << a) | cx];
+          }
+          for (uint32_t c = 0; c < n; ++c) ASSERT_EQ(count[c], 1) << "seed " << seed << " m " << m << " a " << a;
+        }
+    }
+}
+
+TEST(PathTracer, StratifiedPixelPositionsCoverTheSilhouetteBetterThanIndependentOnes) {
+  // A sphere's coverage (alpha) at 64 samples per pixel against the same at 4096: over the edge
+  // pixels the RMS error is under half of what 64 independent positions give on average,
+  // sqrt(mean p (1 - p) / 64) (measured: 0.47 of it at 16 samples, where the margin is thin).
+  const Mesh sphere = icosphere(1.0f, 4);
+  ReferenceScene s;
+  s.mesh = &sphere;
+  s.medium = medium(sphere, glm::vec3(0.0f), glm::vec3(0.5f), 0.0f, 1.0f);
+  s.light.kind = Light::Kind::Directional;
+  s.camera = frame_bounds(compute_bounds(sphere), 1.0f, {0, 0.2f, 1}, 0.7f);
+  ReferenceOptions o;
+  o.width = o.height = 32;
+  auto pt = build(s, o);
+  ASSERT_TRUE(pt);
+  Accumulator few(32, 32), many(32, 32);
+  ASSERT_TRUE(pt->render(few, 0, 64).ok());
+  ASSERT_TRUE(pt->render(many, 0, 4096).ok());
+  const Image a = few.image(), b = many.image();
+  double err2 = 0, var = 0;
+  int edge = 0;
+  for (int i = 0; i < 32 * 32; ++i) {
+    const double p = b.pixels[size_t(i) * 4 + 3];
+    if (p < 0.05 || p > 0.95) continue;
+    const double e = a.pixels[size_t(i) * 4 + 3] - p;
+    err2 += e * e;
+    var += p * (1 - p) / 64;
+    ++edge;
+  }
+  ASSERT_GT(edge, 30);
+  EXPECT_LT(std::sqrt(err2 / edge), 0.5 * std::sqrt(var / edge)) << edge << " edge pixels, RMS error "
+                                                                   << std::sqrt(err2 / edge);
 }
 
 TEST(Scattering, GgxNormalsProjectToTheUnitDiskAndTheBsdfIsReciprocal) {
@@ -831,6 +886,52 @@ TEST(Fit, RecoversAShaderImageUpToItsExposure) {
   }
 }
 
+TEST(Fit, RecoversTheTranslucentModeFromTheImageTheGpuDrewWith4SamplesPerPixel) {
+  // The translucent mode's image as a stimulus gets it (the GPU, 2 x 2 samples per pixel, box
+  // filtered), with a rough boundary and a back share away from the defaults: fitted from the
+  // defaults over a G-buffer at twice the size, the twin's image comes within 1 % (relative RMSE
+  // after the scale), and the boundary's roughness, which decides where the back lamp's glint
+  // lies, within 0.03 of the truth.
+  auto ctx = create_offscreen_context();
+  ASSERT_TRUE(ctx.ok()) << ctx.error().message;
+  StimulusRenderer renderer;
+  StimulusSpec spec;
+  spec.material.mode = ward::Mode::Translucent;
+  spec.lighting = LightingPreset::Back;
+  spec.material.rho_d = 0.6f;
+  spec.material.incident = 1.3f;
+  spec.boundary_roughness = 0.25f;
+  spec.back_share = 0.7f;
+  Result<LoadedStimulus> stim = load_stimulus_files(spec);
+  ASSERT_TRUE(stim.ok()) << stim.error().message;
+  StimulusScene truth = stim->scene();
+  EXPECT_FLOAT_EQ(truth.translucency.boundary.roughness, 0.25f);
+  EXPECT_FLOAT_EQ(truth.translucency.back_share, 0.7f);
+  truth.effects_override = effects_for(truth.material, truth.lighting, false).with(Effects::Ambient);
+  truth.pixel_samples = 4;
+  const RenderSize size{96, 72};
+  Result<RenderOutput> ref = renderer.render(truth, size);
+  ASSERT_TRUE(ref.ok()) << ref.error().message;
+  StimulusScene start = truth;
+  start.material = ward::Material{};
+  start.material.mode = ward::Mode::Translucent;
+  start.translucency.boundary.roughness = 0.05f;
+  start.translucency.back_share = 0.5f;
+  start.pixel_samples = 1;
+  Result<RenderOutput> g = renderer.render(start, {size.width * 2, size.height * 2}, true);
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  Result<pathtrace::FitResult> r = pathtrace::fit_shader(ref->color, *g, start);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GT(r->error_start, 0.05);
+  EXPECT_LT(r->error_fitted, 0.01) << r->stopped;
+  EXPECT_NEAR(r->fitted_medium.boundary.roughness, 0.25f, 0.03f);
+  EXPECT_EQ(r->fitted.mode, ward::Mode::Translucent);
+  // A G-buffer that is not a whole multiple of the reference's size is refused.
+  Result<RenderOutput> odd = renderer.render(start, {size.width * 2 + 1, size.height * 2}, true);
+  ASSERT_TRUE(odd.ok());
+  EXPECT_FALSE(pathtrace::fit_shader(ref->color, *odd, start).ok());
+}
+
 TEST(StimulusFile, WrittenSpecReadsBackTheSame) {
   const test::TempDir dir;
   StimulusSpec s;
@@ -843,6 +944,8 @@ TEST(StimulusFile, WrittenSpecReadsBackTheSame) {
   s.exposure = -0.75f;
   s.medium = medium_preset("ketchup").value();
   s.medium->g = 0.45f;
+  s.back_share = 0.3f;
+  s.boundary_roughness = 0.12f;
   test::write_file(dir / "s.toml", stimulus_to_toml(s));
   Result<StimulusSpec> r = load_stimulus(dir / "s.toml");
   ASSERT_TRUE(r.ok()) << r.error().message;
@@ -860,6 +963,20 @@ TEST(StimulusFile, WrittenSpecReadsBackTheSame) {
   EXPECT_FLOAT_EQ(r->medium->sigma_a.y, 0.97f);
   EXPECT_FLOAT_EQ(r->medium->g, 0.45f);
   EXPECT_FLOAT_EQ(r->medium->roughness, kPresetRoughness);
+  EXPECT_FLOAT_EQ(r->back_share, 0.3f);
+  ASSERT_TRUE(r->boundary_roughness.has_value());
+  EXPECT_FLOAT_EQ(*r->boundary_roughness, 0.12f);
+  // Unset, the boundary is drawn with the medium's roughness.
+  s.boundary_roughness.reset();
+  test::write_file(dir / "s.toml", stimulus_to_toml(s));
+  r = load_stimulus(dir / "s.toml");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->boundary_roughness.has_value());
+  // Out of range: refused, naming the key.
+  test::write_file(dir / "bad.toml", "[material]\nmode = \"translucent\"\nback_share = 1.5\n");
+  Result<StimulusSpec> bad = load_stimulus(dir / "bad.toml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("material.back_share"), std::string::npos) << bad.error().message;
 }
 
 }  // namespace

@@ -380,16 +380,19 @@ const std::vector<Command>& commands() {
        {{"sheet", "OUT.png", "reference | image | error map", ""}, {"json", "FILE", "the numbers as JSON", ""}},
        2, 2, run_compare},
       {"fit", "fit the shader's parameters to the path-traced reference",
-       "lucent fit [STIMULUS.toml | MESH] [--spp N | --reference IMG.exr] [--fit-mode both|reversed|opaque] [--write FITTED.toml]",
+       "lucent fit [STIMULUS.toml | MESH] [--spp N | --reference IMG.exr] [--fit-mode all|both|reversed|opaque|translucent] [--write FITTED.toml]",
        "Renders the stimulus's path-traced reference (or reads one written by lucent reference), then\n"
-       "fits rho_d, rho_s, alpha, a, L_i and k_a of the shader (Ward with reversed diffuse, Eq. 3/7, and\n"
-       "opaque, Eq. 6) to it with NLopt's BOBYQA, minimising the relative RMSE after the best exposure\n"
-       "scale. Prints the error before and after per mode; --write saves the better fit as a stimulus\n"
-       "file (the scale folded into image.exposure); --json the numbers.",
+       "fits the shader's parameters to it with NLopt's BOBYQA, minimising the relative RMSE after the\n"
+       "best exposure scale: rho_d, rho_s, alpha, a, L_i and k_a of Ward with reversed diffuse (Eq. 3/7)\n"
+       "and opaque (Eq. 6), and rho_d, a, L_i, k_a, the boundary's roughness and the back form's share of\n"
+       "the translucent mode (both: the paper's two modes; all: the three). The shader's image has the\n"
+       "stimulus's samples per pixel (image.samples, --pixel-samples). Prints the error before and after\n"
+       "per mode; --write saves the best fit as a stimulus file (the scale folded into image.exposure);\n"
+       "--json the numbers.",
        with_stimulus_options({{"spp", "N", "samples per pixel of the reference", "128"},
                               {"reference", "IMG.exr", "a reference from lucent reference (RGBA EXR)", ""},
                               {"medium", "PRESET", "the medium when the stimulus has no [medium]", "marble"},
-                              {"fit-mode", "MODE", "both, reversed or opaque", "both"},
+                              {"fit-mode", "MODE", "all, both (reversed and opaque), reversed, opaque or translucent", "all"},
                               {"max-evaluations", "N", "optimiser budget per mode", "400"},
                               {"write", "FILE.toml", "the fitted stimulus", ""},
                               {"json", "FILE", "the fits as JSON", ""}}),

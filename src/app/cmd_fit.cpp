@@ -17,9 +17,14 @@ namespace lucent::cli {
 
 namespace {
 
-nlohmann::json material_json(const ward::Material& m) {
-  return {{"mode", ward::mode_name(m.mode)}, {"rho_d", m.rho_d}, {"rho_s", m.rho_s},
-          {"alpha", m.alpha}, {"absorption", m.absorption}, {"incident", m.incident}, {"ambient", m.ambient}};
+nlohmann::json material_json(const ward::Material& m, const Translucency& t) {
+  nlohmann::json j = {{"mode", ward::mode_name(m.mode)}, {"rho_d", m.rho_d}, {"rho_s", m.rho_s},
+                      {"alpha", m.alpha}, {"absorption", m.absorption}, {"incident", m.incident}, {"ambient", m.ambient}};
+  if (m.mode == ward::Mode::Translucent) {
+    j["boundary_roughness"] = t.boundary.roughness;
+    j["back_share"] = t.back_share;
+  }
+  return j;
 }
 
 }  // namespace
@@ -30,8 +35,8 @@ int run_fit(const Args& args) {
   Result<long> evals = args.integer("max-evaluations", 1, 100000);
   if (!evals) return report(evals.error());
   const std::string mode = args.text("fit-mode");
-  if (mode != "both" && mode != "reversed" && mode != "opaque")
-    return report(Error::bad_input("--fit-mode: '" + mode + "' is not both, reversed or opaque"));
+  if (mode != "all" && mode != "both" && mode != "reversed" && mode != "opaque" && mode != "translucent")
+    return report(Error::bad_input("--fit-mode: '" + mode + "' is not all, both, reversed, opaque or translucent"));
   Result<std::vector<StimulusSpec>> specs = stimuli_from_args(args);
   if (!specs) return report(specs.error());
   StimulusSpec spec = specs->front();
@@ -78,24 +83,37 @@ int run_fit(const Args& args) {
   fo.max_evaluations = int(*evals);
   nlohmann::json rows = nlohmann::json::array();
   std::optional<pathtrace::FitResult> best;
-  std::printf("%-9s %10s %10s %6s %6s %6s %6s %6s %6s %6s %6s\n", "mode", "error", "fitted", "rho_d", "rho_s", "alpha",
-              "a", "L_i", "k_a", "evals", "s");
-  for (ward::Mode m : {ward::Mode::Reversed, ward::Mode::Opaque}) {
-    if ((mode == "reversed" && m != ward::Mode::Reversed) || (mode == "opaque" && m != ward::Mode::Opaque)) continue;
+  // The shader's image is fitted as a stimulus shows it: n x n samples per pixel (the G-buffer at
+  // n times the size, box-filtered by the fit).
+  Result<int> grid = pixel_sample_grid(spec.pixel_samples);
+  if (!grid) return report(grid.error());
+  std::printf("%-11s %10s %10s %6s %6s %6s %6s %6s %6s %6s %6s %6s %6s\n", "mode", "error", "fitted", "rho_d", "rho_s",
+              "alpha", "a", "L_i", "k_a", "rough", "share", "evals", "s");
+  for (ward::Mode m : {ward::Mode::Reversed, ward::Mode::Opaque, ward::Mode::Translucent}) {
+    const bool paper = m != ward::Mode::Translucent;
+    if (mode != "all" && !(mode == "both" && paper) && mode != ward::mode_name(m)) continue;
+    // The scene as the mode draws it (the translucent one with the thickness behind each vertex,
+    // the opaque and translucent ones with AO under the environment).
+    stim->spec.material.mode = m;
     StimulusScene sc = stim->scene();
-    sc.material.mode = m;
+    stim->spec.material.mode = spec.material.mode;
     Effects fx = effects_for(sc.material, sc.lighting, stim->texture.has_value());
     fx = fx.with(Effects::Specular).with(Effects::Ambient);  // the fit may turn both up from zero
     sc.effects_override = fx;
-    Result<RenderOutput> g = renderer.render(sc, {spec.width, spec.height}, true);
+    if (m == ward::Mode::Translucent && sc.material.rho_s <= 0.0f) sc.material.rho_s = 1.0f;  // its boundary reflects
+    Result<RenderOutput> g = renderer.render(sc, {spec.width * *grid, spec.height * *grid}, true);
     if (!g) return report(g.error());
     Result<pathtrace::FitResult> r = pathtrace::fit_shader(reference, *g, sc, fo);
     if (!r) return report(r.error());
     const ward::Material& f = r->fitted;
-    std::printf("%-9s %10.4f %10.4f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6d %6.2f\n",
-                m == ward::Mode::Opaque ? "opaque" : "reversed", r->error_start, r->error_fitted, f.rho_d, f.rho_s,
-                f.alpha, f.absorption, f.incident, f.ambient, r->evaluations, r->seconds);
-    rows.push_back({{"start", material_json(r->start)}, {"fitted", material_json(f)}, {"error_start", r->error_start},
+    const Translucency& ft = r->fitted_medium;
+    std::printf("%-11s %10.4f %10.4f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f", ward::mode_name(m), r->error_start,
+                r->error_fitted, f.rho_d, f.rho_s, f.alpha, f.absorption, f.incident, f.ambient);
+    if (paper) std::printf(" %6s %6s", "-", "-");
+    else std::printf(" %6.3f %6.3f", ft.boundary.roughness, ft.back_share);
+    std::printf(" %6d %6.2f\n", r->evaluations, r->seconds);
+    rows.push_back({{"start", material_json(r->start, r->start_medium)}, {"fitted", material_json(f, ft)},
+                    {"error_start", r->error_start},
                     {"error_fitted", r->error_fitted}, {"scale", r->scale}, {"evaluations", r->evaluations},
                     {"seconds", r->seconds}, {"stopped", r->stopped}});
     if (!best || r->error_fitted < best->error_fitted) best = *r;
@@ -103,12 +121,17 @@ int run_fit(const Args& args) {
   if (auto json = args.value("json")) {
     nlohmann::json j = {{"stimulus", spec.name}, {"lighting", preset_name(spec.lighting)},
                         {"medium", spec.medium->preset}, {"reference_spp", args.value("reference") ? 0 : *spp},
+                        {"pixel_samples", spec.pixel_samples},
                         {"width", spec.width}, {"height", spec.height}, {"fits", rows}};
     if (Status s = write_text_file(*json, j.dump(2) + "\n"); !s) return report(s.error());
   }
   if (auto out = args.value("write")) {
     StimulusSpec fitted = spec;
     fitted.material = best->fitted;
+    if (best->fitted.mode == ward::Mode::Translucent) {
+      fitted.boundary_roughness = best->fitted_medium.boundary.roughness;
+      fitted.back_share = best->fitted_medium.back_share;
+    }
     fitted.name = spec.name + "-fitted";
     // The fit is blind to the overall exposure: fold its scale into the display exposure.
     if (best->scale > 0) fitted.exposure = spec.exposure + float(std::log2(best->scale));

@@ -5,6 +5,7 @@
 #include "raytrace/embree_scene.h"
 #include "raytrace/sampling.h"
 #include "core/hash.h"
+#include "core/sobol.h"
 
 #include <algorithm>
 #include <atomic>
@@ -23,35 +24,6 @@ using raytrace::occlusion_ray;
 using raytrace::set_ray;
 
 namespace {
-
-uint32_t reverse_bits(uint32_t x) {
-  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
-  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
-  x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-  x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-  return (x >> 16) | (x << 16);
-}
-
-// The second dimension of the Sobol sequence (the first is the bit-reversed index), linear in
-// the index over GF(2): sobol2(a ^ b) = sobol2(a) ^ sobol2(b).
-uint32_t sobol2(uint32_t i) {
-  uint32_t r = 0;
-  for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
-    if (i & 1) r ^= v;
-  return r;
-}
-
-// Owen scrambling of a bit-reversed value (Burley 2020, "Practical hash-based Owen scrambling"):
-// a hash in which each bit depends only on the bits below it, so that on the reversed value it
-// flips every bit depending on the bits above it.
-uint32_t owen_of_reversed(uint32_t x, uint32_t seed) {
-  x ^= x * 0x3d20adeau;
-  x += seed;
-  x *= (seed >> 16) | 1u;
-  x ^= x * 0x05526c56u;
-  x ^= x * 0x53a22864u;
-  return reverse_bits(x);
-}
 
 // sin(2 pi u) for u in [0, 2), to about 4e-6: the angle folded into [-pi/2, pi/2], then the
 // Taylor polynomial to x^9 (no calls and no branches, so the packet loop vectorises).
@@ -83,8 +55,8 @@ void packet_directions(uint32_t s0, uint32_t seed1, uint32_t seed2, const uint32
     // Both dimensions scrambled in reversed form: dimension 1 reversed is the index itself.
     const uint32_t a = owen_of_reversed(s0 ^ uint32_t(k), seed1);
     const uint32_t c = owen_of_reversed(base2 ^ lane_sobol2[k], seed2);
-    u1[k] = (float(int32_t(a >> 8)) + 0.5f) * 0x1p-24f;  // (0, 1)
-    u2[k] = (float(int32_t(c >> 8)) + 0.5f) * 0x1p-24f;
+    u1[k] = unit_from_bits(a);
+    u2[k] = unit_from_bits(c);
   }
   for (int k = 0; k < 16; ++k) {  // no branches, no calls: vectorised
     // Cosine-weighted: radius sqrt(u1) in the tangent plane, height sqrt(1 - u1).
@@ -213,8 +185,8 @@ Result<std::vector<float>> ambient_occlusion(const raytrace::RayScene& rs, const
           Frame& f = blk.frames[size_t(q)];
           bool found = false;
           for (int tries = 0; tries < kMaxTries && !found; ++tries, ++fp.next) {
-            const float u = (float(int32_t(owen_of_reversed(fp.next, seed3) >> 8)) + 0.5f) * 0x1p-24f;
-            const float v = (float(int32_t(owen_of_reversed(reverse_bits(sobol2(fp.next)), seed4) >> 8)) + 0.5f) * 0x1p-24f;
+            float u, v;
+            owen_sobol_2d(fp.next, seed3, seed4, u, v);
             glm::vec3 at, nk;
             if (!footprint_point(*o.footprint_mesh, *o.footprint, size_t(texel), u, v, at, nk)) continue;
             basis(nk, f.t, f.b);

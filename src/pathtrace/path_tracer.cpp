@@ -14,6 +14,7 @@
 #include "raytrace/embree_scene.h"
 #include "raytrace/sampling.h"
 #include "core/hash.h"
+#include "core/sobol.h"
 #include "core/topology.h"
 #include "pathtrace/scattering.h"
 #include "render/environment.h"
@@ -697,9 +698,15 @@ Status PathTracer::render(Accumulator& acc, int first, int count, const Control&
         const size_t p = size_t(y) * size_t(w) + size_t(x);
         glm::dvec3 s(0.0);
         double y2 = 0.0, hits = 0.0;
+        const uint64_t ps = mix64((options_.seed + 7) * kGoldenGamma ^ mix64(p));
+        const uint32_t pixel_seed1 = uint32_t(ps), pixel_seed2 = uint32_t(ps >> 32);
         for (int k = first; k < first + count; ++k) {
           Rng rng{mix64((options_.seed + 1) * kGoldenGamma ^ mix64(p * 0x100000001b3ull + uint64_t(k)))};
-          const float jx = rng.next(), jy = rng.next();
+          // The position in the pixel: Owen-scrambled Sobol, so that every power-of-two run of a
+          // pixel's samples is stratified over it (silhouettes and the glints on them converge
+          // faster than with independent positions); the path's other numbers come from its stream.
+          float jx, jy;
+          owen_sobol_2d(uint32_t(k), pixel_seed1, pixel_seed2, jx, jy);
           glm::vec3 o, d;
           im.camera_ray(x, y, jx, jy, w, h, o, d);
           bool hit = false;

@@ -12,6 +12,9 @@
 // boundary vertices through the GGX BSDF, and, under a lamp behind a rough boundary, a connection
 // from each scattering point through a cone of directions around where the lamp's refracted light
 // enters; every way of finding the light is weighted against the others by the power heuristic. Paths end by Russian roulette on their throughput, not at a fixed depth.
+// The positions in each pixel are Owen-scrambled Sobol (core/sobol.h): every power-of-two run of
+// a pixel's samples is stratified over it, so silhouettes and the glints on them converge faster
+// than with independent positions; the rest of each path draws from its own stream.
 // A printed texture is a thin pigment layer at the boundary: each crossing transmits sqrt(albedo),
 // so light that enters and leaves is filtered by the albedo once.
 #pragma once
@@ -95,7 +98,8 @@ struct Accumulator {
   Accumulator(int w, int h);
   // The mean so far: linear RGBA, alpha = coverage.
   Image image() const;
-  // The standard error of each pixel's mean luminance, RMS over the pixels the object covers.
+  // The standard error of each pixel's mean luminance, RMS over the pixels the object covers, as
+  // for independent samples (the stratified pixel positions usually make the true error smaller).
   double noise() const;
 };
 

@@ -31,7 +31,8 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   for (auto [table, keys] : std::initializer_list<std::pair<const char*, std::set<std::string>>>{
            {"", {"stimulus", "material", "lighting", "camera", "image", "medium"}},
            {"stimulus", {"name", "mesh", "texture", "flip_inward"}},
-           {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color"}},
+           {"material", {"mode", "rho_d", "rho_s", "alpha", "absorption", "incident", "ambient", "base_color",
+                         "boundary_roughness", "back_share"}},
            {"lighting", {"preset", "direction", "environment", "lamp_radius_deg", "shadows", "occlusion"}},
            {"medium", {"preset", "sigma_s", "sigma_a", "g", "ior", "roughness", "size_mm"}},
            {"camera", {"azimuth_deg", "elevation_deg", "fov_deg", "margin", "target", "local_target", "local_margin"}},
@@ -72,6 +73,12 @@ Result<StimulusSpec> load_stimulus(const std::filesystem::path& path) {
   m.incident = float(incident);
   m.ambient = float(ambient);
   m.base_color = {float(base_color[0]), float(base_color[1]), float(base_color[2])};
+  if (r.node("material.boundary_roughness")) {
+    LUCENT_TRY(br, r.number("material.boundary_roughness", 0.0, 0.0, 1.0));
+    s.boundary_roughness = float(br);
+  }
+  LUCENT_TRY(share, r.number("material.back_share", s.back_share, 0.0, 1.0));
+  s.back_share = float(share);
 
   LUCENT_TRY(preset, r.choice("lighting.preset", "diffused", lighting_preset_names()));
   s.lighting = LUCENT_VALUE(parse_preset(preset));
@@ -185,7 +192,8 @@ std::string stimulus_to_toml(const StimulusSpec& s) {
   t += "\n[material]\nmode = " + quoted(ward::mode_name(m.mode)) +
        "\nrho_d = " + num(m.rho_d) + "\nrho_s = " + num(m.rho_s) + "\nalpha = " + num(m.alpha) +
        "\nabsorption = " + num(m.absorption) + "\nincident = " + num(m.incident) + "\nambient = " + num(m.ambient) +
-       "\nbase_color = " + vec(m.base_color) + "\n";
+       "\nbase_color = " + vec(m.base_color) + "\nback_share = " + num(s.back_share) + "\n";
+  if (s.boundary_roughness) t += "boundary_roughness = " + num(*s.boundary_roughness) + "\n";
   t += "\n[lighting]\npreset = " + quoted(preset_name(s.lighting)) + "\ndirection = " + vec(s.light_direction) +
        "\nlamp_radius_deg = " + num(s.lamp_radius_deg) + "\nshadows = " + (s.shadows ? "true" : "false") +
        "\nocclusion = " + (s.occlusion ? "true" : "false") + "\n";
@@ -233,7 +241,8 @@ StimulusScene LoadedStimulus::scene() const {
   const float per_unit = md.size_mm / extent;
   // Coefficients per mm times mm per unit; the slab's extrapolation distance (mm) over it.
   sc.translucency = {md.sigma_tr() * per_unit, md.g, (md.sigma_s.x + md.sigma_s.y + md.sigma_s.z) / 3.0f * per_unit,
-                     md.slab_extrapolation() / per_unit, {md.ior, md.roughness}};
+                     md.slab_extrapolation() / per_unit, {md.ior, spec.boundary_roughness.value_or(md.roughness)},
+                     spec.back_share};
   if (spec.material.mode == ward::Mode::Translucent) {
     if (thickness_of_ != mesh.get() || !thickness_ || thickness_->size() != mesh->positions.size()) {
       thickness_of_ = mesh.get();

@@ -22,6 +22,11 @@ struct StimulusSpec {
   std::optional<std::filesystem::path> texture;
   bool flip_inward = true;
   ward::Material material;
+  // The translucent mode's own shader parameters ([material] boundary_roughness, back_share): the
+  // roughness its boundary is drawn with (unset: the medium's, which the path tracer uses too), and
+  // Translucency::back_share. `lucent fit` writes both.
+  std::optional<float> boundary_roughness;
+  float back_share = 0.5f;
   LightingPreset lighting = LightingPreset::Diffused;
   glm::vec3 light_direction{0.3f, 1.0f, 0.4f};
   std::optional<std::filesystem::path> environment;  // empty: procedural
