@@ -4,12 +4,16 @@
 # --export-scene` and rendered by both, each twice with different seeds; a renderer's relative
 # noise is the relative RMSE between its two renders over sqrt(2) (`lucent compare`), the same
 # measure for both, and its efficiency 1 / (noise^2 x seconds). Cycles renders the scene two ways
-# (scripts/cycles_reference.py): random-walk subsurface scattering (what the issue timed) and a
+# (scripts/cycles_reference.py): random-walk subsurface scattering (what the issue timed), with its
+# colour set to the medium's diffuse albedo (--albedo appearance) and with its colour set so that
+# Cycles' walk has the medium's own sigma_t and single-scattering albedo (--albedo medium), and a
 # volume inside a glass boundary (the same physics as Lucent's). Needs Blender (Debian's package
 # `blender`; installed here when missing and run as root). Takes some minutes.
 #
-#   scripts/cycles-compare.sh BUILD MESH [OUT] [SIZE] [LUCENT_SPP] [CYCLES_SPP] [VOLUME_SPP]
+#   scripts/cycles-compare.sh BUILD MESH|STIMULUS.toml [OUT] [SIZE] [LUCENT_SPP] [CYCLES_SPP] [VOLUME_SPP]
 #   scripts/cycles-compare.sh build/release ../shared/data/meshes/bunny/bunny_watertight.obj
+# A mesh is rendered back-lit in marble at 100 mm; a stimulus file brings its own booth (a lamp)
+# and [medium] (e.g. another size_mm).
 set -euo pipefail
 build=$(readlink -f "$1")
 mesh=$(readlink -f "$2")
@@ -28,21 +32,25 @@ if ! command -v blender >/dev/null; then
 fi
 mkdir -p "$out"
 cd "$out"
-scene=(reference "$mesh" --lighting back --medium marble --width "$size" --height "$size")
+if [[ "$mesh" == *.toml ]]; then scene=(reference "$mesh" --width "$size" --height "$size")
+else scene=(reference "$mesh" --lighting back --medium marble --width "$size" --height "$size"); fi
 for s in 1 2; do
   "$lucent" "${scene[@]}" --spp "$lspp" --seed "$s" --out "lucent-$s.exr" --export-scene scene.json | tail -1
 done
 for s in 1 2; do
   blender -b --factory-startup -P "$here/cycles_reference.py" -- scene.json "cycles-rw-$s.exr" --method randomwalk \
     --spp "$cspp" --seed "$s" --threads 2 | grep 'cycles_reference.py'
+  blender -b --factory-startup -P "$here/cycles_reference.py" -- scene.json "cycles-rwm-$s.exr" --method randomwalk \
+    --albedo medium --spp "$cspp" --seed "$s" --threads 2 | grep 'cycles_reference.py'
   blender -b --factory-startup -P "$here/cycles_reference.py" -- scene.json "cycles-vol-$s.exr" --method volume \
     --spp "$vspp" --seed "$s" --threads 2 | grep 'cycles_reference.py'
 done
-for r in lucent cycles-rw cycles-vol; do
+for r in lucent cycles-rw cycles-rwm cycles-vol; do
   "$lucent" compare "$r-1.exr" "$r-2.exr" --json "$r-noise.json" --sheet "$r-seeds.png" >/dev/null
 done
 "$lucent" compare lucent-1.exr cycles-vol-1.exr --json lucent-vs-volume.json --sheet lucent-vs-volume.png >/dev/null
 "$lucent" compare lucent-1.exr cycles-rw-1.exr --sheet lucent-vs-cycles-rw.png >/dev/null
+"$lucent" compare lucent-1.exr cycles-rwm-1.exr --sheet lucent-vs-cycles-rwm.png >/dev/null
 python3 - "$lspp" "$cspp" "$vspp" <<'EOF' | tee table.md
 import json, math, sys
 lspp, cspp, vspp = (int(a) for a in sys.argv[1:4])
@@ -52,7 +60,8 @@ def row(name, spp, prefix, side):
     t = sum(secs) / 2
     return name, spp, t, noise, 1.0 / (noise * noise * t)
 rows = [row("Lucent (volumetric path tracer, guided)", lspp, "lucent", "seconds"),
-        row("Cycles random-walk SSS", cspp, "cycles-rw", "seconds"),
+        row("Cycles random-walk SSS, colour = the medium's diffuse albedo", cspp, "cycles-rw", "seconds"),
+        row("Cycles random-walk SSS, the medium's sigma_t and alpha", cspp, "cycles-rwm", "seconds"),
         row("Cycles volume in a glass boundary", vspp, "cycles-vol", "seconds")]
 print("| renderer | spp | seconds | relative noise | efficiency 1/(noise² s) | Lucent's time to this noise |")
 print("|---|---|---|---|---|---|")
