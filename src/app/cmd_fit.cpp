@@ -87,6 +87,12 @@ int run_fit(const Args& args) {
   // n times the size, box-filtered by the fit).
   Result<int> grid = pixel_sample_grid(spec.pixel_samples);
   if (!grid) return report(grid.error());
+  // Four float images of n^2 times the pixels: above 16 Mpixel (1 GiB), fewer samples.
+  const int asked = *grid;
+  while (*grid > 1 && double(spec.width) * spec.height * *grid * *grid > double(1 << 24)) --*grid;
+  if (*grid != asked)
+    std::printf("fitting with %d x %d samples per pixel (%d x %d would need a G-buffer over 16 Mpixel)\n", *grid, *grid,
+                asked, asked);
   std::printf("%-11s %10s %10s %6s %6s %6s %6s %6s %6s %6s %6s %6s %6s\n", "mode", "error", "fitted", "rho_d", "rho_s",
               "alpha", "a", "L_i", "k_a", "rough", "share", "evals", "s");
   for (ward::Mode m : {ward::Mode::Reversed, ward::Mode::Opaque, ward::Mode::Translucent}) {
@@ -121,7 +127,7 @@ int run_fit(const Args& args) {
   if (auto json = args.value("json")) {
     nlohmann::json j = {{"stimulus", spec.name}, {"lighting", preset_name(spec.lighting)},
                         {"medium", spec.medium->preset}, {"reference_spp", args.value("reference") ? 0 : *spp},
-                        {"pixel_samples", spec.pixel_samples},
+                        {"pixel_samples", *grid * *grid},
                         {"width", spec.width}, {"height", spec.height}, {"fits", rows}};
     if (Status s = write_text_file(*json, j.dump(2) + "\n"); !s) return report(s.error());
   }
