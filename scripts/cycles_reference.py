@@ -3,7 +3,7 @@
 # same mesh, camera, lamp and medium. Run by scripts/cycles-compare.sh; by hand:
 #
 #   blender -b --factory-startup -P scripts/cycles_reference.py -- SCENE.json OUT.exr \
-#       --method volume|randomwalk --spp N --seed S --threads T
+#       --method volume|randomwalk [--albedo appearance|medium] --spp N --seed S --threads T
 #
 # volume: the same physics as Lucent's tracer: a Glass BSDF boundary (GGX, roughness sqrt(alpha),
 #   the medium's ior) around Volume Scatter (sigma_s per mesh unit, Henyey-Greenstein g) plus
@@ -40,7 +40,7 @@ def fail(msg):
 
 def parse(argv):
     if "--" not in argv:
-        fail("usage: blender -b -P cycles_reference.py -- SCENE.json OUT.exr [--method M] [--spp N] [--seed S] [--threads T]")
+        fail("usage: blender -b -P cycles_reference.py -- SCENE.json OUT.exr [--method M] [--albedo A] [--spp N] [--seed S] [--threads T]")
     a = argv[argv.index("--") + 1:]
     if len(a) < 2:
         fail("SCENE.json and OUT.exr are required")
