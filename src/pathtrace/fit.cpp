@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "pathtrace/compare.h"
+#include "textures/selection.h"
 
 namespace lucent::pathtrace {
 
@@ -32,22 +33,7 @@ void apply(const Problem& p, const double* x, StimulusScene& sc) {
 
 // The twin's image at the reference's size: n x n G-buffer pixels averaged per pixel (alpha:
 // coverage), as render() averages its samples.
-Image shaded(const Problem& p, const StimulusScene& sc) {
-  const Image full = shade_gbuffer(*p.gbuffer, sc);
-  if (p.n == 1) return full;
-  const int w = p.reference->width, h = p.reference->height, n = p.n;
-  Image out(w, h, 4, 0.0f);
-  const float inv = 1.0f / float(n * n);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      for (int c = 0; c < 4; ++c) {
-        float sum = 0.0f;
-        for (int j = 0; j < n; ++j)
-          for (int i = 0; i < n; ++i) sum += full.at(x * n + i, y * n + j, c);
-        out.at(x, y, c) = sum * inv;
-      }
-  return out;
-}
+Image shaded(const Problem& p, const StimulusScene& sc) { return textures::downscale(shade_gbuffer(*p.gbuffer, sc), p.n); }
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
   (void)n;
