@@ -829,6 +829,10 @@ TEST(Compare, BestScaleAndCuesOnKnownImages) {
   ASSERT_TRUE(c.ok());
   EXPECT_NEAR(c->scale, 2.0, 1e-6);
   EXPECT_NEAR(c->relative_rmse, 0.0, 1e-6);
+  // Without the scale, half the exposure is half the signal missing: |x - r| / |r| = 0.5 exactly.
+  EXPECT_NEAR(c->unscaled_relative_rmse, 0.5, 1e-6);
+  EXPECT_NEAR(pathtrace::unscaled_relative_error(r, x), 0.5, 1e-6);
+  EXPECT_NEAR(pathtrace::unscaled_relative_error(r, r), 0.0, 1e-6);
   EXPECT_NEAR(c->shading_pattern_index, 0.0, 1e-9);
   EXPECT_NEAR(c->michelson_approx, c->michelson_reference, 1e-6);
   EXPECT_NEAR(c->edge_rmse, 0.0, 1e-6);

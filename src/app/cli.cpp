@@ -424,7 +424,9 @@ const std::vector<Command>& commands() {
        "scale, mean sub-band Michelson contrast, shading-pattern index against the reference, the\n"
        "silhouette-edge profile's RMS difference; then the path tracer at the largest row's spp and seed\n"
        "without each effect the scene has (scattering orders, boundary, anisotropy, shadows,\n"
-       "interreflection, environment detail; --no-effects skips them); --out DIR gets table.json and sheet.png.\n"
+       "interreflection, environment detail; --no-effects skips them), each with its contribution (the\n"
+       "unscaled error it adds over the full row's, the shared noise taken out); --out DIR gets\n"
+       "table.json and sheet.png.\n"
        "app: opens `lucent app` (needs a display: xvfb-run), bakes MESH (or the default scene) with\n"
        "--bake-res/--bake-samples on its job thread from frame 10, quits when the bake ends, and prints\n"
        "the frame times during the bake and otherwise (median, p95, p99, worst) against the 33 ms budget.",

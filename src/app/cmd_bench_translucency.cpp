@@ -71,10 +71,11 @@ int bench_translucency(const Args& args) {
   const GlContextInfo info = (*ctx)->info();
   StimulusRenderer renderer;
   std::printf("lucent bench translucency: reference %ld spp; real-time on %s\n", *ref_spp, info.renderer.c_str());
-  std::printf("%-16s %-9s %-10s %-26s %9s %10s %8s %8s %8s %8s\n", "mesh", "lighting", "medium", "method", "time",
-              "rel RMSE", "scale", "Mich.", "SPI", "edge");
+  std::printf("%-16s %-9s %-10s %-26s %9s %10s %8s %8s %8s %8s %8s\n", "mesh", "lighting", "medium", "method", "time",
+              "rel RMSE", "scale", "Mich.", "SPI", "edge", "effect");
 
   nlohmann::json rows = nlohmann::json::array();
+  nlohmann::json effects = nlohmann::json::array();  // per case, what each effect left out changes
   std::vector<std::vector<Image>> sheet_rows;
   std::vector<std::string> sheet_labels;
   for (const StimulusSpec& base : *specs) {
@@ -110,22 +111,40 @@ int bench_translucency(const Args& args) {
         const float exposure = float(std::log2(pathtrace::reference_exposure(R)));
         std::vector<Image> tiles = {scaled_display(R, 1.0, exposure)};
         std::vector<Image> errors;
-        auto add_row = [&](const std::string& method, int spp, double seconds, double ms, const Image& x) -> Status {
+        double last_unscaled = 0.0, full_seconds = 0.0;
+        // `full_error`: for a row that leaves an effect out, the unscaled error of the full path
+        // tracer at the same spp and seed; the row then also gets the effect's contribution.
+        auto add_row = [&](const std::string& method, int spp, double seconds, double ms, const Image& x,
+                           double full_error = -1.0) -> Status {
           Result<pathtrace::Comparison> c = pathtrace::compare_images(R, x);
           if (!c) return c.error();
-          char t[32];
+          char t[32], eff[32] = "";
           if (ms >= 0) std::snprintf(t, sizeof t, "%.2f ms", ms);
           else std::snprintf(t, sizeof t, "%.2f s", seconds);
-          std::printf("%-16s %-9s %-10s %-26s %9s %10.4f %8.3f %8.3f %8.3f %8.4f\n", mesh_name.c_str(), lname.c_str(),
+          // What the effect changes, with the noise the two rows share taken out: both are the
+          // same seed's render, so error^2 = bias^2 + noise^2 for the reduced one, noise^2 for the full.
+          const double contribution =
+              full_error >= 0.0 ? std::sqrt(std::max(0.0, c->unscaled_relative_rmse * c->unscaled_relative_rmse -
+                                                              full_error * full_error))
+                                : -1.0;
+          if (contribution >= 0.0) std::snprintf(eff, sizeof eff, " %8.4f", contribution);
+          std::printf("%-16s %-9s %-10s %-26s %9s %10.4f %8.3f %8.3f %8.3f %8.4f%s\n", mesh_name.c_str(), lname.c_str(),
                       mname.c_str(), method.c_str(), t, c->relative_rmse, c->scale, c->michelson_approx,
-                      c->shading_pattern_index, c->edge_rmse);
+                      c->shading_pattern_index, c->edge_rmse, eff);
+          if (contribution >= 0.0)
+            effects.push_back({{"mesh", mesh_name}, {"lighting", lname}, {"medium", mname}, {"effect", method.substr(8)},
+                               {"contribution", contribution}, {"seconds", seconds}, {"spp", spp},
+                               {"full_seconds", full_seconds}, {"relative_rmse", c->relative_rmse}});
+          last_unscaled = c->unscaled_relative_rmse;
           rows.push_back({{"mesh", mesh_name}, {"lighting", lname}, {"medium", mname}, {"method", method}, {"spp", spp},
                           {"seconds", seconds}, {"ms_per_frame", ms}, {"relative_rmse", c->relative_rmse},
                           {"rmse", c->rmse}, {"scale", c->scale}, {"michelson", c->michelson_approx},
                           {"michelson_reference", c->michelson_reference}, {"shading_pattern_index", c->shading_pattern_index},
                           {"edge_profile", c->edge_approx}, {"edge_profile_reference", c->edge_reference},
                           {"edge_rmse", c->edge_rmse}, {"reference_spp", *ref_spp}, {"reference_seconds", ref_seconds},
-                          {"reference_noise", racc.noise()}, {"mask_iou", c->silhouette_iou}});
+                          {"reference_noise", racc.noise()}, {"mask_iou", c->silhouette_iou},
+                          {"unscaled_relative_rmse", c->unscaled_relative_rmse}});
+          if (contribution >= 0.0) rows.back()["contribution"] = contribution;
           tiles.push_back(scaled_display(x, c->scale, exposure));
           errors.push_back(pathtrace::error_map(R, x, c->scale));
           return {};
@@ -194,7 +213,8 @@ int bench_translucency(const Args& args) {
             return report(s.error());
         }
         // The path tracer at `spp` with a seed of that row's own and the given physics, as a row.
-        auto trace_row = [&](const std::string& method, long spp, const pathtrace::Physics& physics) -> Status {
+        auto trace_row = [&](const std::string& method, long spp, const pathtrace::Physics& physics,
+                             double full_error = -1.0) -> Status {
           pathtrace::ReferenceOptions o = ref->options;
           o.seed = uint64_t(spp) * 7919u;
           o.physics = physics;
@@ -203,18 +223,23 @@ int bench_translucency(const Args& args) {
           pathtrace::Accumulator acc(spec.width, spec.height);
           const auto t0 = Clock::now();
           if (Status s = (*pt)->render(acc, 0, int(spp)); !s) return s;
-          return add_row(method, int(spp), std::chrono::duration<double>(Clock::now() - t0).count(), -1, acc.image());
+          return add_row(method, int(spp), std::chrono::duration<double>(Clock::now() - t0).count(), -1, acc.image(),
+                         full_error);
         };
         // The path tracer itself at 1, 4, 16, ... spp.
         long last = 1;
-        for (long spp = 1; spp <= *max_spp; last = spp, spp *= 4)
+        double full_error = 0.0;
+        for (long spp = 1; spp <= *max_spp; last = spp, spp *= 4) {
           if (Status s = trace_row("path tracer " + std::to_string(spp) + " spp", spp, ref->options.physics); !s)
             return report(s.error());
+          full_error = last_unscaled;
+          full_seconds = rows.back()["seconds"].get<double>();
+        }
         // What leaving each effect out costs: the path tracer at the largest row's spp and seed
         // without it, beside that row (the same noise, so the difference is the effect's).
         if (!args.flag("no-effects"))
           for (const pathtrace::EffectCost& e : pathtrace::scene_effects(ref->scene))
-            if (Status s = trace_row("without " + e.name, last, e.physics); !s) return report(s.error());
+            if (Status s = trace_row("without " + e.name, last, e.physics, full_error); !s) return report(s.error());
         for (Image& e : errors) tiles.push_back(std::move(e));
         sheet_rows.push_back(std::move(tiles));
         sheet_labels.push_back(mesh_name + " / " + lname + " / " + mname);
@@ -239,7 +264,7 @@ int bench_translucency(const Args& args) {
     }
     if (Status s = write_image(out / "sheet.png", sheet); !s) return report(s.error());
   }
-  nlohmann::json j = {{"renderer", info.renderer}, {"reference_spp", *ref_spp}, {"rows", rows}};
+  nlohmann::json j = {{"renderer", info.renderer}, {"reference_spp", *ref_spp}, {"rows", rows}, {"effects", effects}};
   if (Status s = write_text_file(out / "table.json", j.dump(2) + "\n"); !s) return report(s.error());
   std::printf("wrote %s and %s\n", (out / "table.json").string().c_str(), (out / "sheet.png").string().c_str());
   return kOk;

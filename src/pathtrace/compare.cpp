@@ -126,7 +126,13 @@ ScaledError scaled_error(const Image& r, const Image& x) {
   e.rmse = std::sqrt(se / double(3 * count));
   const double rms = std::sqrt(rr / double(3 * count));
   e.relative_rmse = rms > 0 ? e.rmse / rms : 0.0;
+  e.unscaled_relative_rmse = rr > 0 ? std::sqrt(std::max(0.0, xx - 2.0 * rx + rr) / rr) : 0.0;
   return e;
+}
+
+double unscaled_relative_error(const Image& r, const Image& x) {
+  const ScaledError e = scaled_error(r, x);
+  return e.unscaled_relative_rmse;
 }
 
 double reference_exposure(const Image& r) {
@@ -151,6 +157,7 @@ Result<Comparison> compare_images(const Image& r, const Image& x) {
   c.scale = se.scale;
   c.rmse = se.rmse;
   c.relative_rmse = se.relative_rmse;
+  c.unscaled_relative_rmse = se.unscaled_relative_rmse;
   // Cues on display values, both at the reference's exposure.
   const double exposure = reference_exposure(r);
   const textures::MetricImage mr = metric_image(r, mask, 1.0, exposure), mx = metric_image(x, mask, c.scale, exposure);

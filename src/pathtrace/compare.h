@@ -15,6 +15,7 @@ struct Comparison {
   double scale = 1;           // the exposure scale s that minimises |s x - r| over the object
   double rmse = 0;            // linear RGB RMSE after the scale, over the reference's object pixels
   double relative_rmse = 0;   // rmse / RMS of the reference there
+  double unscaled_relative_rmse = 0;  // the same without the scale (a missing effect that darkens is an error)
   double michelson_reference = 0, michelson_approx = 0;  // mean sub-band Michelson contrast
   double shading_pattern_index = 0;  // share of object pixels whose light/dark class differs
   std::vector<double> edge_reference, edge_approx;  // mean luminance at 1..8 px inside the silhouette / object mean
@@ -27,8 +28,14 @@ struct Comparison {
 // compare_images, for optimisers. 1 (and scale 1) when the reference covers nothing.
 struct ScaledError {
   double scale = 1, rmse = 0, relative_rmse = 1;
+  double unscaled_relative_rmse = 1;  // with scale 1
 };
 ScaledError scaled_error(const Image& reference, const Image& approx);
+
+// Relative linear RMSE over the reference's object (alpha > 0.5) without an exposure scale:
+// sqrt(sum |x - r|^2 / sum |r|^2) over RGB. 1 when the reference covers nothing (as scaled_error), 0
+// where it is black.
+double unscaled_relative_error(const Image& reference, const Image& approx);
 
 // The exposure scale that maps the reference's 99th-percentile luminance over its object (alpha
 // > 0.5) to 1 (1 when it covers nothing or is black): where display values and the cues are taken.

@@ -4,27 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "pathtrace/compare.h"
+
 namespace lucent::pathtrace {
-
-namespace {
-
-// Relative RMSE without an exposure scale: a missing effect that darkens the image is an error.
-double relative_error(const Image& r, const Image& x) {
-  double se = 0, rr = 0;
-  size_t n = 0;
-  for (size_t i = 0; i + 3 < r.pixels.size(); i += 4) {
-    if (!(r.pixels[i + 3] > 0.5f)) continue;
-    ++n;
-    for (size_t c = 0; c < 3; ++c) {
-      const double d = double(x.pixels[i + c]) - r.pixels[i + c];
-      se += d * d;
-      rr += double(r.pixels[i + c]) * r.pixels[i + c];
-    }
-  }
-  return n && rr > 0 ? std::sqrt(se / rr) : 0.0;
-}
-
-}  // namespace
 
 std::vector<EffectCost> scene_effects(const ReferenceScene& s) {
   std::vector<EffectCost> out;
@@ -98,11 +80,11 @@ Result<EffectReport> measure_effects(const ReferenceScene& scene, const Referenc
   double t_again = 0;
   if (Status s = render(options.physics, options.seed, full, rep.full_seconds); !s) return s.error();
   if (Status s = render(options.physics, options.seed + 7777, again, t_again); !s) return s.error();
-  rep.noise_floor = relative_error(full, again);
+  rep.noise_floor = unscaled_relative_error(full, again);
   for (EffectCost& e : rep.effects) {
     Image img;
     if (Status s = render(e.physics, options.seed + 7777, img, e.seconds); !s) return s.error();
-    e.error = relative_error(full, img);
+    e.error = unscaled_relative_error(full, img);
     e.contribution = std::sqrt(std::max(0.0, e.error * e.error - rep.noise_floor * rep.noise_floor));
   }
   return rep;
