@@ -656,5 +656,28 @@ TEST(Override, MakesTheCandidateTheTextureAndRecordsTheMetricsChoice) {
   EXPECT_EQ(read_file(d / "texture2.png"), "the candidate's bytes");
 }
 
+// The box filter behind the robust sheet's tiles, the fit's supersampled G-buffer and the app's
+// panels: each output pixel the mean of its factor x factor block; a ragged edge is dropped; a
+// factor past a side still gives one pixel, the last row or column standing in for the rest.
+TEST(Downscale, AveragesWholeBlocksAndKeepsOnePixelWhereTheFactorPassesASide) {
+  Image im(5, 3, 2, 0.0f);
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 5; ++x) {
+      im.at(x, y, 0) = float(x + 10 * y);
+      im.at(x, y, 1) = 1.0f;
+    }
+  const Image half = downscale(im, 2);
+  ASSERT_EQ(half.width, 2);
+  ASSERT_EQ(half.height, 1);
+  EXPECT_FLOAT_EQ(half.at(0, 0, 0), (0 + 1 + 10 + 11) / 4.0f);
+  EXPECT_FLOAT_EQ(half.at(1, 0, 0), (2 + 3 + 12 + 13) / 4.0f);
+  EXPECT_FLOAT_EQ(half.at(1, 0, 1), 1.0f);
+  const Image one = downscale(im, 4);  // 4 > 3 rows: rows 0, 1, 2, 2
+  ASSERT_EQ(one.width, 1);
+  ASSERT_EQ(one.height, 1);
+  EXPECT_FLOAT_EQ(one.at(0, 0, 0), (0 + 1 + 2 + 3) / 4.0f + (0 + 10 + 20 + 20) / 4.0f);
+  EXPECT_EQ(downscale(im, 1).pixels, im.pixels);
+}
+
 }  // namespace
 }  // namespace lucent::textures

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "textures/selection.h"
 
 namespace lucent::cli {
 
@@ -16,16 +17,7 @@ namespace lucent::cli {
 inline Image shrink_to_width(Image img, int max_width) {
   const int k = max_width > 0 ? (img.width + max_width - 1) / max_width : 1;
   if (k <= 1 || img.empty()) return img;
-  Image out(std::max(1, img.width / k), std::max(1, img.height / k), img.channels);
-  for (int y = 0; y < out.height; ++y)
-    for (int x = 0; x < out.width; ++x)
-      for (int c = 0; c < img.channels; ++c) {
-        float sum = 0;
-        for (int j = 0; j < k; ++j)
-          for (int i = 0; i < k; ++i) sum += img.at(std::min(img.width - 1, x * k + i), std::min(img.height - 1, y * k + j), c);
-        out.at(x, y, c) = sum / float(k * k);
-      }
-  return out;
+  return textures::downscale(img, k);
 }
 
 // Uploads `img` (gray, RGB or RGBA, values in [0, 1]) into `texture` (made when 0); returns it.

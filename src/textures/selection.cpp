@@ -64,14 +64,15 @@ std::string candidate_label(const Candidate& c) {
 }
 
 Image downscale(const Image& im, int factor) {
-  if (factor <= 1) return im;
-  Image out(im.width / factor, im.height / factor, im.channels, 0.0f);
+  if (factor <= 1 || im.empty()) return im;
+  Image out(std::max(1, im.width / factor), std::max(1, im.height / factor), im.channels, 0.0f);
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x)
       for (int c = 0; c < im.channels; ++c) {
         float s = 0;
         for (int j = 0; j < factor; ++j)
-          for (int i = 0; i < factor; ++i) s += im.at(x * factor + i, y * factor + j, c);
+          for (int i = 0; i < factor; ++i)
+            s += im.at(std::min(im.width - 1, x * factor + i), std::min(im.height - 1, y * factor + j), c);
         out.at(x, y, c) = s / float(factor * factor);
       }
   return out;

@@ -130,7 +130,9 @@ int robust_sheet_factor(int width);
 // A label for condition i: "view 1/4, top".
 std::string condition_label(const RobustResult& r, size_t i);
 
-// A box-filtered image `factor` times smaller a side.
+// A box-filtered image `factor` times smaller a side (rounded down; columns and rows past a whole
+// multiple are dropped). At least one pixel a side: where the factor passes a side, the last row
+// or column stands in for the missing ones.
 Image downscale(const Image& image, int factor);
 
 // Indices of the winners from scores alone (the tie rules above): used by select_textures.
