@@ -3,7 +3,8 @@
 # the stimulus (a mesh, back-lit, marble at 100 mm by default) is exported by `lucent reference
 # --export-scene` and rendered by both, each twice with different seeds; a renderer's relative
 # noise is the relative RMSE between its two renders over sqrt(2) (`lucent compare`), the same
-# measure for both, and its efficiency 1 / (noise^2 x seconds). Cycles renders the scene two ways
+# measure for both, and its efficiency 1 / (noise^2 x seconds); the same for the noise of display
+# values (sRGB at the first render's exposure, what a viewer sees, where dark parts count). Cycles renders the scene two ways
 # (scripts/cycles_reference.py): random-walk subsurface scattering (what the issue timed), with its
 # colour set to the medium's diffuse albedo (--albedo appearance) and with its colour set so that
 # Cycles' walk has the medium's own sigma_t and single-scattering albedo (--albedo medium), and a
@@ -55,20 +56,25 @@ python3 - "$lspp" "$cspp" "$vspp" <<'EOF' | tee table.md
 import json, math, sys
 lspp, cspp, vspp = (int(a) for a in sys.argv[1:4])
 def row(name, spp, prefix, side):
-    noise = json.load(open(prefix + "-noise.json"))["relative_rmse"] / math.sqrt(2)
+    j = json.load(open(prefix + "-noise.json"))
+    noise = j["relative_rmse"] / math.sqrt(2)
+    shown = j["display_rmse"] / math.sqrt(2)  # in display values, the dark parts counted as seen
     secs = [json.load(open(prefix + "-%d.json" % s))[side] for s in (1, 2)]
     t = sum(secs) / 2
-    return name, spp, t, noise, 1.0 / (noise * noise * t)
+    return name, spp, t, noise, 1.0 / (noise * noise * t), shown
 rows = [row("Lucent (volumetric path tracer, guided)", lspp, "lucent", "seconds"),
         row("Cycles random-walk SSS, colour = the medium's diffuse albedo", cspp, "cycles-rw", "seconds"),
         row("Cycles random-walk SSS, the medium's sigma_t and alpha", cspp, "cycles-rwm", "seconds"),
         row("Cycles volume in a glass boundary", vspp, "cycles-vol", "seconds")]
-print("| renderer | spp | seconds | relative noise | efficiency 1/(noise² s) | Lucent's time to this noise |")
-print("|---|---|---|---|---|---|")
-lt, ln = rows[0][2], rows[0][3]
-for name, spp, t, n, e in rows:
+print("| renderer | spp | seconds | relative noise | efficiency 1/(noise² s) | Lucent's time to this noise |"
+      " display noise | Lucent's time to this display noise |")
+print("|---|---|---|---|---|---|---|---|")
+lt, ln, ls = rows[0][2], rows[0][3], rows[0][5]
+for name, spp, t, n, e, d in rows:
     need = lt * (ln / n) ** 2  # noise falls as spp^-1/2: time grows as noise^-2
-    print("| %s | %d | %.1f | %.4f | %.3g | %.1f s (%.2fx its time) |" % (name, spp, t, n, e, need, need / t))
+    need_d = lt * (ls / d) ** 2 if d > 0 else float("inf")
+    print("| %s | %d | %.1f | %.4f | %.3g | %.1f s (%.2fx its time) | %.4f | %.1f s (%.2fx) |" %
+          (name, spp, t, n, e, need, need / t, d, need_d, need_d / t))
 v = json.load(open("lucent-vs-volume.json"))
 print()
 print("Lucent against Cycles' volume (same physics): scale %.3f, relative RMSE %.3f, silhouette IoU %.4f" %

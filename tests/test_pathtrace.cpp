@@ -833,6 +833,19 @@ TEST(Compare, BestScaleAndCuesOnKnownImages) {
   EXPECT_NEAR(c->unscaled_relative_rmse, 0.5, 1e-6);
   EXPECT_NEAR(pathtrace::unscaled_relative_error(r, x), 0.5, 1e-6);
   EXPECT_NEAR(pathtrace::unscaled_relative_error(r, r), 0.0, 1e-6);
+  EXPECT_NEAR(c->display_rmse, 0.0, 1e-5);  // after the scale the two show the same
+  {
+    // A white reference against an image black in half its pixels: the best scale is 1, and
+    // the displays differ by 1 (white against black) in half the pixels: RMS sqrt(1/2).
+    Image white(8, 8, 4, 1.0f), half(8, 8, 4, 1.0f);
+    for (int y = 0; y < 8; ++y)
+      for (int xx = 0; xx < 4; ++xx)
+        for (int k = 0; k < 3; ++k) half.at(xx, y, k) = 0.0f;
+    Result<pathtrace::Comparison> h = pathtrace::compare_images(white, half);
+    ASSERT_TRUE(h.ok());
+    EXPECT_NEAR(h->scale, 1.0, 1e-9);
+    EXPECT_NEAR(h->display_rmse, std::sqrt(0.5), 1e-6);
+  }
   EXPECT_NEAR(c->shading_pattern_index, 0.0, 1e-9);
   EXPECT_NEAR(c->michelson_approx, c->michelson_reference, 1e-6);
   EXPECT_NEAR(c->edge_rmse, 0.0, 1e-6);

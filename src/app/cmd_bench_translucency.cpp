@@ -143,7 +143,7 @@ int bench_translucency(const Args& args) {
                           {"edge_profile", c->edge_approx}, {"edge_profile_reference", c->edge_reference},
                           {"edge_rmse", c->edge_rmse}, {"reference_spp", *ref_spp}, {"reference_seconds", ref_seconds},
                           {"reference_noise", racc.noise()}, {"mask_iou", c->silhouette_iou},
-                          {"unscaled_relative_rmse", c->unscaled_relative_rmse}});
+                          {"unscaled_relative_rmse", c->unscaled_relative_rmse}, {"display_rmse", c->display_rmse}});
           if (contribution >= 0.0) rows.back()["contribution"] = contribution;
           tiles.push_back(scaled_display(x, c->scale, exposure));
           errors.push_back(pathtrace::error_map(R, x, c->scale));

@@ -42,8 +42,9 @@ int run_compare(const Args& args) {
   Result<pathtrace::Comparison> c = pathtrace::compare_images(*ref, *img);
   if (!c) return report(Error::bad_input(args.positional[0] + ": " + c.error().message));
   const double iou = c->silhouette_iou;
-  std::printf("scale %.6g  relative RMSE %.6g  RMSE %.6g  Michelson %.4f / %.4f  SPI %.4f  edge %.4f  silhouette IoU %.4f\n",
-              c->scale, c->relative_rmse, c->rmse, c->michelson_reference, c->michelson_approx,
+  std::printf("scale %.6g  relative RMSE %.6g  RMSE %.6g  display RMSE %.6g  Michelson %.4f / %.4f  SPI %.4f  edge %.4f  "
+              "silhouette IoU %.4f\n",
+              c->scale, c->relative_rmse, c->rmse, c->display_rmse, c->michelson_reference, c->michelson_approx,
               c->shading_pattern_index, c->edge_rmse, iou);
   if (auto sheet = args.value("sheet")) {
     const float exposure = float(std::log2(pathtrace::reference_exposure(*ref)));
@@ -59,7 +60,8 @@ int run_compare(const Args& args) {
                         {"scale", c->scale},                 {"relative_rmse", c->relative_rmse},
                         {"rmse", c->rmse},                   {"michelson_reference", c->michelson_reference},
                         {"michelson_image", c->michelson_approx}, {"shading_pattern_index", c->shading_pattern_index},
-                        {"edge_rmse", c->edge_rmse},         {"silhouette_iou", iou}};
+                        {"edge_rmse", c->edge_rmse},         {"silhouette_iou", iou},
+                        {"display_rmse", c->display_rmse},   {"unscaled_relative_rmse", c->unscaled_relative_rmse}};
     if (Status st = write_text_file(*js, j.dump(2) + "\n"); !st) return report(st.error());
   }
   return kOk;

@@ -161,6 +161,14 @@ Result<Comparison> compare_images(const Image& r, const Image& x) {
   // Cues on display values, both at the reference's exposure.
   const double exposure = reference_exposure(r);
   const textures::MetricImage mr = metric_image(r, mask, 1.0, exposure), mx = metric_image(x, mask, c.scale, exposure);
+  double dd = 0, dn = 0;
+  for (size_t i = 0; i < n; ++i)
+    if (mask[i]) {
+      const double d = double(mr.value[i]) - double(mx.value[i]);
+      dd += d * d;
+      ++dn;
+    }
+  c.display_rmse = dn > 0 ? std::sqrt(dd / dn) : 0.0;
   c.michelson_reference = mean_michelson(mr);
   c.michelson_approx = mean_michelson(mx);
   Result<double> spi = textures::shading_pattern_index(mr, mx);

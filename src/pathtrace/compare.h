@@ -16,6 +16,10 @@ struct Comparison {
   double rmse = 0;            // linear RGB RMSE after the scale, over the reference's object pixels
   double relative_rmse = 0;   // rmse / RMS of the reference there
   double unscaled_relative_rmse = 0;  // the same without the scale (a missing effect that darkens is an error)
+  // RMS difference of display values over the object: luminance after the scale, at the
+  // reference's exposure (its 99th percentile at 1), clamped to [0, 1] and sRGB-encoded, as both
+  // images would be shown side by side. Noise here is what a viewer sees: the dark parts count.
+  double display_rmse = 0;
   double michelson_reference = 0, michelson_approx = 0;  // mean sub-band Michelson contrast
   double shading_pattern_index = 0;  // share of object pixels whose light/dark class differs
   std::vector<double> edge_reference, edge_approx;  // mean luminance at 1..8 px inside the silhouette / object mean
