@@ -674,6 +674,43 @@ TEST(PathTracer, TheGuidedLampConnectionChangesOnlyTheNoise) {
   EXPECT_LT(noise[1], noise[0]);
 }
 
+TEST(PathTracer, TheGuidedConnectionFromInnerReflectionsChangesOnlyTheNoise) {
+  // Ketchup's case (README): the default scene at 100 mm in ketchup, weakly scattering behind a
+  // rough boundary of ior 1.3 (whose transmission lobe is narrow), lit from the camera. Paths that
+  // reflect off the inside of a face turned from the lamp and then leave towards it are found by
+  // the connection from the reflection too. Over four seeds each (the noise of one render is
+  // heavy-tailed: these are the rare bright samples), the means agree within four standard errors
+  // and the pooled variance falls by more than a fifth (0.41 of it with these seeds).
+  const Mesh mesh = make_default_scene({.subdivisions = 5});
+  ReferenceScene s;
+  s.mesh = &mesh;
+  s.medium = medium(mesh, {0.18f, 0.07f, 0.03f}, {0.061f, 0.97f, 1.45f}, 0.0f, 1.3f, 0.2f);
+  s.medium.size_mm = 100.0f;
+  s.camera = frame_bounds(compute_bounds(mesh), 1.0f);
+  s.light.kind = Light::Kind::Directional;
+  s.light.direction = glm::normalize(s.camera.eye - s.camera.target);
+  s.light.radius_deg = 1.0f;
+  double mean[2] = {0, 0}, var[2] = {0, 0};
+  for (int with = 0; with < 2; ++with)
+    for (uint64_t seed : {11u, 21u, 31u, 41u}) {
+      ReferenceOptions o;
+      o.width = o.height = 48;
+      o.guide_reflections = with == 1;
+      o.seed = seed + uint64_t(with);
+      auto pt = build(s, o);
+      ASSERT_TRUE(pt);
+      Accumulator acc(48, 48);
+      ASSERT_TRUE(pt->render(acc, 0, 128).ok());
+      const std::vector<double> lum = covered(acc.image(), -1);
+      ASSERT_GT(lum.size(), 250u);
+      mean[with] += stats(lum).mean / 4.0;
+      // The squared standard error of this render's mean over the object, pooled over the seeds.
+      var[with] += acc.noise() * acc.noise() / double(lum.size()) / 16.0;
+    }
+  EXPECT_NEAR(mean[0], mean[1], 4 * std::sqrt(var[0] + var[1])) << "without " << mean[0] << " with " << mean[1];
+  EXPECT_LT(var[1], 0.8 * var[0]) << "without " << var[0] << " with " << var[1];
+}
+
 TEST(Effects, OnlyWhatTheSceneHasIsListedAndWhatDoesNothingIsLeftOut) {
   const Mesh sphere = icosphere(1.0f, 2);
   ReferenceScene s;

@@ -95,6 +95,7 @@ struct PathTracer::Impl {
   Light light;
   float cos_radius = 1.0f, cone_pdf = 0.0f;
   bool guided = false;       // the guided connection through a rough boundary to a lamp
+  bool guided_reflections = false;  // the same from the boundary's inner reflections
   float guide_cos = 1.0f;    // its cone's half-angle cosine
   glm::vec3 lamp_radiance{0.0f};
   std::unique_ptr<textures::EnvironmentSampler> mean_environment;  // environment_detail off
@@ -272,14 +273,21 @@ struct PathTracer::Impl {
 
   // Strategy three: a direction from x drawn in the guide's cone, straight to the boundary, and
   // the lamp through the boundary's BSDF there; its MIS weight against the other two.
-  glm::vec3 connect_guided(const glm::vec3& x, const glm::vec3& d_in, const Guide& gd, Rng& rng) const {
-    const float u1 = rng.next(), u2 = rng.next();
+  // A direction in the guide's cone, uniform over its solid angle (pdf gd.pdf).
+  glm::vec3 sample_cone(const Guide& gd, float u1, float u2) const {
     const float ct = 1.0f - u1 * (1.0f - gd.cos_cone), st = std::sqrt(std::max(0.0f, 1.0f - ct * ct));
     glm::vec3 t, b;
     basis(gd.axis, t, b);
-    const glm::vec3 w = glm::normalize(st * std::cos(2.0f * kPi * u2) * t + st * std::sin(2.0f * kPi * u2) * b + ct * gd.axis);
+    return glm::normalize(st * std::cos(2.0f * kPi * u2) * t + st * std::sin(2.0f * kPi * u2) * b + ct * gd.axis);
+  }
+  // The guided connection's second half: from x (inside) along the cone's direction w to the
+  // boundary, out through it to the lamp. `f` is the first vertex's value for w (the phase
+  // function, or the boundary's reflection times its cosine) and `pdf_w` the density with which
+  // that vertex itself samples w: the three ways of making the path are weighted by the power heuristic.
+  glm::vec3 lamp_through_exit(const glm::vec3& x, const glm::vec3& w, float tnear, float f, float pdf_w, const Guide& gd,
+                              Rng& rng) const {
     Hit y;
-    if (!intersect(x, w, y) || !(glm::dot(w, y.ng) > 0.0f)) return glm::vec3(0.0f);
+    if (!intersect(x, w, y, tnear) || !(glm::dot(w, y.ng) > 0.0f)) return glm::vec3(0.0f);
     const glm::vec3 tr = glm::exp(-sigma_t * y.t);
     if (!(max3(tr) > 1e-12f)) return glm::vec3(0.0f);
     const glm::vec3 wo = -w;
@@ -296,9 +304,29 @@ struct PathTracer::Impl {
     const BsdfValue v = rough_dielectric_eval(wo_l, wi_l, alpha, ior, 1.0f);
     if (!(v.f_cos > 0.0f)) return glm::vec3(0.0f);
     if (physics.shadows && occluded(y.p + y.ng * eps, wl)) return glm::vec3(0.0f);
+    const float wt = weight3(gd.pdf * pl, pdf_w * pl, pdf_w * v.pdf);
+    return le * tr * pigment_at(y.uv) * (f * v.f_cos / (pl * gd.pdf) * wt);
+  }
+  glm::vec3 connect_guided(const glm::vec3& x, const glm::vec3& d_in, const Guide& gd, Rng& rng) const {
+    const float u1 = rng.next(), u2 = rng.next();
+    const glm::vec3 w = sample_cone(gd, u1, u2);
     const float pp = hg_phase(glm::dot(d_in, w), g);
-    const float wt = weight3(gd.pdf * pl, pp * pl, pp * v.pdf);
-    return le * tr * pigment_at(y.uv) * (pp * v.f_cos / (pl * gd.pdf) * wt);
+    return lamp_through_exit(x, w, 0.0f, pp, pp, gd, rng);
+  }
+  // The same from a boundary vertex met from inside, through its reflection back into the medium
+  // (wo_l, and the frame t, b, n on the medium's side): a path that reflects off the inside of the
+  // surface and then leaves towards the lamp through the narrow lobe of a rough ior-1.3 boundary
+  // is otherwise found only by the reflection's own direction falling in that lobe.
+  glm::vec3 connect_guided_reflection(const Hit& h, const glm::vec3& wo_l, const glm::vec3& t, const glm::vec3& b,
+                                      const glm::vec3& n, const Guide& gd, Rng& rng) const {
+    const float u1 = rng.next(), u2 = rng.next();
+    const glm::vec3 w = sample_cone(gd, u1, u2);
+    if (!(glm::dot(w, h.ng) < 0.0f)) return glm::vec3(0.0f);  // back into the medium
+    const glm::vec3 w_l(glm::dot(w, t), glm::dot(w, b), glm::dot(w, n));
+    if (!(w_l.z > 0.0f)) return glm::vec3(0.0f);
+    const BsdfValue r = rough_dielectric_eval(wo_l, w_l, alpha, ior, 1.0f);
+    if (!(r.f_cos > 0.0f)) return glm::vec3(0.0f);
+    return lamp_through_exit(h.p, w, leave(w, h.ng), r.f_cos, r.pdf, gd, rng);
   }
 
   // Transmittance from a point inside the medium to the light along w, through index-matched
@@ -469,6 +497,13 @@ struct PathTracer::Impl {
         basis(n, t, b);
         const glm::vec3 wo_l(glm::dot(wo, t), glm::dot(wo, b), std::max(glm::dot(wo, n), 1e-6f));
         L += beta * direct_from_surface(h, wo_l, t, b, n, entering, eta_a, eta_b, pig, chain, rng);
+        // From inside, where the lamp is behind this face: also connect through the reflection
+        // and a cone around where the lamp's refracted light comes from (found by a probe).
+        Guide gb;
+        if (guided_reflections && !entering && glm::dot(light.direction, h.ng) < 0.0f) {
+          gb = guide_at(h.p - h.ng * eps, 0.0f);
+          if (gb.active) L += beta * connect_guided_reflection(h, wo_l, t, b, n, gb, rng);
+        }
         BsdfSample s;
         const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
         if (!rough_dielectric_sample(wo_l, alpha, eta_a, eta_b, uc, u1, u2, s)) break;
@@ -478,6 +513,7 @@ struct PathTracer::Impl {
         specular = false;
         transmitted = s.transmitted;
         if (transmitted) eta_scale *= (eta_b / eta_a) * (eta_b / eta_a);
+        else if (gb.active) next_chain = {s.pdf, gb.pdf_of(wi)};  // reflection -> boundary -> lamp
       } else {
         const float F = fresnel_dielectric(glm::dot(wo, n), eta_a, eta_b);
         transmitted = rng.next() >= F && refract(wo, n, eta_a / eta_b, wi);
@@ -663,6 +699,7 @@ Result<std::unique_ptr<PathTracer>> PathTracer::build(const ReferenceScene& scen
   }
   impl->guided = options.guide && impl->volume && impl->scattering && !impl->null_boundary && impl->alpha > 0.0f &&
                  scene.light.kind == Light::Kind::Directional;
+  impl->guided_reflections = impl->guided && options.guide_reflections;
   impl->guide_cos = std::cos(std::clamp(1.5f * impl->alpha, 0.05f, 1.0f));
   impl->camera = scene.camera;
   impl->background = scene.background;

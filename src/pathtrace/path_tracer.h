@@ -10,8 +10,8 @@
 // coloured medium is unbiased; Henyey-Greenstein scattering; next-event estimation from inside
 // the medium where the boundary lets a straight shadow ray through (index-matched), and at rough
 // boundary vertices through the GGX BSDF, and, under a lamp behind a rough boundary, a connection
-// from each scattering point through a cone of directions around where the lamp's refracted light
-// enters; every way of finding the light is weighted against the others by the power heuristic. Paths end by Russian roulette on their throughput, not at a fixed depth.
+// from each scattering point, and from each reflection off the inside of the boundary, through a
+// cone of directions around where the lamp's refracted light enters; every way of finding the light is weighted against the others by the power heuristic. Paths end by Russian roulette on their throughput, not at a fixed depth.
 // The positions in each pixel are Owen-scrambled Sobol (core/sobol.h): every power-of-two run of
 // a pixel's samples is stratified over it, so silhouettes and the glints on them converge faster
 // than with independent positions; the rest of each path draws from its own stream.
@@ -84,6 +84,9 @@ struct ReferenceOptions {
   // of directions around where the lamp's refracted light comes from (MIS with the other ways;
   // off only to test that it changes nothing but the noise).
   bool guide = true;
+  // The same from the boundary's reflections met from inside, where the lamp is behind the face
+  // (part of `guide`; off alone only to test that it too changes nothing but the noise).
+  bool guide_reflections = true;
 };
 
 // The running sums of a render; samples can be added in passes (progressive rendering).
