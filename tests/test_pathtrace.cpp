@@ -133,6 +133,27 @@ std::vector<double> covered(const Image& img, int c) {
   return v;
 }
 
+// One render of `size` x `size` at `spp`: the mean luminance over the pixels the object covers
+// in every sample, how many, and the render's noise estimate (Accumulator::noise).
+struct ObjectRender {
+  double mean = 0, noise = 0;
+  size_t pixels = 0;
+};
+ObjectRender render_object(const ReferenceScene& s, ReferenceOptions o, int size, int spp) {
+  ObjectRender r;
+  o.width = o.height = size;
+  auto pt = build(s, o);
+  EXPECT_TRUE(pt);
+  if (!pt) return r;
+  Accumulator acc(size, size);
+  EXPECT_TRUE(pt->render(acc, 0, spp).ok());
+  const std::vector<double> lum = covered(acc.image(), -1);
+  r.pixels = lum.size();
+  r.mean = lum.empty() ? 0.0 : stats(lum).mean;
+  r.noise = acc.noise();
+  return r;
+}
+
 // --- local models ----------------------------------------------------------------------------------
 
 TEST(Scattering, FresnelMatchesItsClosedFormsAndTotalInternalReflection) {
@@ -656,19 +677,13 @@ TEST(PathTracer, TheGuidedLampConnectionChangesOnlyTheNoise) {
   double mean[2], se[2], noise[2];
   for (int guided = 0; guided < 2; ++guided) {
     ReferenceOptions o;
-    o.width = o.height = 20;
     o.guide = guided == 1;
     o.seed = 5 + uint64_t(guided);
-    auto pt = build(s, o);
-    ASSERT_TRUE(pt);
-    Accumulator acc(20, 20);
-    ASSERT_TRUE(pt->render(acc, 0, 256).ok());
-    const std::vector<double> lum = covered(acc.image(), -1);
-    ASSERT_GT(lum.size(), 100u);
-    const Stats st = stats(lum);
-    mean[guided] = st.mean;
-    noise[guided] = acc.noise();
-    se[guided] = acc.noise() / std::sqrt(double(lum.size()));
+    const ObjectRender r = render_object(s, o, 20, 256);
+    ASSERT_GT(r.pixels, 100u);
+    mean[guided] = r.mean;
+    noise[guided] = r.noise;
+    se[guided] = r.noise / std::sqrt(double(r.pixels));
   }
   EXPECT_NEAR(mean[0], mean[1], 4 * std::hypot(se[0], se[1])) << "unguided " << mean[0] << " guided " << mean[1];
   EXPECT_LT(noise[1], noise[0]);
@@ -694,18 +709,13 @@ TEST(PathTracer, TheGuidedConnectionFromInnerReflectionsChangesOnlyTheNoise) {
   for (int with = 0; with < 2; ++with)
     for (uint64_t seed : {11u, 21u, 31u, 41u}) {
       ReferenceOptions o;
-      o.width = o.height = 48;
       o.guide_reflections = with == 1;
       o.seed = seed + uint64_t(with);
-      auto pt = build(s, o);
-      ASSERT_TRUE(pt);
-      Accumulator acc(48, 48);
-      ASSERT_TRUE(pt->render(acc, 0, 128).ok());
-      const std::vector<double> lum = covered(acc.image(), -1);
-      ASSERT_GT(lum.size(), 250u);
-      mean[with] += stats(lum).mean / 4.0;
+      const ObjectRender r = render_object(s, o, 48, 128);
+      ASSERT_GT(r.pixels, 250u);
+      mean[with] += r.mean / 4.0;
       // The squared standard error of this render's mean over the object, pooled over the seeds.
-      var[with] += acc.noise() * acc.noise() / double(lum.size()) / 16.0;
+      var[with] += r.noise * r.noise / double(r.pixels) / 16.0;
     }
   EXPECT_NEAR(mean[0], mean[1], 4 * std::sqrt(var[0] + var[1])) << "without " << mean[0] << " with " << mean[1];
   EXPECT_LT(var[1], 0.8 * var[0]) << "without " << var[0] << " with " << var[1];
