@@ -271,8 +271,6 @@ struct PathTracer::Impl {
     return gd;
   }
 
-  // Strategy three: a direction from x drawn in the guide's cone, straight to the boundary, and
-  // the lamp through the boundary's BSDF there; its MIS weight against the other two.
   // A direction in the guide's cone, uniform over its solid angle (pdf gd.pdf).
   glm::vec3 sample_cone(const Guide& gd, float u1, float u2) const {
     const float ct = 1.0f - u1 * (1.0f - gd.cos_cone), st = std::sqrt(std::max(0.0f, 1.0f - ct * ct));
@@ -307,6 +305,8 @@ struct PathTracer::Impl {
     const float wt = weight3(gd.pdf * pl, pdf_w * pl, pdf_w * v.pdf);
     return le * tr * pigment_at(y.uv) * (f * v.f_cos / (pl * gd.pdf) * wt);
   }
+  // Strategy three: a direction from x drawn in the guide's cone, straight to the boundary, and
+  // the lamp through the boundary's BSDF there; its MIS weight against the other two.
   glm::vec3 connect_guided(const glm::vec3& x, const glm::vec3& d_in, const Guide& gd, Rng& rng) const {
     const float u1 = rng.next(), u2 = rng.next();
     const glm::vec3 w = sample_cone(gd, u1, u2);
