@@ -1007,8 +1007,7 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_TRUE(row.count("without environment detail"));
   // Each effect row has its contribution: the unscaled error it adds over the full row's (same
   // spp and seed), the shared noise taken out. Cutting skin1's scattering at one event loses most
-  // of its light (the contribution is most of the image), far more than cutting at four; the
-  // table's "effects" list carries the same figures.
+  // of its light (the contribution is most of the image), far more than cutting at four.
   const double full = row["path tracer 16 spp"]["unscaled_relative_rmse"].get<double>();
   const double u1 = row["without scattering beyond 1"]["unscaled_relative_rmse"].get<double>();
   ASSERT_TRUE(row["without scattering beyond 1"].contains("contribution"));
@@ -1017,15 +1016,6 @@ TEST(CliBenchTranslucency, TableShowsErrorFallingWithSamplesBesideTheShader) {
   EXPECT_GT(row["without scattering beyond 1"]["contribution"].get<double>(),
             row["without scattering beyond 4"]["contribution"].get<double>() + 0.1);
   EXPECT_FALSE(row["path tracer 16 spp"].contains("contribution"));
-  ASSERT_TRUE(j.contains("effects"));
-  bool listed = false;
-  for (const auto& e : j["effects"])
-    if (e["effect"] == "scattering beyond 1") {
-      listed = true;
-      EXPECT_EQ(e["contribution"], row["without scattering beyond 1"]["contribution"]);
-      EXPECT_EQ(e["full_seconds"], row["path tracer 16 spp"]["seconds"]);
-    }
-  EXPECT_TRUE(listed);
   EXPECT_FALSE(row.count("without anisotropic phase"));  // the preset is isotropic: nothing to leave out
   EXPECT_FALSE(row.count("translucent, depth map 256"));  // no lamp, so no depth map to size
   // Samples per pixel: 64 cover the silhouette as the reference does, better than the pixel

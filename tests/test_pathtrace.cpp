@@ -878,8 +878,8 @@ TEST(Compare, BestScaleAndCuesOnKnownImages) {
   EXPECT_NEAR(c->relative_rmse, 0.0, 1e-6);
   // Without the scale, half the exposure is half the signal missing: |x - r| / |r| = 0.5 exactly.
   EXPECT_NEAR(c->unscaled_relative_rmse, 0.5, 1e-6);
-  EXPECT_NEAR(pathtrace::unscaled_relative_error(r, x), 0.5, 1e-6);
-  EXPECT_NEAR(pathtrace::unscaled_relative_error(r, r), 0.0, 1e-6);
+  EXPECT_NEAR(pathtrace::scaled_error(r, x).unscaled_relative_rmse, 0.5, 1e-6);
+  EXPECT_NEAR(pathtrace::scaled_error(r, r).unscaled_relative_rmse, 0.0, 1e-6);
   EXPECT_NEAR(c->display_rmse, 0.0, 1e-5);  // after the scale the two show the same
   {
     // A white reference against an image black in half its pixels: the best scale is 1, and

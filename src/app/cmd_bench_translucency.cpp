@@ -75,7 +75,6 @@ int bench_translucency(const Args& args) {
               "rel RMSE", "scale", "Mich.", "SPI", "edge", "effect");
 
   nlohmann::json rows = nlohmann::json::array();
-  nlohmann::json effects = nlohmann::json::array();  // per case, what each effect left out changes
   std::vector<std::vector<Image>> sheet_rows;
   std::vector<std::string> sheet_labels;
   for (const StimulusSpec& base : *specs) {
@@ -111,7 +110,6 @@ int bench_translucency(const Args& args) {
         const float exposure = float(std::log2(pathtrace::reference_exposure(R)));
         std::vector<Image> tiles = {scaled_display(R, 1.0, exposure)};
         std::vector<Image> errors;
-        double last_unscaled = 0.0, full_seconds = 0.0;
         // `full_error`: for a row that leaves an effect out, the unscaled error of the full path
         // tracer at the same spp and seed; the row then also gets the effect's contribution.
         auto add_row = [&](const std::string& method, int spp, double seconds, double ms, const Image& x,
@@ -131,11 +129,6 @@ int bench_translucency(const Args& args) {
           std::printf("%-16s %-9s %-10s %-26s %9s %10.4f %8.3f %8.3f %8.3f %8.4f%s\n", mesh_name.c_str(), lname.c_str(),
                       mname.c_str(), method.c_str(), t, c->relative_rmse, c->scale, c->michelson_approx,
                       c->shading_pattern_index, c->edge_rmse, eff);
-          if (contribution >= 0.0)
-            effects.push_back({{"mesh", mesh_name}, {"lighting", lname}, {"medium", mname}, {"effect", method.substr(8)},
-                               {"contribution", contribution}, {"seconds", seconds}, {"spp", spp},
-                               {"full_seconds", full_seconds}, {"relative_rmse", c->relative_rmse}});
-          last_unscaled = c->unscaled_relative_rmse;
           rows.push_back({{"mesh", mesh_name}, {"lighting", lname}, {"medium", mname}, {"method", method}, {"spp", spp},
                           {"seconds", seconds}, {"ms_per_frame", ms}, {"relative_rmse", c->relative_rmse},
                           {"rmse", c->rmse}, {"scale", c->scale}, {"michelson", c->michelson_approx},
@@ -232,8 +225,7 @@ int bench_translucency(const Args& args) {
         for (long spp = 1; spp <= *max_spp; last = spp, spp *= 4) {
           if (Status s = trace_row("path tracer " + std::to_string(spp) + " spp", spp, ref->options.physics); !s)
             return report(s.error());
-          full_error = last_unscaled;
-          full_seconds = rows.back()["seconds"].get<double>();
+          full_error = rows.back()["unscaled_relative_rmse"].get<double>();
         }
         // What leaving each effect out costs: the path tracer at the largest row's spp and seed
         // without it, beside that row (the same noise, so the difference is the effect's).
@@ -264,7 +256,7 @@ int bench_translucency(const Args& args) {
     }
     if (Status s = write_image(out / "sheet.png", sheet); !s) return report(s.error());
   }
-  nlohmann::json j = {{"renderer", info.renderer}, {"reference_spp", *ref_spp}, {"rows", rows}, {"effects", effects}};
+  nlohmann::json j = {{"renderer", info.renderer}, {"reference_spp", *ref_spp}, {"rows", rows}};
   if (Status s = write_text_file(out / "table.json", j.dump(2) + "\n"); !s) return report(s.error());
   std::printf("wrote %s and %s\n", (out / "table.json").string().c_str(), (out / "sheet.png").string().c_str());
   return kOk;

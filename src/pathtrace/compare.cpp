@@ -130,11 +130,6 @@ ScaledError scaled_error(const Image& r, const Image& x) {
   return e;
 }
 
-double unscaled_relative_error(const Image& r, const Image& x) {
-  const ScaledError e = scaled_error(r, x);
-  return e.unscaled_relative_rmse;
-}
-
 double reference_exposure(const Image& r) {
   std::vector<double> y;
   for (size_t i = 0; i + 3 < r.pixels.size(); i += 4)

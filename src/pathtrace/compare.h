@@ -32,14 +32,10 @@ struct Comparison {
 // compare_images, for optimisers. 1 (and scale 1) when the reference covers nothing.
 struct ScaledError {
   double scale = 1, rmse = 0, relative_rmse = 1;
-  double unscaled_relative_rmse = 1;  // with scale 1
+  // Without the scale: sqrt(sum |x - r|^2 / sum |r|^2) over RGB (0 where the reference is black).
+  double unscaled_relative_rmse = 1;
 };
 ScaledError scaled_error(const Image& reference, const Image& approx);
-
-// Relative linear RMSE over the reference's object (alpha > 0.5) without an exposure scale:
-// sqrt(sum |x - r|^2 / sum |r|^2) over RGB. 1 when the reference covers nothing (as scaled_error), 0
-// where it is black.
-double unscaled_relative_error(const Image& reference, const Image& approx);
 
 // The exposure scale that maps the reference's 99th-percentile luminance over its object (alpha
 // > 0.5) to 1 (1 when it covers nothing or is black): where display values and the cues are taken.

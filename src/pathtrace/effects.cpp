@@ -80,11 +80,11 @@ Result<EffectReport> measure_effects(const ReferenceScene& scene, const Referenc
   double t_again = 0;
   if (Status s = render(options.physics, options.seed, full, rep.full_seconds); !s) return s.error();
   if (Status s = render(options.physics, options.seed + 7777, again, t_again); !s) return s.error();
-  rep.noise_floor = unscaled_relative_error(full, again);
+  rep.noise_floor = scaled_error(full, again).unscaled_relative_rmse;
   for (EffectCost& e : rep.effects) {
     Image img;
     if (Status s = render(e.physics, options.seed + 7777, img, e.seconds); !s) return s.error();
-    e.error = unscaled_relative_error(full, img);
+    e.error = scaled_error(full, img).unscaled_relative_rmse;
     e.contribution = std::sqrt(std::max(0.0, e.error * e.error - rep.noise_floor * rep.noise_floor));
   }
   return rep;
